@@ -1,0 +1,25 @@
+//! Every spec in specs/ becomes a module in OUT_DIR: edit a spec, `cargo build`.
+
+fn main() {
+    let mut specs = vec!["specs/panda_pvi.toml", "specs/panda_one_step.toml", "specs/di2d.toml"];
+    if std::env::var_os("CARGO_FEATURE_TEST_SPECS").is_some() {
+        specs.extend(TEST_SPECS);
+    }
+    for spec in specs {
+        if let Err(e) = pvi_codegen::compile(spec) {
+            // One line per problem, each naming the spec, key and line.
+            for line in e.to_string().lines() {
+                println!("cargo:warning={line}");
+            }
+            std::process::exit(1);
+        }
+    }
+}
+
+/// Specs that exercise every feature of the format (equivalence tests only).
+const TEST_SPECS: [&str; 4] = [
+    "specs/tests/bounded_rows.toml",
+    "specs/tests/full_weights_terminal.toml",
+    "specs/tests/time_varying_affine.toml",
+    "specs/tests/per_stage_bounded.toml",
+];

@@ -1,0 +1,20 @@
+//! The PVI project's own solvers, generated at build time from `specs/*.toml`
+//! by `pvi-codegen` (see solver-contract.md for the module's API).
+//!
+//! - [`panda_pvi`]: the PVI QP of the paper (N = 10, NX = 6, NU = 3, one row per stage).
+//! - [`panda_one_step`]: the 1-step baseline (N = 1).
+//! - [`di2d`]: the 2-D double integrator of the paper's section V.
+#![no_std]
+
+include!(concat!(env!("OUT_DIR"), "/panda_pvi.rs"));
+include!(concat!(env!("OUT_DIR"), "/panda_one_step.rs"));
+include!(concat!(env!("OUT_DIR"), "/di2d.rs"));
+
+/// Solvers for the extra test specs in `specs/tests/` (feature `test-specs`).
+#[cfg(feature = "test-specs")]
+pub mod test_specs {
+    include!(concat!(env!("OUT_DIR"), "/bounded_rows.rs"));
+    include!(concat!(env!("OUT_DIR"), "/full_weights_terminal.rs"));
+    include!(concat!(env!("OUT_DIR"), "/time_varying_affine.rs"));
+    include!(concat!(env!("OUT_DIR"), "/per_stage_bounded.rs"));
+}

@@ -1,0 +1,433 @@
+//! Validation: a parsed [`SpecFile`] becomes a [`Problem`], or every problem
+//! found is reported at once, each with its key and line.
+//!
+//! Each check is a small function with a comment saying what goes wrong
+//! without it.
+
+use crate::error::{Report, SpecErrors};
+use crate::ir::{InputBounds, Matrix, OrderingChoice, Problem, Settings};
+use crate::spec::{self, SpecFile};
+use std::ops::Range;
+use toml::Spanned;
+
+/// Largest accepted N * (NX + NU): past this the straight-line code stops being
+/// a sensible thing to compile.
+const MAX_PRIMAL_VARIABLES: usize = 4000;
+
+/// Parse and check a spec's text. `origin` names it in messages (a path).
+pub fn load_str(text: &str, origin: &str) -> Result<Problem, SpecErrors> {
+    let parsed = spec::parse_spanned(text).map_err(|d| SpecErrors {
+        origin: origin.to_owned(),
+        diagnostics: vec![d],
+    })?;
+    let mut report = Report::new(Some(text));
+    let problem = check(&parsed, &mut report);
+    match problem {
+        Some(p) if report.diagnostics.is_empty() => Ok(p),
+        _ => Err(SpecErrors {
+            origin: origin.to_owned(),
+            diagnostics: report.diagnostics,
+        }),
+    }
+}
+
+fn span<T>(s: &Spanned<T>) -> Option<Range<usize>> {
+    Some(s.span())
+}
+
+/// Check every key; returns `None` when something is wrong (the report says what).
+fn check(spec: &SpecFile, report: &mut Report) -> Option<Problem> {
+    let name = check_name(&spec.name, report);
+    let horizon = check_count(&spec.horizon, "horizon", 1, report);
+    let states = check_count(&spec.states, "states", 1, report);
+    let inputs = check_count(&spec.inputs, "inputs", 1, report);
+
+    if let (Some(n), Some(nx), Some(nu)) = (horizon, states, inputs) {
+        // The emitted code is straight-line: its size grows with N (NX + NU).
+        if n.saturating_mul(nx + nu) > MAX_PRIMAL_VARIABLES {
+            report.error(
+                "horizon",
+                span(&spec.horizon),
+                format!(
+                    "horizon * (states + inputs) = {} is more than this generator unrolls ({MAX_PRIMAL_VARIABLES})",
+                    n * (nx + nu)
+                ),
+            );
+        }
+    }
+
+    let cost = spec.cost.get_ref();
+    let state_weight = states.and_then(|nx| check_weight(&cost.state, "cost.state", nx, report));
+    let input_weight = inputs.and_then(|nu| check_weight(&cost.input, "cost.input", nu, report));
+    let terminal_weight = match (&cost.terminal, states) {
+        (Some(t), Some(nx)) => check_weight(t, "cost.terminal", nx, report),
+        (None, _) => state_weight.clone(),
+        (Some(_), None) => None,
+    };
+
+    let dynamics = spec.dynamics.as_ref().map(|d| d.get_ref());
+    let time_varying = dynamics
+        .and_then(|d| d.time_varying.as_ref())
+        .is_some_and(|v| *v.get_ref());
+    let affine = dynamics
+        .and_then(|d| d.affine.as_ref())
+        .is_some_and(|v| *v.get_ref());
+
+    let constraints = spec.constraints.as_ref().map(|c| c.get_ref());
+    let state_rows = match constraints.and_then(|c| c.state_rows.as_ref()) {
+        Some(rows) => check_count(rows, "constraints.state_rows", 0, report),
+        None => Some(0),
+    };
+    let per_stage_constraints = match constraints.and_then(|c| c.state_matrix.as_ref()) {
+        Some(m) => match m.get_ref().as_str() {
+            "shared" => false,
+            "per_stage" => true,
+            other => {
+                report.error(
+                    "constraints.state_matrix",
+                    span(m),
+                    format!("expected \"shared\" or \"per_stage\", found \"{other}\""),
+                );
+                false
+            }
+        },
+        None => false,
+    };
+    let input_bounds = match (constraints, inputs) {
+        (Some(c), Some(nu)) => check_bounds(c, nu, report),
+        _ => None,
+    };
+
+    let settings = spec
+        .solver
+        .as_ref()
+        .map(|s| check_settings(s.get_ref(), report))
+        .unwrap_or_default();
+
+    Some(Problem {
+        name: name?,
+        horizon: horizon?,
+        states: states?,
+        inputs: inputs?,
+        state_rows: state_rows?,
+        state_weight: state_weight?,
+        input_weight: input_weight?,
+        terminal_weight: terminal_weight?,
+        time_varying,
+        affine,
+        per_stage_constraints,
+        input_bounds,
+        settings,
+    })
+}
+
+/// The name becomes `pub mod <name>`: anything but a snake_case identifier
+/// that is not a keyword would not compile.
+fn check_name(name: &Spanned<String>, report: &mut Report) -> Option<String> {
+    let text = name.get_ref();
+    let mut chars = text.chars();
+    let valid_start = chars
+        .next()
+        .is_some_and(|c| c.is_ascii_lowercase() || c == '_');
+    let valid_rest = text
+        .chars()
+        .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_');
+    if !valid_start || !valid_rest || text == "_" {
+        report.error(
+            "name",
+            span(name),
+            format!("\"{text}\" is not a snake_case Rust identifier (lowercase letters, digits, `_`, not starting with a digit)"),
+        );
+        return None;
+    }
+    if is_keyword(text) {
+        report.error(
+            "name",
+            span(name),
+            format!("\"{text}\" is a Rust keyword"),
+        );
+        return None;
+    }
+    Some(text.clone())
+}
+
+fn is_keyword(s: &str) -> bool {
+    const KEYWORDS: &[&str] = &[
+        "as", "break", "const", "continue", "crate", "else", "enum", "extern", "false", "fn",
+        "for", "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut", "pub", "ref",
+        "return", "self", "static", "struct", "super", "trait", "true", "type", "unsafe", "use",
+        "where", "while", "async", "await", "dyn", "abstract", "become", "box", "do", "final",
+        "macro", "override", "priv", "typeof", "unsized", "virtual", "yield", "try", "gen",
+    ];
+    KEYWORDS.contains(&s)
+}
+
+/// Sizes must be counts: a negative or zero horizon has no stages to solve.
+fn check_count(v: &Spanned<i64>, key: &str, min: i64, report: &mut Report) -> Option<usize> {
+    let n = *v.get_ref();
+    if n < min {
+        report.error(key, span(v), format!("must be at least {min}, found {n}"));
+        return None;
+    }
+    usize::try_from(n).ok()
+}
+
+/// A number from a TOML value (integers are accepted as numbers).
+fn number(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Float(f) => Some(*f),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+/// A list of `len` finite numbers. Non-finite weights or bounds would be baked
+/// into the emitted code as constants and poison every solve.
+fn check_vector(
+    v: &Spanned<toml::Value>,
+    key: &str,
+    len: usize,
+    report: &mut Report,
+) -> Option<Vec<f64>> {
+    let toml::Value::Array(items) = v.get_ref() else {
+        report.error(key, span(v), format!("expected a list of {len} numbers"));
+        return None;
+    };
+    vector_items(items, key, len, span(v), report)
+}
+
+fn vector_items(
+    items: &[toml::Value],
+    key: &str,
+    len: usize,
+    at: Option<Range<usize>>,
+    report: &mut Report,
+) -> Option<Vec<f64>> {
+    if items.len() != len {
+        report.error(
+            key,
+            at,
+            format!("expected {len} numbers, found {}", items.len()),
+        );
+        return None;
+    }
+    let mut out = Vec::with_capacity(len);
+    let mut ok = true;
+    for (i, item) in items.iter().enumerate() {
+        match number(item) {
+            Some(x) if x.is_finite() => out.push(x),
+            Some(x) => {
+                report.error(format!("{key}[{i}]"), at.clone(), format!("{x} is not finite"));
+                ok = false;
+            }
+            None => {
+                report.error(
+                    format!("{key}[{i}]"),
+                    at.clone(),
+                    format!("expected a number, found {}", item.type_str()),
+                );
+                ok = false;
+            }
+        }
+    }
+    ok.then_some(out)
+}
+
+/// A weight: a diagonal (n numbers) or n rows of n numbers, symmetric positive
+/// definite. Without positive definiteness the QP is not strictly convex and
+/// the fixed elimination order can meet a zero pivot.
+fn check_weight(
+    v: &Spanned<toml::Value>,
+    key: &str,
+    n: usize,
+    report: &mut Report,
+) -> Option<Matrix> {
+    let toml::Value::Array(items) = v.get_ref() else {
+        report.error(
+            key,
+            span(v),
+            format!("expected {n} numbers (a diagonal) or {n} rows of {n} numbers"),
+        );
+        return None;
+    };
+    let full = items.first().is_some_and(|i| i.is_array());
+    let matrix: Matrix = if full {
+        if items.len() != n {
+            report.error(key, span(v), format!("expected {n} rows, found {}", items.len()));
+            return None;
+        }
+        let mut rows = Vec::with_capacity(n);
+        for (r, row) in items.iter().enumerate() {
+            let toml::Value::Array(row_items) = row else {
+                report.error(format!("{key}[{r}]"), span(v), "expected a row of numbers");
+                return None;
+            };
+            rows.push(vector_items(row_items, &format!("{key}[{r}]"), n, span(v), report)?);
+        }
+        rows
+    } else {
+        let diag = vector_items(items, key, n, span(v), report)?;
+        (0..n)
+            .map(|r| (0..n).map(|c| if r == c { diag[r] } else { 0.0 }).collect())
+            .collect()
+    };
+    for r in 0..n {
+        for c in 0..r {
+            let (a, b) = (matrix[r][c], matrix[c][r]);
+            if (a - b).abs() > 1e-12 * (1.0 + a.abs().max(b.abs())) {
+                report.error(
+                    key,
+                    span(v),
+                    format!("not symmetric: entry [{r}][{c}] = {a} but [{c}][{r}] = {b}"),
+                );
+                return None;
+            }
+        }
+    }
+    if let Err(pivot) = cholesky_check(&matrix) {
+        report.error(
+            key,
+            span(v),
+            format!("not positive definite (Cholesky pivot {pivot} is not positive)"),
+        );
+        return None;
+    }
+    Some(matrix)
+}
+
+/// Cholesky without storing the factor: Err(index) of the first non-positive pivot.
+pub(crate) fn cholesky_check(m: &Matrix) -> Result<(), usize> {
+    let n = m.len();
+    let mut l = vec![vec![0.0; n]; n];
+    for j in 0..n {
+        let mut d = m[j][j];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        if !(d > 1e-14 * (1.0 + m[j][j].abs())) {
+            return Err(j);
+        }
+        let d = d.sqrt();
+        l[j][j] = d;
+        for i in j + 1..n {
+            let mut s = m[i][j];
+            for k in 0..j {
+                s -= l[i][k] * l[j][k];
+            }
+            l[i][j] = s / d;
+        }
+    }
+    Ok(())
+}
+
+/// Input bounds come in pairs with lower strictly below upper: an interior
+/// point method needs a strictly feasible box to start from.
+fn check_bounds(
+    c: &spec::ConstraintsSection,
+    nu: usize,
+    report: &mut Report,
+) -> Option<InputBounds> {
+    match (&c.input_lower, &c.input_upper) {
+        (None, None) => None,
+        (Some(lo), None) => {
+            report.error(
+                "constraints.input_lower",
+                span(lo),
+                "given without `input_upper`: give both bounds or neither",
+            );
+            None
+        }
+        (None, Some(hi)) => {
+            report.error(
+                "constraints.input_upper",
+                span(hi),
+                "given without `input_lower`: give both bounds or neither",
+            );
+            None
+        }
+        (Some(lo), Some(hi)) => {
+            let lower = check_vector(lo, "constraints.input_lower", nu, report);
+            let upper = check_vector(hi, "constraints.input_upper", nu, report);
+            let (lower, upper) = (lower?, upper?);
+            let mut ok = true;
+            for i in 0..nu {
+                if lower[i] >= upper[i] {
+                    report.error(
+                        format!("constraints.input_lower[{i}]"),
+                        span(lo),
+                        format!(
+                            "lower bound {} is not below upper bound {}",
+                            lower[i], upper[i]
+                        ),
+                    );
+                    ok = false;
+                }
+            }
+            ok.then_some(InputBounds { lower, upper })
+        }
+    }
+}
+
+/// Solver settings: a zero iteration bound never solves anything, and a
+/// tolerance outside (0, 1) is either unreachable or meaningless.
+fn check_settings(s: &spec::SolverSection, report: &mut Report) -> Settings {
+    let mut settings = Settings::default();
+    if let Some(v) = &s.max_iterations {
+        match u32::try_from(*v.get_ref()) {
+            Ok(n) if (1..=1000).contains(&n) => settings.max_iterations = n,
+            _ => report.error(
+                "solver.max_iterations",
+                span(v),
+                format!("must be between 1 and 1000, found {}", v.get_ref()),
+            ),
+        }
+    }
+    if let Some(v) = &s.tolerance {
+        let t = *v.get_ref();
+        if t.is_finite() && t > 0.0 && t < 1.0 {
+            settings.tolerance = t;
+        } else {
+            report.error(
+                "solver.tolerance",
+                span(v),
+                format!("must be a number in (0, 1), found {t}"),
+            );
+        }
+    }
+    if let Some(v) = &s.refinement_steps {
+        match u32::try_from(*v.get_ref()) {
+            Ok(n) if n <= 20 => settings.refinement_steps = n,
+            _ => report.error(
+                "solver.refinement_steps",
+                span(v),
+                format!("must be between 0 and 20, found {}", v.get_ref()),
+            ),
+        }
+    }
+    if let Some(v) = &s.regularisation {
+        let e = *v.get_ref();
+        if e.is_finite() && e > 0.0 && e < 1e-2 {
+            settings.regularisation = e;
+        } else {
+            report.error(
+                "solver.regularisation",
+                span(v),
+                format!("must be a number in (0, 0.01), found {e}"),
+            );
+        }
+    }
+    if let Some(v) = &s.ordering {
+        match OrderingChoice::parse(v.get_ref()) {
+            Some(o) => settings.ordering = o,
+            None => report.error(
+                "solver.ordering",
+                span(v),
+                format!(
+                    "expected \"auto\", \"min_degree\" or \"stagewise\", found \"{}\"",
+                    v.get_ref()
+                ),
+            ),
+        }
+    }
+    settings
+}

@@ -1,0 +1,1032 @@
+//! Emission: the checked problem, its KKT structure and the chosen symbolic
+//! factorisation become the tokens of one `pub mod <name> { ... }`.
+//!
+//! The factorisation, the triangular solves and the KKT product are emitted
+//! as straight-line code with the spec's weights folded in; the interior-point
+//! driver around them is ordinary loops over fixed-size arrays.
+
+use crate::expr::{ix, lit, Mono, Sum};
+use crate::ir::Problem;
+use crate::kkt::{Coef, Kkt, NodeKind, ParamSource};
+use crate::symbolic::{pivot_sign, Symbolic};
+use proc_macro2::{Ident, Span, TokenStream};
+use quote::{format_ident, quote};
+use std::collections::HashMap;
+
+/// Smallest pivot magnitude kept by the dynamic regularisation.
+const DYNAMIC_REGULARISATION: f64 = 1e-13;
+
+/// Counts of the emitted kernels, for the header and `check`.
+#[derive(Clone, Debug, Default)]
+pub struct KernelStats {
+    /// Runtime flops of one numeric factorisation (constants folded).
+    pub factor_flops: usize,
+    /// Runtime flops of one LDL' solve.
+    pub solve_flops: usize,
+    /// Runtime flops of one product with K_struct.
+    pub product_flops: usize,
+    /// Stored (non-constant) entries of L.
+    pub stored_l: usize,
+}
+
+impl KernelStats {
+    /// Flops of one interior-point iteration: one factorisation, two solves each
+    /// with `refinement` refinement passes (a product and a solve), plus the
+    /// residual product and O(n) vector work.
+    pub fn flops_per_iteration(&self, refinement: u32, vector_work: usize) -> usize {
+        let refined_solve = self.solve_flops * (1 + refinement as usize)
+            + refinement as usize * self.product_flops;
+        self.factor_flops + 2 * refined_solve + self.product_flops + vector_work
+    }
+}
+
+/// A layout comment: a marker statement that `lib.rs` turns into `// text`
+/// after formatting (token streams carry no comments).
+pub const COMMENT_MARKER: &str = "__pvi_comment";
+
+fn comment(text: &str) -> TokenStream {
+    let m = Ident::new(COMMENT_MARKER, Span::call_site());
+    quote!(#m!(#text);)
+}
+
+/// Where a parameter entry lives in the emitted code.
+fn param_tokens(p: &Problem, s: ParamSource) -> TokenStream {
+    match s {
+        ParamSource::Phi { k, row, col } => {
+            let (k, row, col) = (ix(k), ix(row), ix(col));
+            if p.time_varying {
+                quote!(p.phi[#k][#row][#col])
+            } else {
+                quote!(p.phi[#row][#col])
+            }
+        }
+        ParamSource::Gamma { k, row, col } => {
+            let (k, row, col) = (ix(k), ix(row), ix(col));
+            if p.time_varying {
+                quote!(p.gamma[#k][#row][#col])
+            } else {
+                quote!(p.gamma[#row][#col])
+            }
+        }
+        ParamSource::ConstraintRow { k, row, col } => {
+            let (k, row, col) = (ix(k), ix(row), ix(col));
+            quote!(a_s[#k][#row][#col])
+        }
+    }
+}
+
+fn coef_mono(p: &Problem, c: Coef) -> Mono {
+    match c {
+        Coef::Const(v) => Mono::constant(v),
+        Coef::Param { source, negate } => {
+            Mono::atom(if negate { -1.0 } else { 1.0 }, param_tokens(p, source))
+        }
+    }
+}
+
+/// A value of the factor: folded at generation time or stored at an index.
+#[derive(Clone, Copy, Debug)]
+enum Slot {
+    Const(f64),
+    Stored(usize),
+}
+
+impl Slot {
+    fn mono(self, array: &TokenStream) -> Mono {
+        match self {
+            Slot::Const(v) => Mono::constant(v),
+            Slot::Stored(i) => {
+                let i = ix(i);
+                Mono::atom(1.0, quote!(#array[#i]))
+            }
+        }
+    }
+}
+
+/// The numeric factorisation, emitted, with the slots it fills.
+struct Factor {
+    body: TokenStream,
+    l: HashMap<(usize, usize), Slot>,
+    dinv: Vec<Slot>,
+    stored_l: usize,
+    flops: usize,
+}
+
+/// Straight-line LDL' of the regularised KKT matrix in the chosen order.
+///
+/// Column j (left-looking): t_k = L_jk D_k; D_j = K_jj + reg_j - sum_k L_jk t_k,
+/// clamped away from zero with its known sign (dynamic regularisation);
+/// L_ij = (K_ij - sum_k L_ik t_k) / D_j.
+fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Factor {
+    let n = kkt.size;
+    let eps = p.settings.regularisation;
+    let mut l: HashMap<(usize, usize), Slot> = HashMap::new();
+    let mut d = Vec::with_capacity(n);
+    let mut dinv = Vec::with_capacity(n);
+    let mut body = TokenStream::new();
+    let mut stored = 0usize;
+    let mut flops = 0usize;
+    let l_arr = quote!(l);
+    let lam0 = kkt.num_primal + kkt.num_equalities;
+    for j in 0..n {
+        let node = sym.perm[j];
+        let kind = kkt.kinds[node];
+        let sign = pivot_sign(kind);
+        let mut column = TokenStream::new();
+        // t_k = L_jk D_k for the columns k that update column j
+        let mut t: HashMap<usize, Mono> = HashMap::new();
+        for &k in &sym.rows[j] {
+            let prod = l[&(j, k)].mono(&l_arr).mul(&d_mono(&d, k));
+            let s = Sum::from(prod);
+            let m = match s.value() {
+                Some(v) => Mono::constant(v),
+                None => {
+                    let name = format_ident!("t{}", k);
+                    let e = s.to_tokens();
+                    flops += s.flops();
+                    column.extend(quote!(let #name = #e;));
+                    Mono::atom(1.0, quote!(#name))
+                }
+            };
+            t.insert(k, m);
+        }
+        // pivot
+        let mut pivot = Sum::default();
+        match kind {
+            NodeKind::Primal => pivot.add(coef_mono(p, kkt.diag[node]).mul(&Mono::constant(1.0))),
+            NodeKind::Equality => {}
+            NodeKind::Inequality => {
+                let i = ix(node - lam0);
+                pivot.add(Mono::atom(-1.0, quote!(w[#i])));
+            }
+        }
+        match kind {
+            NodeKind::Primal => pivot.add(Mono::constant(eps)),
+            NodeKind::Equality => pivot.add(Mono::constant(-eps)),
+            NodeKind::Inequality => {}
+        }
+        for &k in &sym.rows[j] {
+            pivot.sub(l[&(j, k)].mono(&l_arr).mul(&t[&k]));
+        }
+        let label = &kkt.labels[node];
+        match pivot.value() {
+            Some(v) => {
+                let v = if sign * v >= DYNAMIC_REGULARISATION {
+                    v
+                } else {
+                    sign * DYNAMIC_REGULARISATION
+                };
+                d.push(Slot::Const(v));
+                dinv.push(Slot::Const(1.0 / v));
+            }
+            None => {
+                flops += pivot.flops() + 1;
+                let e = pivot.to_tokens();
+                let clamp = if sign > 0.0 {
+                    quote!(if dj > DELTA { dj } else { DELTA })
+                } else {
+                    quote!(if dj < -DELTA { dj } else { -DELTA })
+                };
+                let jl = ix(j);
+                column.extend(quote! {
+                    let dj = #e;
+                    let dj = #clamp;
+                    d[#jl] = dj;
+                    dinv[#jl] = 1.0 / dj;
+                });
+                d.push(Slot::Stored(j));
+                dinv.push(Slot::Stored(j));
+            }
+        }
+        // below the pivot
+        for &i in &sym.columns[j] {
+            let (a, b) = (sym.perm[i], node);
+            let key = if a > b { (a, b) } else { (b, a) };
+            let mut s = Sum::default();
+            if let Some(&c) = kkt.lower.get(&key) {
+                s.add(coef_mono(p, c));
+            }
+            let (mut ri, mut rj) = (sym.rows[i].iter().peekable(), sym.rows[j].iter().peekable());
+            while let (Some(&&x), Some(&&y)) = (ri.peek(), rj.peek()) {
+                if x == y {
+                    s.sub(l[&(i, x)].mono(&l_arr).mul(&t[&x]));
+                    ri.next();
+                    rj.next();
+                } else if x < y {
+                    ri.next();
+                } else {
+                    rj.next();
+                }
+            }
+            let scaled = match s.value() {
+                Some(v) => match dinv[j] {
+                    Slot::Const(di) => Some(v * di),
+                    Slot::Stored(_) => None,
+                },
+                None => None,
+            };
+            match scaled {
+                Some(v) => {
+                    l.insert((i, j), Slot::Const(v));
+                }
+                None => {
+                    let idx = stored;
+                    stored += 1;
+                    let e = s.to_factor_tokens();
+                    let factor = match dinv[j] {
+                        Slot::Const(di) => lit(di),
+                        Slot::Stored(k) => {
+                            let k = ix(k);
+                            quote!(dinv[#k])
+                        }
+                    };
+                    flops += s.flops() + 1;
+                    let at = ix(idx);
+                    column.extend(quote!(l[#at] = #e * #factor;));
+                    l.insert((i, j), Slot::Stored(idx));
+                }
+            }
+        }
+        if !column.is_empty() {
+            body.extend(comment(&format!(
+                "column {j}: pivot {label}, {} entries below",
+                sym.columns[j].len()
+            )));
+            body.extend(quote!({ #column }));
+        }
+    }
+    Factor {
+        body,
+        l,
+        dinv,
+        stored_l: stored,
+        flops,
+    }
+}
+
+fn d_mono(d: &[Slot], k: usize) -> Mono {
+    d[k].mono(&quote!(d))
+}
+
+/// Straight-line solve with the factor: forward (L y = P b), diagonal, backward.
+fn emit_solve(kkt: &Kkt, sym: &Symbolic, f: &Factor) -> (TokenStream, usize) {
+    let n = kkt.size;
+    let l_arr = quote!(l);
+    let mut body = TokenStream::new();
+    let mut flops = 0;
+    body.extend(comment("forward: y_k = b_{perm k} - sum_j L_kj y_j"));
+    for k in 0..n {
+        let src = ix(sym.perm[k]);
+        let mut s = Sum::from(Mono::atom(1.0, quote!(b[#src])));
+        for &j in &sym.rows[k] {
+            let yj = format_ident!("y{}", j);
+            s.sub(f.l[&(k, j)].mono(&l_arr).mul(&Mono::atom(1.0, quote!(#yj))));
+        }
+        flops += s.flops();
+        let e = s.to_tokens();
+        let yk = format_ident!("y{}", k);
+        body.extend(quote!(let #yk = #e;));
+    }
+    body.extend(comment("backward: x_k = y_k / D_k - sum_i L_ik x_i"));
+    for k in (0..n).rev() {
+        let yk = format_ident!("y{}", k);
+        let mut s = Sum::from(f.dinv[k].mono(&quote!(dinv)).mul(&Mono::atom(1.0, quote!(#yk))));
+        for &i in &sym.columns[k] {
+            let xi = format_ident!("x{}", i);
+            s.sub(f.l[&(i, k)].mono(&l_arr).mul(&Mono::atom(1.0, quote!(#xi))));
+        }
+        flops += s.flops();
+        let e = s.to_tokens();
+        let xk = format_ident!("x{}", k);
+        let dst = ix(sym.perm[k]);
+        body.extend(quote!(let #xk = #e; x[#dst] = #xk;));
+    }
+    (body, flops)
+}
+
+/// Straight-line product out = K_struct v (both triangles, no -W, no regularisation).
+fn emit_product(p: &Problem, kkt: &Kkt) -> (TokenStream, usize) {
+    let mut rows: Vec<Vec<(usize, Coef)>> = vec![Vec::new(); kkt.size];
+    for (i, &c) in kkt.diag.iter().enumerate() {
+        if c != Coef::Const(0.0) {
+            rows[i].push((i, c));
+        }
+    }
+    for (&(r, c), &v) in &kkt.lower {
+        rows[r].push((c, v));
+        rows[c].push((r, v));
+    }
+    let mut body = TokenStream::new();
+    let mut flops = 0;
+    body.extend(comment("rows: z (P, E', G'), then nu (E), then lam (G)"));
+    for (r, entries) in rows.iter_mut().enumerate() {
+        entries.sort_by_key(|e| e.0);
+        let mut s = Sum::default();
+        for &(c, v) in entries.iter() {
+            let c = ix(c);
+            s.add(coef_mono(p, v).mul(&Mono::atom(1.0, quote!(v[#c]))));
+        }
+        flops += s.flops();
+        let e = s.to_tokens();
+        let r = ix(r);
+        body.extend(quote!(out[#r] = #e;));
+    }
+    (body, flops)
+}
+
+/// Header facts about one generated solver.
+#[derive(Clone, Debug)]
+pub struct Emitted {
+    pub tokens: TokenStream,
+    pub stats: KernelStats,
+}
+
+/// Emits the whole module for `p`.
+pub fn emit(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Emitted {
+    let factor = emit_factor(p, kkt, sym);
+    let (solve_body, solve_flops) = emit_solve(kkt, sym, &factor);
+    let (product_body, product_flops) = emit_product(p, kkt);
+    let stats = KernelStats {
+        factor_flops: factor.flops,
+        solve_flops,
+        product_flops,
+        stored_l: factor.stored_l,
+    };
+    let tokens = emit_module(p, kkt, &factor, factor.body.clone(), solve_body, product_body);
+    Emitted { tokens, stats }
+}
+
+fn matrix_tokens(m: &[Vec<f64>]) -> TokenStream {
+    let rows = m.iter().map(|r| {
+        let vals = r.iter().map(|&v| lit(v));
+        quote!([#(#vals),*])
+    });
+    quote!([#(#rows),*])
+}
+
+fn vector_tokens(v: &[f64]) -> TokenStream {
+    let vals = v.iter().map(|&x| lit(x));
+    quote!([#(#vals),*])
+}
+
+#[allow(clippy::too_many_lines)]
+fn emit_module(
+    p: &Problem,
+    kkt: &Kkt,
+    factor: &Factor,
+    factor_body: TokenStream,
+    solve_body: TokenStream,
+    product_body: TokenStream,
+) -> TokenStream {
+    let name = format_ident!("{}", p.name);
+    let (n, nx, nu, nc) = (ix(p.horizon), ix(p.states), ix(p.inputs), ix(p.state_rows));
+    let (nz, ne, ni, nk) = (ix(kkt.num_primal), ix(kkt.num_equalities), ix(kkt.num_inequalities), ix(kkt.size));
+    let nl = ix(factor.stored_l.max(1));
+    let na = ix(p.num_constraint_matrices());
+    let max_iter = p.settings.max_iterations;
+    let tol = lit(p.settings.tolerance);
+    let refine = p.settings.refinement_steps;
+    let delta = lit(DYNAMIC_REGULARISATION);
+    let q_w = matrix_tokens(&p.state_weight);
+    let r_w = matrix_tokens(&p.input_weight);
+    let qn_w = matrix_tokens(&p.terminal_weight);
+    let (tv, aff, ps) = (p.time_varying, p.affine, p.per_stage_constraints);
+    let has_rows = p.state_rows > 0;
+    let has_bounds = p.input_bounds.is_some();
+    let (lower_c, upper_c) = match &p.input_bounds {
+        Some(b) => {
+            let (lo, hi) = (vector_tokens(&b.lower), vector_tokens(&b.upper));
+            (quote!(Some(#lo)), quote!(Some(#hi)))
+        }
+        None => (quote!(None), quote!(None)),
+    };
+
+    // Params fields and their docs.
+    let phi_ty = if tv { quote!([[[f64; NX]; NX]; N]) } else { quote!([[f64; NX]; NX]) };
+    let gamma_ty = if tv { quote!([[[f64; NU]; NX]; N]) } else { quote!([[f64; NU]; NX]) };
+    let phi_zero = if tv { quote!([[[0.0; NX]; NX]; N]) } else { quote!([[0.0; NX]; NX]) };
+    let gamma_zero = if tv { quote!([[[0.0; NU]; NX]; N]) } else { quote!([[0.0; NU]; NX]) };
+    let a_ty = if ps { quote!([[[f64; NX]; NC]; N]) } else { quote!([[f64; NX]; NC]) };
+    let a_zero = if ps { quote!([[[0.0; NX]; NC]; N]) } else { quote!([[0.0; NX]; NC]) };
+    let c_field = if aff {
+        quote! {
+            /// Offsets: `c[j]` is c_j, j = 0..N-1.
+            pub c: [[f64; NX]; N],
+        }
+    } else {
+        quote!()
+    };
+    let c_zero = if aff { quote!(c: [[0.0; NX]; N],) } else { quote!() };
+    let ab_fields = if has_rows {
+        quote! {
+            /// State-constraint rows: `a[i]` is row i of A (`a[j - 1]` is A_j when per stage).
+            pub a: #a_ty,
+            /// Right-hand sides: `b[j - 1]` is b_j, j = 1..N.
+            pub b: [[f64; NC]; N],
+        }
+    } else {
+        quote!()
+    };
+    let ab_zero = if has_rows { quote!(a: #a_zero, b: [[0.0; NC]; N],) } else { quote!() };
+
+    // Accessors that hide the per-stage/shared distinction.
+    let phi_at = if tv { quote!(&self.phi[k]) } else { quote!(&self.phi) };
+    let phi_at_mut = if tv { quote!(&mut self.phi[k]) } else { quote!(&mut self.phi) };
+    let gamma_at = if tv { quote!(&self.gamma[k]) } else { quote!(&self.gamma) };
+    let gamma_at_mut = if tv { quote!(&mut self.gamma[k]) } else { quote!(&mut self.gamma) };
+    let c_at = if aff { quote!(self.c[k]) } else { quote!([0.0; NX]) };
+    let c_at_mut = if aff { quote!(Some(&mut self.c[k])) } else { quote!(None) };
+    let a_at = match (has_rows, ps) {
+        (false, _) => quote!(&[]),
+        (true, true) => quote!(&self.a[k]),
+        (true, false) => quote!(&self.a),
+    };
+    let a_at_mut = match (has_rows, ps) {
+        (false, _) => quote!(None),
+        (true, true) => quote!(Some(&mut self.a[k])),
+        (true, false) => quote!(Some(&mut self.a)),
+    };
+    let b_at = if has_rows { quote!(self.b[k]) } else { quote!([0.0; NC]) };
+    let b_at_mut = if has_rows { quote!(Some(&mut self.b[k])) } else { quote!(None) };
+    let unused_k = if tv && aff && has_rows && ps { quote!() } else { quote!(let _ = k;) };
+
+    // Finite check of every parameter field.
+    let mut finite = vec![quote!(all_finite(p.x0.iter())), quote!(all_finite(p.x_ref.iter().flatten())), quote!(all_finite(p.u_ref.iter().flatten()))];
+    finite.push(if tv { quote!(all_finite(p.phi.iter().flatten().flatten())) } else { quote!(all_finite(p.phi.iter().flatten())) });
+    finite.push(if tv { quote!(all_finite(p.gamma.iter().flatten().flatten())) } else { quote!(all_finite(p.gamma.iter().flatten())) });
+    if aff {
+        finite.push(quote!(all_finite(p.c.iter().flatten())));
+    }
+    if has_rows {
+        finite.push(if ps { quote!(all_finite(p.a.iter().flatten().flatten())) } else { quote!(all_finite(p.a.iter().flatten())) });
+        finite.push(quote!(all_finite(p.b.iter().flatten())));
+    }
+
+    // Row scaling of A (each row to unit infinity norm) and the constraint rhs h.
+    let a_src = if ps { quote!(p.a[k][i]) } else { quote!(p.a[i]) };
+    let scale_rows = if has_rows {
+        quote! {
+            for k in 0..NA {
+                for i in 0..NC {
+                    let row = &#a_src;
+                    let mut norm = 0.0f64;
+                    for &v in row.iter() {
+                        norm = norm.max(abs(v));
+                    }
+                    let inv = if norm > 0.0 { 1.0 / norm } else { 1.0 };
+                    self.row_scale[k][i] = inv;
+                    for c in 0..NX {
+                        self.a_s[k][i][c] = row[c] * inv;
+                    }
+                }
+            }
+            for j in 0..N {
+                let k = if NA == N { j } else { 0 };
+                for i in 0..NC {
+                    self.h[j * NC + i] = p.b[j][i] * self.row_scale[k][i];
+                }
+            }
+        }
+    } else {
+        quote!()
+    };
+    let bounds_h = if has_bounds {
+        let b = p.input_bounds.as_ref().expect("bounds");
+        let (lo, hi) = (vector_tokens(&b.lower), vector_tokens(&b.upper));
+        quote! {
+            const LOWER: [f64; NU] = #lo;
+            const UPPER: [f64; NU] = #hi;
+            for j in 0..N {
+                for i in 0..NU {
+                    self.h[N * NC + j * NU + i] = UPPER[i];
+                    self.h[N * NC + N * NU + j * NU + i] = -LOWER[i];
+                }
+            }
+        }
+    } else {
+        quote!()
+    };
+    let phi0 = if tv { quote!(p.phi[0]) } else { quote!(p.phi) };
+    let c_add = if aff {
+        quote! {
+            for j in 0..N {
+                for r in 0..NX {
+                    self.d[j * NX + r] += p.c[j][r];
+                }
+            }
+        }
+    } else {
+        quote!()
+    };
+    let y_out = if has_rows {
+        quote! {
+            for j in 0..N {
+                let k = if NA == N { j } else { 0 };
+                for i in 0..NC {
+                    sol.y[j][i] = self.lam[j * NC + i] * self.row_scale[k][i];
+                }
+            }
+        }
+    } else {
+        quote!()
+    };
+
+    let dims_doc = format!(
+        " N = {n}, NX = {nx}, NU = {nu}, NC = {nc}{}{}{}{}.",
+        if has_bounds { ", input bounds" } else { "" },
+        if tv { ", time-varying dynamics" } else { "" },
+        if aff { ", affine dynamics" } else { "" },
+        if ps { ", per-stage constraint matrices" } else { "" },
+    );
+    let mod_doc = format!(" Interior-point solver for the QP family `{}` (generated by pvi-codegen).", p.name);
+
+    quote! {
+        #[doc = #mod_doc]
+        #[doc = ""]
+        #[doc = #dims_doc]
+        #[allow(
+            clippy::all,
+            clippy::pedantic,
+            unused_variables,
+            unused_mut,
+            unused_parens,
+            non_snake_case,
+            dead_code
+        )]
+        pub mod #name {
+            /// Horizon.
+            pub const N: usize = #n;
+            /// States per stage.
+            pub const NX: usize = #nx;
+            /// Inputs per stage.
+            pub const NU: usize = #nu;
+            /// State-constraint rows per stage.
+            pub const NC: usize = #nc;
+            /// Hard bound on interior-point iterations.
+            pub const MAX_ITERATIONS: u32 = #max_iter;
+            /// Relative tolerance on residuals and gap.
+            pub const TOLERANCE: f64 = #tol;
+            /// Q, baked into the code.
+            pub const STATE_WEIGHT: [[f64; NX]; NX] = #q_w;
+            /// R, baked into the code.
+            pub const INPUT_WEIGHT: [[f64; NU]; NU] = #r_w;
+            /// Q_N, baked into the code.
+            pub const TERMINAL_WEIGHT: [[f64; NX]; NX] = #qn_w;
+            /// Constant lower input bounds, when the spec has them.
+            pub const INPUT_LOWER: Option<[f64; NU]> = #lower_c;
+            /// Constant upper input bounds, when the spec has them.
+            pub const INPUT_UPPER: Option<[f64; NU]> = #upper_c;
+            /// Phi_j, Gamma_j are given per stage.
+            pub const TIME_VARYING: bool = #tv;
+            /// The offsets c_j are parameters.
+            pub const AFFINE: bool = #aff;
+            /// One A_j per stage.
+            pub const PER_STAGE_CONSTRAINTS: bool = #ps;
+
+            const NZ: usize = #nz;
+            const NE: usize = #ne;
+            const NI: usize = #ni;
+            const NK: usize = #nk;
+            const NL: usize = #nl;
+            const NA: usize = #na;
+            const REFINEMENT_STEPS: u32 = #refine;
+            const DELTA: f64 = #delta;
+            const INFEASIBILITY_TOLERANCE: f64 = 1e-9;
+            const STEP_FRACTION: f64 = 0.99;
+
+            /// The runtime parameters of one QP instance. `Default` is all zeros.
+            #[derive(Clone, Debug)]
+            pub struct Params {
+                /// Phi (`phi[r][c]` is Phi(r, c); `phi[j]` is Phi_j when time-varying).
+                pub phi: #phi_ty,
+                /// Gamma (`gamma[r][c]`; `gamma[j]` is Gamma_j when time-varying).
+                pub gamma: #gamma_ty,
+                #c_field
+                /// Initial state x_0.
+                pub x0: [f64; NX],
+                /// State references: `x_ref[j - 1]` is xr_j, j = 1..N.
+                pub x_ref: [[f64; NX]; N],
+                /// Input references: `u_ref[j]` is ur_j, j = 0..N-1.
+                pub u_ref: [[f64; NU]; N],
+                #ab_fields
+            }
+
+            impl Default for Params {
+                fn default() -> Self {
+                    Params {
+                        phi: #phi_zero,
+                        gamma: #gamma_zero,
+                        #c_zero
+                        x0: [0.0; NX],
+                        x_ref: [[0.0; NX]; N],
+                        u_ref: [[0.0; NU]; N],
+                        #ab_zero
+                    }
+                }
+            }
+
+            impl Params {
+                /// Phi_k (the shared Phi unless time-varying). Panics if k >= N.
+                pub fn stage_phi(&self, k: usize) -> &[[f64; NX]; NX] { #unused_k #phi_at }
+                /// Mutable Phi_k (the shared Phi unless time-varying).
+                pub fn stage_phi_mut(&mut self, k: usize) -> &mut [[f64; NX]; NX] { #unused_k #phi_at_mut }
+                /// Gamma_k (the shared Gamma unless time-varying).
+                pub fn stage_gamma(&self, k: usize) -> &[[f64; NU]; NX] { #unused_k #gamma_at }
+                /// Mutable Gamma_k.
+                pub fn stage_gamma_mut(&mut self, k: usize) -> &mut [[f64; NU]; NX] { #unused_k #gamma_at_mut }
+                /// c_k (zero unless affine).
+                pub fn stage_offset(&self, k: usize) -> [f64; NX] { #unused_k #c_at }
+                /// Mutable c_k, when the dynamics are affine.
+                pub fn stage_offset_mut(&mut self, k: usize) -> Option<&mut [f64; NX]> { #unused_k #c_at_mut }
+                /// A_{k+1} (the shared A unless per stage).
+                pub fn stage_constraint(&self, k: usize) -> &[[f64; NX]; NC] { #unused_k #a_at }
+                /// Mutable A_{k+1}, when NC > 0.
+                pub fn stage_constraint_mut(&mut self, k: usize) -> Option<&mut [[f64; NX]; NC]> { #unused_k #a_at_mut }
+                /// b_{k+1}.
+                pub fn stage_rhs(&self, k: usize) -> [f64; NC] { #unused_k #b_at }
+                /// Mutable b_{k+1}, when NC > 0.
+                pub fn stage_rhs_mut(&mut self, k: usize) -> Option<&mut [f64; NC]> { #unused_k #b_at_mut }
+            }
+
+            /// How a solve ended.
+            #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+            pub enum Status {
+                /// Residuals and gap below the tolerance.
+                Solved,
+                /// The iteration bound was hit; the solution holds the last iterate.
+                MaxIterations,
+                /// A certificate of primal infeasibility was found.
+                Infeasible,
+                /// A parameter was not finite; nothing was iterated.
+                InvalidInput,
+            }
+
+            /// Solve statistics.
+            #[derive(Clone, Copy, Debug)]
+            pub struct Info {
+                pub status: Status,
+                /// Newton steps taken.
+                pub iterations: u32,
+                /// Infinity norm of the equality and inequality residuals (rows scaled).
+                pub primal_residual: f64,
+                /// Infinity norm of the stationarity residual.
+                pub dual_residual: f64,
+                /// Complementarity s'lam.
+                pub gap: f64,
+            }
+
+            /// The solution of one solve.
+            #[derive(Clone, Debug)]
+            pub struct Solution {
+                /// `u[j]` is u_j, j = 0..N-1.
+                pub u: [[f64; NU]; N],
+                /// `x[j - 1]` is x_j, j = 1..N.
+                pub x: [[f64; NX]; N],
+                /// Multipliers (>= 0) of A_j x_j <= b_j, in the original row scaling.
+                pub y: [[f64; NC]; N],
+                /// The cost at (u, x), constants included.
+                pub objective: f64,
+                pub info: Info,
+            }
+
+            /// Fixed-size workspace; build it once, solve many times.
+            #[derive(Clone, Debug)]
+            pub struct Solver {
+                a_s: [[[f64; NX]; NC]; NA],
+                row_scale: [[f64; NC]; NA],
+                q: [f64; NZ],
+                d: [f64; NE],
+                h: [f64; NI],
+                z: [f64; NZ],
+                nu: [f64; NE],
+                s: [f64; NI],
+                lam: [f64; NI],
+                w: [f64; NI],
+                l: [f64; NL],
+                dd: [f64; NK],
+                dinv: [f64; NK],
+                res: [f64; NK],
+                rhs: [f64; NK],
+                step: [f64; NK],
+                kres: [f64; NK],
+                corr: [f64; NK],
+                tmp: [f64; NK],
+                ds_aff: [f64; NI],
+                dlam_aff: [f64; NI],
+                solution: Solution,
+            }
+
+            impl Default for Solver {
+                fn default() -> Self { Self::new() }
+            }
+
+            #[inline]
+            fn abs(x: f64) -> f64 { if x < 0.0 { -x } else { x } }
+
+            fn all_finite<'a>(mut it: impl Iterator<Item = &'a f64>) -> bool {
+                it.all(|v| v.is_finite())
+            }
+
+            fn norm_inf(v: &[f64]) -> f64 {
+                let mut m = 0.0f64;
+                for &x in v { m = m.max(abs(x)); }
+                m
+            }
+
+            fn dot(a: &[f64], b: &[f64]) -> f64 {
+                let mut s = 0.0;
+                for i in 0..a.len() { s += a[i] * b[i]; }
+                s
+            }
+
+            /// Largest alpha in (0, 1] with v + alpha dv >= 0.
+            fn max_step(v: &[f64], dv: &[f64], mut alpha: f64) -> f64 {
+                for i in 0..v.len() {
+                    if dv[i] < 0.0 {
+                        let a = -v[i] / dv[i];
+                        if a < alpha { alpha = a; }
+                    }
+                }
+                alpha
+            }
+
+            /// out = K_struct v: the KKT matrix without -W and without regularisation.
+            fn kkt_mul(p: &Params, a_s: &[[[f64; NX]; NC]; NA], v: &[f64; NK], out: &mut [f64; NK]) {
+                #product_body
+            }
+
+            /// x = (L D L')^{-1} b with the factor of the regularised KKT matrix.
+            fn ldl_solve(l: &[f64; NL], dinv: &[f64; NK], b: &[f64; NK], x: &mut [f64; NK]) {
+                #solve_body
+            }
+
+            /// Residuals at the current iterate.
+            struct Residuals { primal: f64, dual: f64, gap: f64, objective: f64 }
+
+            impl Solver {
+                /// A zeroed workspace.
+                pub fn new() -> Self {
+                    Solver {
+                        a_s: [[[0.0; NX]; NC]; NA],
+                        row_scale: [[1.0; NC]; NA],
+                        q: [0.0; NZ],
+                        d: [0.0; NE],
+                        h: [0.0; NI],
+                        z: [0.0; NZ],
+                        nu: [0.0; NE],
+                        s: [0.0; NI],
+                        lam: [0.0; NI],
+                        w: [0.0; NI],
+                        l: [0.0; NL],
+                        dd: [0.0; NK],
+                        dinv: [0.0; NK],
+                        res: [0.0; NK],
+                        rhs: [0.0; NK],
+                        step: [0.0; NK],
+                        kres: [0.0; NK],
+                        corr: [0.0; NK],
+                        tmp: [0.0; NK],
+                        ds_aff: [0.0; NI],
+                        dlam_aff: [0.0; NI],
+                        solution: Solution {
+                            u: [[0.0; NU]; N],
+                            x: [[0.0; NX]; N],
+                            y: [[0.0; NC]; N],
+                            objective: 0.0,
+                            info: Info { status: Status::InvalidInput, iterations: 0, primal_residual: 0.0, dual_residual: 0.0, gap: 0.0 },
+                        },
+                    }
+                }
+
+                /// The last solution.
+                pub fn solution(&self) -> &Solution { &self.solution }
+
+                /// Solves one instance: infeasible-start primal-dual interior point
+                /// with Mehrotra's predictor-corrector, at most MAX_ITERATIONS Newton steps.
+                /// Never allocates, never panics.
+                pub fn solve(&mut self, p: &Params) -> &Solution {
+                    if !params_finite(p) {
+                        self.solution.u = [[0.0; NU]; N];
+                        self.solution.x = [[0.0; NX]; N];
+                        self.solution.y = [[0.0; NC]; N];
+                        self.solution.objective = f64::INFINITY;
+                        self.solution.info = Info { status: Status::InvalidInput, iterations: 0, primal_residual: f64::INFINITY, dual_residual: f64::INFINITY, gap: f64::INFINITY };
+                        return &self.solution;
+                    }
+                    self.setup(p);
+                    self.initialise(p);
+                    let mut status = Status::MaxIterations;
+                    let mut iterations = 0u32;
+                    let mut r = self.residuals(p);
+                    loop {
+                        if self.converged(&r) { status = Status::Solved; break; }
+                        if iterations > 0 && self.infeasible(p) { status = Status::Infeasible; break; }
+                        if iterations >= MAX_ITERATIONS { break; }
+                        self.newton_step(p, &r);
+                        iterations += 1;
+                        r = self.residuals(p);
+                    }
+                    self.extract(p, status, iterations, &r);
+                    &self.solution
+                }
+
+                /// Linear cost, equality and inequality right-hand sides, and the row scaling.
+                fn setup(&mut self, p: &Params) {
+                    #scale_rows
+                    #bounds_h
+                    __pvi_comment!("q = -2 R ur_j on u_j and -2 Q_j xr_j on x_j");
+                    for j in 0..N {
+                        let u0 = j * (NU + NX);
+                        for a in 0..NU {
+                            let mut acc = 0.0;
+                            for b in 0..NU { acc += INPUT_WEIGHT[a][b] * p.u_ref[j][b]; }
+                            self.q[u0 + a] = -2.0 * acc;
+                        }
+                        let x0 = u0 + NU;
+                        let w = if j + 1 == N { &TERMINAL_WEIGHT } else { &STATE_WEIGHT };
+                        for a in 0..NX {
+                            let mut acc = 0.0;
+                            for b in 0..NX { acc += w[a][b] * p.x_ref[j][b]; }
+                            self.q[x0 + a] = -2.0 * acc;
+                        }
+                    }
+                    __pvi_comment!("d = (Phi_0 x_0, 0, ..., 0) + c");
+                    self.d = [0.0; NE];
+                    for r in 0..NX {
+                        let mut acc = 0.0;
+                        for c in 0..NX { acc += #phi0[r][c] * p.x0[c]; }
+                        self.d[r] = acc;
+                    }
+                    #c_add
+                }
+
+                /// Factorises the regularised KKT matrix with the current W = diag(s / lam).
+                fn factor(&mut self, p: &Params) {
+                    let a_s = &self.a_s;
+                    let w = &self.w;
+                    let l = &mut self.l;
+                    let d = &mut self.dd;
+                    let dinv = &mut self.dinv;
+                    #factor_body
+                }
+
+                /// step = K^{-1} rhs, refined against the unregularised matrix.
+                fn solve_refined(&mut self, p: &Params) {
+                    ldl_solve(&self.l, &self.dinv, &self.rhs, &mut self.step);
+                    for _ in 0..REFINEMENT_STEPS {
+                        kkt_mul(p, &self.a_s, &self.step, &mut self.kres);
+                        for i in 0..NI { self.kres[NZ + NE + i] -= self.w[i] * self.step[NZ + NE + i]; }
+                        for i in 0..NK { self.kres[i] = self.rhs[i] - self.kres[i]; }
+                        ldl_solve(&self.l, &self.dinv, &self.kres, &mut self.corr);
+                        for i in 0..NK { self.step[i] += self.corr[i]; }
+                    }
+                }
+
+                /// Starting point (as CVXOPT's coneqp): solve the KKT system with W = I,
+                /// then shift s and lam into the positive orthant.
+                fn initialise(&mut self, p: &Params) {
+                    self.w = [1.0; NI];
+                    self.factor(p);
+                    for i in 0..NZ { self.rhs[i] = -self.q[i]; }
+                    for i in 0..NE { self.rhs[NZ + i] = self.d[i]; }
+                    for i in 0..NI { self.rhs[NZ + NE + i] = self.h[i]; }
+                    self.solve_refined(p);
+                    self.z.copy_from_slice(&self.step[..NZ]);
+                    self.nu.copy_from_slice(&self.step[NZ..NZ + NE]);
+                    let mut min_s = f64::INFINITY;
+                    let mut min_lam = f64::INFINITY;
+                    for i in 0..NI {
+                        let v = self.step[NZ + NE + i];
+                        min_s = min_s.min(-v);
+                        min_lam = min_lam.min(v);
+                    }
+                    let shift_s = if -min_s < 0.0 { 0.0 } else { 1.0 - min_s };
+                    let shift_lam = if -min_lam < 0.0 { 0.0 } else { 1.0 - min_lam };
+                    for i in 0..NI {
+                        let v = self.step[NZ + NE + i];
+                        self.s[i] = -v + shift_s;
+                        self.lam[i] = v + shift_lam;
+                    }
+                }
+
+                /// res = (r_z, r_nu, r_lam) = (Pz + q + E'nu + G'lam, Ez - d, Gz + s - h).
+                fn residuals(&mut self, p: &Params) -> Residuals {
+                    self.tmp[..NZ].copy_from_slice(&self.z);
+                    self.tmp[NZ..NZ + NE].copy_from_slice(&self.nu);
+                    self.tmp[NZ + NE..].copy_from_slice(&self.lam);
+                    kkt_mul(p, &self.a_s, &self.tmp, &mut self.res);
+                    for i in 0..NZ { self.res[i] += self.q[i]; }
+                    for i in 0..NE { self.res[NZ + i] -= self.d[i]; }
+                    for i in 0..NI { self.res[NZ + NE + i] += self.s[i] - self.h[i]; }
+                    let primal = norm_inf(&self.res[NZ..]);
+                    let dual = norm_inf(&self.res[..NZ]);
+                    let gap = dot(&self.s, &self.lam);
+                    Residuals { primal, dual, gap, objective: objective(p, &self.z) }
+                }
+
+                fn converged(&self, r: &Residuals) -> bool {
+                    let tol = TOLERANCE;
+                    let primal_scale = 1.0 + norm_inf(&self.d).max(norm_inf(&self.h));
+                    let dual_scale = 1.0 + norm_inf(&self.q);
+                    r.primal <= tol * primal_scale
+                        && r.dual <= tol * dual_scale
+                        && r.gap <= tol * (1.0f64).max(abs(r.objective))
+                }
+
+                /// Farkas certificate from the multipliers: E'nu + G'lam ~ 0 with d'nu + h'lam < 0.
+                fn infeasible(&mut self, p: &Params) -> bool {
+                    if NI == 0 { return false; }
+                    self.tmp[..NZ].copy_from_slice(&[0.0; NZ]);
+                    self.tmp[NZ..NZ + NE].copy_from_slice(&self.nu);
+                    self.tmp[NZ + NE..].copy_from_slice(&self.lam);
+                    kkt_mul(p, &self.a_s, &self.tmp, &mut self.kres);
+                    let certificate = -(dot(&self.d, &self.nu) + dot(&self.h, &self.lam));
+                    certificate > 0.0 && norm_inf(&self.kres[..NZ]) <= INFEASIBILITY_TOLERANCE * certificate
+                }
+
+                /// One Mehrotra predictor-corrector step.
+                fn newton_step(&mut self, p: &Params, r: &Residuals) {
+                    for i in 0..NI { self.w[i] = self.s[i] / self.lam[i]; }
+                    self.factor(p);
+                    let mu = if NI > 0 { r.gap / NI as f64 } else { 0.0 };
+                    __pvi_comment!("predictor: complementarity target 0");
+                    for i in 0..NZ + NE { self.rhs[i] = -self.res[i]; }
+                    for i in 0..NI { self.rhs[NZ + NE + i] = -self.res[NZ + NE + i] + self.s[i]; }
+                    self.solve_refined(p);
+                    for i in 0..NI {
+                        self.dlam_aff[i] = self.step[NZ + NE + i];
+                        self.ds_aff[i] = -self.s[i] - self.w[i] * self.dlam_aff[i];
+                    }
+                    let alpha_aff = max_step(&self.lam, &self.dlam_aff, max_step(&self.s, &self.ds_aff, 1.0));
+                    let mut mu_aff = 0.0;
+                    for i in 0..NI {
+                        mu_aff += (self.s[i] + alpha_aff * self.ds_aff[i]) * (self.lam[i] + alpha_aff * self.dlam_aff[i]);
+                    }
+                    let sigma = if mu > 0.0 {
+                        let ratio = (mu_aff / NI as f64 / mu).max(0.0).min(1.0);
+                        ratio * ratio * ratio
+                    } else {
+                        0.0
+                    };
+                    __pvi_comment!("corrector: r_c = s lam + ds_aff dlam_aff - sigma mu");
+                    for i in 0..NI {
+                        let rc = self.s[i] * self.lam[i] + self.ds_aff[i] * self.dlam_aff[i] - sigma * mu;
+                        self.rhs[NZ + NE + i] = -self.res[NZ + NE + i] + rc / self.lam[i];
+                        self.ds_aff[i] = rc;
+                    }
+                    self.solve_refined(p);
+                    for i in 0..NI {
+                        let dlam = self.step[NZ + NE + i];
+                        self.dlam_aff[i] = dlam;
+                        self.ds_aff[i] = -(self.ds_aff[i] + self.s[i] * dlam) / self.lam[i];
+                    }
+                    let alpha_max = max_step(&self.lam, &self.dlam_aff, max_step(&self.s, &self.ds_aff, 1.0 / STEP_FRACTION));
+                    let alpha = (STEP_FRACTION * alpha_max).min(1.0);
+                    for i in 0..NZ { self.z[i] += alpha * self.step[i]; }
+                    for i in 0..NE { self.nu[i] += alpha * self.step[NZ + i]; }
+                    for i in 0..NI {
+                        self.s[i] += alpha * self.ds_aff[i];
+                        self.lam[i] += alpha * self.dlam_aff[i];
+                    }
+                }
+
+                fn extract(&mut self, p: &Params, status: Status, iterations: u32, r: &Residuals) {
+                    let sol = &mut self.solution;
+                    for j in 0..N {
+                        let u0 = j * (NU + NX);
+                        sol.u[j].copy_from_slice(&self.z[u0..u0 + NU]);
+                        sol.x[j].copy_from_slice(&self.z[u0 + NU..u0 + NU + NX]);
+                    }
+                    #y_out
+                    sol.objective = r.objective;
+                    sol.info = Info { status, iterations, primal_residual: r.primal, dual_residual: r.dual, gap: r.gap };
+                }
+            }
+
+            /// The cost of the contract at z, constants included.
+            fn objective(p: &Params, z: &[f64; NZ]) -> f64 {
+                let mut f = 0.0;
+                for j in 0..N {
+                    let u0 = j * (NU + NX);
+                    let x0 = u0 + NU;
+                    let w = if j + 1 == N { &TERMINAL_WEIGHT } else { &STATE_WEIGHT };
+                    for a in 0..NU {
+                        for b in 0..NU {
+                            f += (z[u0 + a] - p.u_ref[j][a]) * INPUT_WEIGHT[a][b] * (z[u0 + b] - p.u_ref[j][b]);
+                        }
+                    }
+                    for a in 0..NX {
+                        for b in 0..NX {
+                            f += (z[x0 + a] - p.x_ref[j][a]) * w[a][b] * (z[x0 + b] - p.x_ref[j][b]);
+                        }
+                    }
+                }
+                f
+            }
+
+            fn params_finite(p: &Params) -> bool {
+                #(#finite)&&*
+            }
+        }
+    }
+}

@@ -1,0 +1,151 @@
+//! The problem model: one validated QP family, independent of the front end
+//! (TOML file or macro tokens) it came from.
+//!
+//! *Semver exempt*: this module is public for the project's tools and tests;
+//! its shape may change between minor versions.
+
+/// A dense matrix stored as rows.
+pub type Matrix = Vec<Vec<f64>>;
+
+/// One QP family (solver-contract.md, "Problem family"):
+///
+/// minimise   sum_{j=1..N} (x_j - xr_j)' Q_j (x_j - xr_j) + sum_{j=0..N-1} (u_j - ur_j)' R (u_j - ur_j)
+/// subject to x_{j+1} = Phi_j x_j + Gamma_j u_j + c_j,  A_j x_j <= b_j,  u_lo <= u_j <= u_hi.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Problem {
+    /// Module name (a snake_case identifier).
+    pub name: String,
+    /// Horizon N.
+    pub horizon: usize,
+    /// NX.
+    pub states: usize,
+    /// NU.
+    pub inputs: usize,
+    /// NC: state-constraint rows per stage.
+    pub state_rows: usize,
+    /// Q (NX x NX, symmetric positive definite).
+    pub state_weight: Matrix,
+    /// R (NU x NU, symmetric positive definite).
+    pub input_weight: Matrix,
+    /// Q_N (NX x NX).
+    pub terminal_weight: Matrix,
+    /// Phi_j, Gamma_j given per stage.
+    pub time_varying: bool,
+    /// Offsets c_j are parameters.
+    pub affine: bool,
+    /// One A_j per stage instead of a shared A.
+    pub per_stage_constraints: bool,
+    /// Constant input bounds (both or neither).
+    pub input_bounds: Option<InputBounds>,
+    pub settings: Settings,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputBounds {
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
+}
+
+/// How the emitted solver iterates.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// Hard bound on interior-point iterations.
+    pub max_iterations: u32,
+    /// Relative tolerance on primal residual, dual residual and gap.
+    pub tolerance: f64,
+    /// Iterative-refinement passes against the unregularised KKT matrix.
+    pub refinement_steps: u32,
+    /// Static regularisation: +eps on primal pivots, -eps on equality pivots.
+    pub regularisation: f64,
+    /// Elimination strategy requested by the spec.
+    pub ordering: OrderingChoice,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            max_iterations: 30,
+            tolerance: 1e-9,
+            refinement_steps: 2,
+            regularisation: 1e-9,
+            ordering: OrderingChoice::Auto,
+        }
+    }
+}
+
+/// Which elimination order the generator uses for the KKT factorisation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OrderingChoice {
+    /// The candidate with the fewest flops per factorisation.
+    Auto,
+    /// Greedy minimum degree on the KKT graph.
+    MinDegree,
+    /// Stage by stage from the end of the horizon (a Riccati-like sweep).
+    Stagewise,
+}
+
+impl OrderingChoice {
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "auto" => Some(Self::Auto),
+            "min_degree" => Some(Self::MinDegree),
+            "stagewise" => Some(Self::Stagewise),
+            _ => None,
+        }
+    }
+}
+
+impl Problem {
+    /// Number of primal variables: z = (u_0, x_1, u_1, x_2, ..., u_{N-1}, x_N).
+    pub fn num_primal(&self) -> usize {
+        self.horizon * (self.inputs + self.states)
+    }
+    /// Number of equality rows (dynamics).
+    pub fn num_equalities(&self) -> usize {
+        self.horizon * self.states
+    }
+    /// Number of inequality rows: state rows first, then upper, then lower input bounds.
+    pub fn num_inequalities(&self) -> usize {
+        self.horizon * self.state_rows + self.num_bound_rows()
+    }
+    /// Upper plus lower input-bound rows.
+    pub fn num_bound_rows(&self) -> usize {
+        if self.input_bounds.is_some() {
+            2 * self.horizon * self.inputs
+        } else {
+            0
+        }
+    }
+    /// Index of u_j (j = 0..N-1) in z.
+    pub fn u_index(&self, j: usize) -> usize {
+        j * (self.inputs + self.states)
+    }
+    /// Index of x_j (j = 1..N) in z.
+    pub fn x_index(&self, j: usize) -> usize {
+        (j - 1) * (self.inputs + self.states) + self.inputs
+    }
+    /// The weight of x_j: Q for j < N, Q_N at j = N.
+    pub fn weight_of_state(&self, j: usize) -> &Matrix {
+        if j == self.horizon {
+            &self.terminal_weight
+        } else {
+            &self.state_weight
+        }
+    }
+    /// Number of stored A matrices (1 when shared).
+    pub fn num_constraint_matrices(&self) -> usize {
+        if self.per_stage_constraints {
+            self.horizon
+        } else {
+            1
+        }
+    }
+    /// Number of stored (Phi, Gamma) pairs (1 unless time-varying).
+    pub fn num_dynamics(&self) -> usize {
+        if self.time_varying {
+            self.horizon
+        } else {
+            1
+        }
+    }
+}

@@ -1,0 +1,264 @@
+//! # pvi-codegen
+//!
+//! A spec (horizon, dimensions, weights, constraint layout) in; flat Rust for
+//! a primal-dual interior-point solver specialised to that one QP family out.
+//!
+//! The QP family (solver-contract.md):
+//!
+//! ```text
+//! minimise   sum_{j=1..N} (x_j - xr_j)' Q_j (x_j - xr_j) + sum_{j=0..N-1} (u_j - ur_j)' R (u_j - ur_j)
+//! subject to x_{j+1} = Phi_j x_j + Gamma_j u_j + c_j,   j = 0..N-1, x_0 given
+//!            A_j x_j <= b_j,                            j = 1..N
+//!            u_lo <= u_j <= u_hi                        (when the spec has bounds)
+//! ```
+//!
+//! Generation is a pure function, [`generate`]: checked spec in, source out.
+//! [`compile`] and [`Builder`] are the `build.rs` front end, the
+//! `pvi-codegen` binary the command-line one.
+//!
+//! ```no_run
+//! // build.rs
+//! fn main() -> Result<(), Box<dyn std::error::Error>> {
+//!     pvi_codegen::compile("specs/panda_pvi.toml")?;
+//!     Ok(())
+//! }
+//! // src/lib.rs:  include!(concat!(env!("OUT_DIR"), "/panda_pvi.rs"));
+//! ```
+
+pub mod check;
+pub mod emit;
+pub mod error;
+pub mod expr;
+pub mod ir;
+pub mod kkt;
+pub mod spec;
+pub mod symbolic;
+#[cfg(feature = "verify")]
+pub mod verify;
+
+pub use error::{Diagnostic, SpecErrors};
+pub use ir::Problem;
+
+use std::path::{Path, PathBuf};
+
+/// Version of the generator, written into every header.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// Structure and cost of one generated solver.
+#[derive(Clone, Debug)]
+pub struct Summary {
+    pub name: String,
+    pub horizon: usize,
+    pub states: usize,
+    pub inputs: usize,
+    pub state_rows: usize,
+    pub primal_variables: usize,
+    pub equality_rows: usize,
+    pub inequality_rows: usize,
+    pub kkt_size: usize,
+    /// Nonzeros of the lower triangle of the KKT matrix.
+    pub kkt_nonzeros: usize,
+    /// Strictly lower nonzeros of the factor L.
+    pub factor_nonzeros: usize,
+    /// Entries of L that are runtime values (the rest are folded constants).
+    pub factor_stored: usize,
+    pub strategy: &'static str,
+    /// Every candidate order with its flops per factorisation.
+    pub candidates: Vec<(&'static str, usize, u64)>,
+    pub flops_factor: usize,
+    pub flops_solve: usize,
+    pub flops_product: usize,
+    pub flops_per_iteration: usize,
+    pub max_iterations: u32,
+    pub workspace_bytes: usize,
+}
+
+impl std::fmt::Display for Summary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(f, "spec `{}`: N = {}, NX = {}, NU = {}, NC = {}", self.name, self.horizon, self.states, self.inputs, self.state_rows)?;
+        writeln!(f, "variables: {} primal, {} equality rows, {} inequality rows", self.primal_variables, self.equality_rows, self.inequality_rows)?;
+        writeln!(f, "KKT: {} x {}, {} nonzeros (lower triangle)", self.kkt_size, self.kkt_size, self.kkt_nonzeros)?;
+        for (name, nnz, flops) in &self.candidates {
+            writeln!(f, "  candidate order {name}: nnz(L) = {nnz}, {flops} flops per factorisation")?;
+        }
+        writeln!(f, "elimination strategy: {} (nnz(L) = {}, {} runtime entries after folding constants)", self.strategy, self.factor_nonzeros, self.factor_stored)?;
+        writeln!(f, "flops: factorisation {}, solve {}, KKT product {}, per iteration {}", self.flops_factor, self.flops_solve, self.flops_product, self.flops_per_iteration)?;
+        write!(f, "iteration bound: {}; workspace: {} bytes", self.max_iterations, self.workspace_bytes)
+    }
+}
+
+/// One generated solver: the module's tokens, its formatted source, its summary.
+#[derive(Clone, Debug)]
+pub struct Generated {
+    pub tokens: proc_macro2::TokenStream,
+    pub source: String,
+    pub summary: Summary,
+}
+
+/// Parse and check a spec file's text; `origin` names it in messages.
+pub fn parse_spec(text: &str, origin: &str) -> Result<Problem, SpecErrors> {
+    check::load_str(text, origin)
+}
+
+/// Read, parse and check a spec file.
+pub fn load(path: impl AsRef<Path>) -> Result<Problem, Error> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Io(path.to_owned(), e))?;
+    parse_spec(&text, &path.display().to_string()).map_err(Error::Spec)
+}
+
+/// The generator: a checked problem in, the module out. Pure.
+pub fn generate(p: &Problem) -> Generated {
+    let kkt = kkt::Kkt::build(p);
+    let (sym, candidates) = symbolic::analyse(p, &kkt);
+    let emitted = emit::emit(p, &kkt, &sym);
+    let stats = &emitted.stats;
+    let vector_work = 40 * kkt.size;
+    let nl = stats.stored_l.max(1);
+    let nk = kkt.size;
+    let (nz, ne, ni) = (kkt.num_primal, kkt.num_equalities, kkt.num_inequalities);
+    let words = p.num_constraint_matrices() * p.state_rows * (p.states + 1)
+        + 2 * nz + 2 * ne + 6 * ni + nl + 8 * nk
+        + p.horizon * (p.inputs + p.states + p.state_rows) + 4;
+    let summary = Summary {
+        name: p.name.clone(),
+        horizon: p.horizon,
+        states: p.states,
+        inputs: p.inputs,
+        state_rows: p.state_rows,
+        primal_variables: nz,
+        equality_rows: ne,
+        inequality_rows: ni,
+        kkt_size: nk,
+        kkt_nonzeros: kkt.nonzeros(),
+        factor_nonzeros: sym.nnz_l,
+        factor_stored: stats.stored_l,
+        strategy: sym.strategy.name(),
+        candidates: candidates.iter().map(|c| (c.strategy.name(), c.nnz_l, c.flops_factor)).collect(),
+        flops_factor: stats.factor_flops,
+        flops_solve: stats.solve_flops,
+        flops_product: stats.product_flops,
+        flops_per_iteration: stats.flops_per_iteration(p.settings.refinement_steps, vector_work),
+        max_iterations: p.settings.max_iterations,
+        workspace_bytes: 8 * words,
+    };
+    let source = format_source(&emitted.tokens, &summary);
+    Generated {
+        tokens: emitted.tokens,
+        source,
+        summary,
+    }
+}
+
+/// prettyplease, then the layout markers become comments, under a header.
+fn format_source(tokens: &proc_macro2::TokenStream, s: &Summary) -> String {
+    let file: syn::File = syn::parse2(tokens.clone()).expect("the emitter produces valid Rust");
+    let pretty = prettyplease::unparse(&file);
+    let marker = format!("{}!(\"", emit::COMMENT_MARKER);
+    let mut out = String::with_capacity(pretty.len() + 1024);
+    out.push_str("// This file is @generated by pvi-codegen. Do not edit: edit the spec and rebuild.\n");
+    out.push_str(&format!("// generator: pvi-codegen {VERSION}\n"));
+    for line in s.to_string().lines() {
+        out.push_str("// ");
+        out.push_str(line);
+        out.push('\n');
+    }
+    out.push('\n');
+    for line in pretty.lines() {
+        let trimmed = line.trim_start();
+        if let Some(rest) = trimmed.strip_prefix(&marker) {
+            let indent = &line[..line.len() - trimmed.len()];
+            let text = rest.trim_end_matches("\");");
+            out.push_str(indent);
+            out.push_str("// ");
+            out.push_str(text);
+        } else {
+            out.push_str(line);
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Errors of the file-level front ends.
+#[derive(Debug)]
+pub enum Error {
+    Io(PathBuf, std::io::Error),
+    Spec(SpecErrors),
+}
+
+impl std::fmt::Display for Error {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Error::Io(p, e) => write!(f, "{}: {e}", p.display()),
+            Error::Spec(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+/// Generate the solver for one spec into `OUT_DIR/<name>.rs` (from `build.rs`).
+///
+/// **Arguments**: `spec`, a spec path relative to the crate's manifest directory.
+pub fn compile(spec: impl AsRef<Path>) -> Result<Summary, Error> {
+    Builder::new().compile(spec)
+}
+
+/// Options of the `build.rs` front end, in the style of `prost_build::Config`.
+#[derive(Clone, Debug, Default)]
+pub struct Builder {
+    out_dir: Option<PathBuf>,
+    emit_rerun: bool,
+}
+
+impl Builder {
+    pub fn new() -> Self {
+        Builder {
+            out_dir: None,
+            emit_rerun: true,
+        }
+    }
+
+    /// Write modules here instead of `$OUT_DIR`.
+    pub fn out_dir(&mut self, dir: impl Into<PathBuf>) -> &mut Self {
+        self.out_dir = Some(dir.into());
+        self
+    }
+
+    /// Print `cargo:rerun-if-changed=SPEC` (default: yes).
+    pub fn emit_rerun_if_changed(&mut self, yes: bool) -> &mut Self {
+        self.emit_rerun = yes;
+        self
+    }
+
+    /// Generate one spec; the file is `<out_dir>/<name>.rs`, rewritten only if it changed.
+    pub fn compile(&self, spec: impl AsRef<Path>) -> Result<Summary, Error> {
+        let spec = spec.as_ref();
+        if self.emit_rerun {
+            println!("cargo:rerun-if-changed={}", spec.display());
+        }
+        let problem = load(spec)?;
+        let generated = generate(&problem);
+        let dir = match &self.out_dir {
+            Some(d) => d.clone(),
+            None => PathBuf::from(std::env::var_os("OUT_DIR").ok_or_else(|| {
+                Error::Io(
+                    PathBuf::from("$OUT_DIR"),
+                    std::io::Error::new(std::io::ErrorKind::NotFound, "OUT_DIR is not set (not in a build script?); use Builder::out_dir"),
+                )
+            })?),
+        };
+        let path = dir.join(format!("{}.rs", problem.name));
+        write_if_changed(&path, &generated.source)?;
+        Ok(generated.summary)
+    }
+}
+
+/// Leaves the file's timestamp alone when nothing changed, so dependants do not rebuild.
+pub fn write_if_changed(path: &Path, contents: &str) -> Result<(), Error> {
+    if std::fs::read_to_string(path).ok().as_deref() == Some(contents) {
+        return Ok(());
+    }
+    std::fs::write(path, contents).map_err(|e| Error::Io(path.to_owned(), e))
+}

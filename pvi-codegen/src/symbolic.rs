@@ -1,0 +1,205 @@
+//! Elimination order and symbolic LDL' factorisation of the KKT matrix.
+//!
+//! The generator tries several orders, computes the fill of each, and keeps the
+//! one with the fewest flops per factorisation (or the one the spec names).
+//! Because the KKT matrix is quasi-definite once regularised (positive pivots
+//! for primal nodes, negative for multipliers), every symmetric order has an
+//! LDL' factorisation, so the order is free to be chosen for speed alone.
+
+use crate::ir::{OrderingChoice, Problem};
+use crate::kkt::{Kkt, NodeKind};
+use std::collections::BTreeSet;
+
+/// A named elimination strategy.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Strategy {
+    /// Greedy minimum degree on the KKT graph.
+    MinDegree,
+    /// Stage by stage from the end of the horizon: inequality multipliers of
+    /// x_j, x_j, nu_{j-1}, bound multipliers of u_{j-1}, u_{j-1} (Riccati-like).
+    Stagewise,
+}
+
+impl Strategy {
+    pub fn name(self) -> &'static str {
+        match self {
+            Strategy::MinDegree => "min_degree",
+            Strategy::Stagewise => "stagewise",
+        }
+    }
+}
+
+/// The symbolic factorisation: order, fill pattern and cost.
+#[derive(Clone, Debug)]
+pub struct Symbolic {
+    pub strategy: Strategy,
+    /// `perm[k]` is the node eliminated k-th.
+    pub perm: Vec<usize>,
+    /// `position[node]` = k with `perm[k] == node`.
+    pub position: Vec<usize>,
+    /// Column patterns of L in permuted indices (rows > k, sorted).
+    pub columns: Vec<Vec<usize>>,
+    /// Row patterns of L in permuted indices (columns < k, sorted).
+    pub rows: Vec<Vec<usize>>,
+    /// Strictly lower nonzeros of L.
+    pub nnz_l: usize,
+    /// Floating-point operations of one numeric factorisation.
+    pub flops_factor: u64,
+    /// Floating-point operations of one solve with the factor.
+    pub flops_solve: u64,
+}
+
+/// Every candidate order's cost, for `check` to report.
+#[derive(Clone, Debug)]
+pub struct Candidate {
+    pub strategy: Strategy,
+    pub nnz_l: usize,
+    pub flops_factor: u64,
+}
+
+/// Chooses and computes the symbolic factorisation for `p`'s KKT matrix.
+pub fn analyse(p: &Problem, kkt: &Kkt) -> (Symbolic, Vec<Candidate>) {
+    let adj = kkt.adjacency();
+    let candidates: Vec<Symbolic> = [Strategy::MinDegree, Strategy::Stagewise]
+        .into_iter()
+        .map(|s| {
+            let perm = match s {
+                Strategy::MinDegree => min_degree(&adj, &kkt.kinds),
+                Strategy::Stagewise => stagewise(p, kkt),
+            };
+            factorise_symbolic(s, perm, &adj)
+        })
+        .collect();
+    let summary = candidates
+        .iter()
+        .map(|c| Candidate {
+            strategy: c.strategy,
+            nnz_l: c.nnz_l,
+            flops_factor: c.flops_factor,
+        })
+        .collect();
+    let chosen = match p.settings.ordering {
+        OrderingChoice::MinDegree => candidates[0].clone(),
+        OrderingChoice::Stagewise => candidates[1].clone(),
+        OrderingChoice::Auto => candidates
+            .into_iter()
+            .min_by_key(|c| (c.flops_factor, c.nnz_l))
+            .expect("two candidates"),
+    };
+    (chosen, summary)
+}
+
+/// Greedy minimum degree with explicit fill: eliminate the node with the
+/// fewest neighbours, connect its neighbours, repeat (ties: lowest index).
+///
+/// A dynamics multiplier has a structurally zero diagonal (only the static
+/// regularisation -eps): eliminating it first would pivot on -eps and blow the
+/// factor up by 1/eps. It becomes eligible once a neighbour's elimination has
+/// filled its diagonal.
+fn min_degree(adj: &[Vec<usize>], kinds: &[NodeKind]) -> Vec<usize> {
+    let n = adj.len();
+    let mut diagonal_filled: Vec<bool> = kinds.iter().map(|k| *k != NodeKind::Equality).collect();
+    let mut graph: Vec<BTreeSet<usize>> = adj.iter().map(|a| a.iter().copied().collect()).collect();
+    let mut done = vec![false; n];
+    let mut perm = Vec::with_capacity(n);
+    for _ in 0..n {
+        let v = (0..n)
+            .filter(|&v| !done[v] && diagonal_filled[v])
+            .min_by_key(|&v| (graph[v].len(), v))
+            .expect("a node is left");
+        done[v] = true;
+        perm.push(v);
+        let neighbours: Vec<usize> = graph[v].iter().copied().collect();
+        for &a in &neighbours {
+            diagonal_filled[a] = true;
+            graph[a].remove(&v);
+            for &b in &neighbours {
+                if a != b {
+                    graph[a].insert(b);
+                }
+            }
+        }
+        graph[v].clear();
+    }
+    perm
+}
+
+/// The stage-wise order, from the last stage back to the first.
+fn stagewise(p: &Problem, kkt: &Kkt) -> Vec<usize> {
+    let (n, nx, nu, nc) = (p.horizon, p.states, p.inputs, p.state_rows);
+    let nz = p.num_primal();
+    let lam0 = nz + p.num_equalities();
+    let mut perm = Vec::with_capacity(kkt.size);
+    for j in (1..=n).rev() {
+        perm.extend((0..nc).map(|i| lam0 + (j - 1) * nc + i));
+        perm.extend((0..nx).map(|i| p.x_index(j) + i));
+        perm.extend((0..nx).map(|i| nz + (j - 1) * nx + i));
+        if p.input_bounds.is_some() {
+            let hi0 = lam0 + n * nc;
+            let lo0 = hi0 + n * nu;
+            perm.extend((0..nu).map(|i| hi0 + (j - 1) * nu + i));
+            perm.extend((0..nu).map(|i| lo0 + (j - 1) * nu + i));
+        }
+        perm.extend((0..nu).map(|i| p.u_index(j - 1) + i));
+    }
+    debug_assert_eq!(perm.len(), kkt.size);
+    perm
+}
+
+/// Fill pattern of L for the order `perm`, via the elimination tree.
+fn factorise_symbolic(strategy: Strategy, perm: Vec<usize>, adj: &[Vec<usize>]) -> Symbolic {
+    let n = perm.len();
+    let mut position = vec![0; n];
+    for (k, &v) in perm.iter().enumerate() {
+        position[v] = k;
+    }
+    let mut columns: Vec<Vec<usize>> = Vec::with_capacity(n);
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for k in 0..n {
+        let mut set: BTreeSet<usize> = adj[perm[k]]
+            .iter()
+            .map(|&m| position[m])
+            .filter(|&m| m > k)
+            .collect();
+        for &c in &children[k] {
+            set.extend(columns[c].iter().copied().filter(|&i| i != k));
+        }
+        if let Some(&parent) = set.iter().next() {
+            children[parent].push(k);
+        }
+        columns.push(set.into_iter().collect());
+    }
+    let mut rows: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (k, col) in columns.iter().enumerate() {
+        for &i in col {
+            rows[i].push(k);
+        }
+    }
+    let nnz_l = columns.iter().map(Vec::len).sum();
+    let flops_factor = columns
+        .iter()
+        .map(|c| {
+            let c = c.len() as u64;
+            c * (c + 1) + 2 * c + 1
+        })
+        .sum();
+    let flops_solve = 4 * nnz_l as u64 + n as u64;
+    Symbolic {
+        strategy,
+        perm,
+        position,
+        columns,
+        rows,
+        nnz_l,
+        flops_factor,
+        flops_solve,
+    }
+}
+
+/// Pivot sign of a node: +1 for primal, -1 for multipliers.
+pub fn pivot_sign(kind: NodeKind) -> f64 {
+    match kind {
+        NodeKind::Primal => 1.0,
+        NodeKind::Equality | NodeKind::Inequality => -1.0,
+    }
+}
