@@ -1,7 +1,11 @@
 //! Every spec in specs/ becomes a module in OUT_DIR: edit a spec, `cargo build`.
 
 fn main() {
-    let mut specs = vec!["specs/panda_pvi.toml", "specs/panda_one_step.toml", "specs/di2d.toml"];
+    let mut specs = vec![
+        "specs/panda_pvi.toml",
+        "specs/panda_one_step.toml",
+        "specs/di2d.toml",
+    ];
     if std::env::var_os("CARGO_FEATURE_TEST_SPECS").is_some() {
         specs.extend(TEST_SPECS);
     }

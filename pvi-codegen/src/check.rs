@@ -141,11 +141,7 @@ fn check_name(name: &Spanned<String>, report: &mut Report) -> Option<String> {
         return None;
     }
     if is_keyword(text) {
-        report.error(
-            "name",
-            span(name),
-            format!("\"{text}\" is a Rust keyword"),
-        );
+        report.error("name", span(name), format!("\"{text}\" is a Rust keyword"));
         return None;
     }
     Some(text.clone())
@@ -217,7 +213,11 @@ fn vector_items(
         match number(item) {
             Some(x) if x.is_finite() => out.push(x),
             Some(x) => {
-                report.error(format!("{key}[{i}]"), at.clone(), format!("{x} is not finite"));
+                report.error(
+                    format!("{key}[{i}]"),
+                    at.clone(),
+                    format!("{x} is not finite"),
+                );
                 ok = false;
             }
             None => {
@@ -253,7 +253,11 @@ fn check_weight(
     let full = items.first().is_some_and(|i| i.is_array());
     let matrix: Matrix = if full {
         if items.len() != n {
-            report.error(key, span(v), format!("expected {n} rows, found {}", items.len()));
+            report.error(
+                key,
+                span(v),
+                format!("expected {n} rows, found {}", items.len()),
+            );
             return None;
         }
         let mut rows = Vec::with_capacity(n);
@@ -262,7 +266,13 @@ fn check_weight(
                 report.error(format!("{key}[{r}]"), span(v), "expected a row of numbers");
                 return None;
             };
-            rows.push(vector_items(row_items, &format!("{key}[{r}]"), n, span(v), report)?);
+            rows.push(vector_items(
+                row_items,
+                &format!("{key}[{r}]"),
+                n,
+                span(v),
+                report,
+            )?);
         }
         rows
     } else {
@@ -304,7 +314,7 @@ pub(crate) fn cholesky_check(m: &Matrix) -> Result<(), usize> {
         for k in 0..j {
             d -= l[j][k] * l[j][k];
         }
-        if !(d > 1e-14 * (1.0 + m[j][j].abs())) {
+        if d.is_nan() || d <= 1e-14 * (1.0 + m[j][j].abs()) {
             return Err(j);
         }
         let d = d.sqrt();

@@ -34,8 +34,8 @@ impl KernelStats {
     /// with `refinement` refinement passes (a product and a solve), plus the
     /// residual product and O(n) vector work.
     pub fn flops_per_iteration(&self, refinement: u32, vector_work: usize) -> usize {
-        let refined_solve = self.solve_flops * (1 + refinement as usize)
-            + refinement as usize * self.product_flops;
+        let refined_solve =
+            self.solve_flops * (1 + refinement as usize) + refinement as usize * self.product_flops;
         self.factor_flops + 2 * refined_solve + self.product_flops + vector_work
     }
 }
@@ -290,7 +290,11 @@ fn emit_solve(kkt: &Kkt, sym: &Symbolic, f: &Factor) -> (TokenStream, usize) {
     body.extend(comment("backward: x_k = y_k / D_k - sum_i L_ik x_i"));
     for k in (0..n).rev() {
         let yk = format_ident!("y{}", k);
-        let mut s = Sum::from(f.dinv[k].mono(&quote!(dinv)).mul(&Mono::atom(1.0, quote!(#yk))));
+        let mut s = Sum::from(
+            f.dinv[k]
+                .mono(&quote!(dinv))
+                .mul(&Mono::atom(1.0, quote!(#yk))),
+        );
         for &i in &sym.columns[k] {
             let xi = format_ident!("x{}", i);
             s.sub(f.l[&(i, k)].mono(&l_arr).mul(&Mono::atom(1.0, quote!(#xi))));
@@ -352,7 +356,14 @@ pub fn emit(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Emitted {
         product_flops,
         stored_l: factor.stored_l,
     };
-    let tokens = emit_module(p, kkt, &factor, factor.body.clone(), solve_body, product_body);
+    let tokens = emit_module(
+        p,
+        kkt,
+        &factor,
+        factor.body.clone(),
+        solve_body,
+        product_body,
+    );
     Emitted { tokens, stats }
 }
 
@@ -380,7 +391,12 @@ fn emit_module(
 ) -> TokenStream {
     let name = format_ident!("{}", p.name);
     let (n, nx, nu, nc) = (ix(p.horizon), ix(p.states), ix(p.inputs), ix(p.state_rows));
-    let (nz, ne, ni, nk) = (ix(kkt.num_primal), ix(kkt.num_equalities), ix(kkt.num_inequalities), ix(kkt.size));
+    let (nz, ne, ni, nk) = (
+        ix(kkt.num_primal),
+        ix(kkt.num_equalities),
+        ix(kkt.num_inequalities),
+        ix(kkt.size),
+    );
     let nl = ix(factor.stored_l.max(1));
     let na = ix(p.num_constraint_matrices());
     let max_iter = p.settings.max_iterations;
@@ -402,12 +418,36 @@ fn emit_module(
     };
 
     // Params fields and their docs.
-    let phi_ty = if tv { quote!([[[f64; NX]; NX]; N]) } else { quote!([[f64; NX]; NX]) };
-    let gamma_ty = if tv { quote!([[[f64; NU]; NX]; N]) } else { quote!([[f64; NU]; NX]) };
-    let phi_zero = if tv { quote!([[[0.0; NX]; NX]; N]) } else { quote!([[0.0; NX]; NX]) };
-    let gamma_zero = if tv { quote!([[[0.0; NU]; NX]; N]) } else { quote!([[0.0; NU]; NX]) };
-    let a_ty = if ps { quote!([[[f64; NX]; NC]; N]) } else { quote!([[f64; NX]; NC]) };
-    let a_zero = if ps { quote!([[[0.0; NX]; NC]; N]) } else { quote!([[0.0; NX]; NC]) };
+    let phi_ty = if tv {
+        quote!([[[f64; NX]; NX]; N])
+    } else {
+        quote!([[f64; NX]; NX])
+    };
+    let gamma_ty = if tv {
+        quote!([[[f64; NU]; NX]; N])
+    } else {
+        quote!([[f64; NU]; NX])
+    };
+    let phi_zero = if tv {
+        quote!([[[0.0; NX]; NX]; N])
+    } else {
+        quote!([[0.0; NX]; NX])
+    };
+    let gamma_zero = if tv {
+        quote!([[[0.0; NU]; NX]; N])
+    } else {
+        quote!([[0.0; NU]; NX])
+    };
+    let a_ty = if ps {
+        quote!([[[f64; NX]; NC]; N])
+    } else {
+        quote!([[f64; NX]; NC])
+    };
+    let a_zero = if ps {
+        quote!([[[0.0; NX]; NC]; N])
+    } else {
+        quote!([[0.0; NX]; NC])
+    };
     let c_field = if aff {
         quote! {
             /// Offsets: `c[j]` is c_j, j = 0..N-1.
@@ -416,7 +456,11 @@ fn emit_module(
     } else {
         quote!()
     };
-    let c_zero = if aff { quote!(c: [[0.0; NX]; N],) } else { quote!() };
+    let c_zero = if aff {
+        quote!(c: [[0.0; NX]; N],)
+    } else {
+        quote!()
+    };
     let ab_fields = if has_rows {
         quote! {
             /// State-constraint rows: `a[i]` is row i of A (`a[j - 1]` is A_j when per stage).
@@ -427,15 +471,43 @@ fn emit_module(
     } else {
         quote!()
     };
-    let ab_zero = if has_rows { quote!(a: #a_zero, b: [[0.0; NC]; N],) } else { quote!() };
+    let ab_zero = if has_rows {
+        quote!(a: #a_zero, b: [[0.0; NC]; N],)
+    } else {
+        quote!()
+    };
 
     // Accessors that hide the per-stage/shared distinction.
-    let phi_at = if tv { quote!(&self.phi[k]) } else { quote!(&self.phi) };
-    let phi_at_mut = if tv { quote!(&mut self.phi[k]) } else { quote!(&mut self.phi) };
-    let gamma_at = if tv { quote!(&self.gamma[k]) } else { quote!(&self.gamma) };
-    let gamma_at_mut = if tv { quote!(&mut self.gamma[k]) } else { quote!(&mut self.gamma) };
-    let c_at = if aff { quote!(self.c[k]) } else { quote!([0.0; NX]) };
-    let c_at_mut = if aff { quote!(Some(&mut self.c[k])) } else { quote!(None) };
+    let phi_at = if tv {
+        quote!(&self.phi[k])
+    } else {
+        quote!(&self.phi)
+    };
+    let phi_at_mut = if tv {
+        quote!(&mut self.phi[k])
+    } else {
+        quote!(&mut self.phi)
+    };
+    let gamma_at = if tv {
+        quote!(&self.gamma[k])
+    } else {
+        quote!(&self.gamma)
+    };
+    let gamma_at_mut = if tv {
+        quote!(&mut self.gamma[k])
+    } else {
+        quote!(&mut self.gamma)
+    };
+    let c_at = if aff {
+        quote!(self.c[k])
+    } else {
+        quote!([0.0; NX])
+    };
+    let c_at_mut = if aff {
+        quote!(Some(&mut self.c[k]))
+    } else {
+        quote!(None)
+    };
     let a_at = match (has_rows, ps) {
         (false, _) => quote!(&[]),
         (true, true) => quote!(&self.a[k]),
@@ -446,24 +518,56 @@ fn emit_module(
         (true, true) => quote!(Some(&mut self.a[k])),
         (true, false) => quote!(Some(&mut self.a)),
     };
-    let b_at = if has_rows { quote!(self.b[k]) } else { quote!([0.0; NC]) };
-    let b_at_mut = if has_rows { quote!(Some(&mut self.b[k])) } else { quote!(None) };
-    let unused_k = if tv && aff && has_rows && ps { quote!() } else { quote!(let _ = k;) };
+    let b_at = if has_rows {
+        quote!(self.b[k])
+    } else {
+        quote!([0.0; NC])
+    };
+    let b_at_mut = if has_rows {
+        quote!(Some(&mut self.b[k]))
+    } else {
+        quote!(None)
+    };
+    let unused_k = if tv && aff && has_rows && ps {
+        quote!()
+    } else {
+        quote!(let _ = k;)
+    };
 
     // Finite check of every parameter field.
-    let mut finite = vec![quote!(all_finite(p.x0.iter())), quote!(all_finite(p.x_ref.iter().flatten())), quote!(all_finite(p.u_ref.iter().flatten()))];
-    finite.push(if tv { quote!(all_finite(p.phi.iter().flatten().flatten())) } else { quote!(all_finite(p.phi.iter().flatten())) });
-    finite.push(if tv { quote!(all_finite(p.gamma.iter().flatten().flatten())) } else { quote!(all_finite(p.gamma.iter().flatten())) });
+    let mut finite = vec![
+        quote!(all_finite(p.x0.iter())),
+        quote!(all_finite(p.x_ref.iter().flatten())),
+        quote!(all_finite(p.u_ref.iter().flatten())),
+    ];
+    finite.push(if tv {
+        quote!(all_finite(p.phi.iter().flatten().flatten()))
+    } else {
+        quote!(all_finite(p.phi.iter().flatten()))
+    });
+    finite.push(if tv {
+        quote!(all_finite(p.gamma.iter().flatten().flatten()))
+    } else {
+        quote!(all_finite(p.gamma.iter().flatten()))
+    });
     if aff {
         finite.push(quote!(all_finite(p.c.iter().flatten())));
     }
     if has_rows {
-        finite.push(if ps { quote!(all_finite(p.a.iter().flatten().flatten())) } else { quote!(all_finite(p.a.iter().flatten())) });
+        finite.push(if ps {
+            quote!(all_finite(p.a.iter().flatten().flatten()))
+        } else {
+            quote!(all_finite(p.a.iter().flatten()))
+        });
         finite.push(quote!(all_finite(p.b.iter().flatten())));
     }
 
     // Row scaling of A (each row to unit infinity norm) and the constraint rhs h.
-    let a_src = if ps { quote!(p.a[k][i]) } else { quote!(p.a[i]) };
+    let a_src = if ps {
+        quote!(p.a[k][i])
+    } else {
+        quote!(p.a[i])
+    };
     let scale_rows = if has_rows {
         quote! {
             for k in 0..NA {
@@ -536,9 +640,16 @@ fn emit_module(
         if has_bounds { ", input bounds" } else { "" },
         if tv { ", time-varying dynamics" } else { "" },
         if aff { ", affine dynamics" } else { "" },
-        if ps { ", per-stage constraint matrices" } else { "" },
+        if ps {
+            ", per-stage constraint matrices"
+        } else {
+            ""
+        },
     );
-    let mod_doc = format!(" Interior-point solver for the QP family `{}` (generated by pvi-codegen).", p.name);
+    let mod_doc = format!(
+        " Interior-point solver for the QP family `{}` (generated by pvi-codegen).",
+        p.name
+    );
 
     quote! {
         #[doc = #mod_doc]
@@ -591,7 +702,7 @@ fn emit_module(
             const NA: usize = #na;
             const REFINEMENT_STEPS: u32 = #refine;
             const DELTA: f64 = #delta;
-            const INFEASIBILITY_TOLERANCE: f64 = 1e-9;
+            const INFEASIBILITY_TOLERANCE: f64 = 1e-3;
             const STEP_FRACTION: f64 = 0.99;
 
             /// The runtime parameters of one QP instance. `Default` is all zeros.
@@ -713,6 +824,9 @@ fn emit_module(
                 tmp: [f64; NK],
                 ds_aff: [f64; NI],
                 dlam_aff: [f64; NI],
+                ds: [f64; NI],
+                dlam: [f64; NI],
+                rc: [f64; NI],
                 solution: Solution,
             }
 
@@ -788,6 +902,9 @@ fn emit_module(
                         tmp: [0.0; NK],
                         ds_aff: [0.0; NI],
                         dlam_aff: [0.0; NI],
+                        ds: [0.0; NI],
+                        dlam: [0.0; NI],
+                        rc: [0.0; NI],
                         solution: Solution {
                             u: [[0.0; NU]; N],
                             x: [[0.0; NX]; N],
@@ -882,7 +999,7 @@ fn emit_module(
                     }
                 }
 
-                /// Starting point (as CVXOPT's coneqp): solve the KKT system with W = I,
+                /// Starting point: solve the KKT system with W = I (as CVXOPT's coneqp),
                 /// then shift s and lam into the positive orthant.
                 fn initialise(&mut self, p: &Params) {
                     self.w = [1.0; NI];
@@ -933,7 +1050,12 @@ fn emit_module(
                         && r.gap <= tol * (1.0f64).max(abs(r.objective))
                 }
 
-                /// Farkas certificate from the multipliers: E'nu + G'lam ~ 0 with d'nu + h'lam < 0.
+                /// Farkas certificate from the multipliers: lam >= 0 with
+                /// ||E'nu + G'lam|| (1 + ||z||_1) <= eps (-(d'nu + h'lam)).
+                /// At an optimum of a feasible problem E'nu + G'lam = -(Pz + q) and
+                /// -(d'nu + h'lam) = z'(Pz + q) <= ||z||_1 ||Pz + q||, so the test
+                /// cannot fire there for eps < 1; on an infeasible problem the
+                /// multipliers grow along a certificate and it does.
                 fn infeasible(&mut self, p: &Params) -> bool {
                     if NI == 0 { return false; }
                     self.tmp[..NZ].copy_from_slice(&[0.0; NZ]);
@@ -941,7 +1063,9 @@ fn emit_module(
                     self.tmp[NZ + NE..].copy_from_slice(&self.lam);
                     kkt_mul(p, &self.a_s, &self.tmp, &mut self.kres);
                     let certificate = -(dot(&self.d, &self.nu) + dot(&self.h, &self.lam));
-                    certificate > 0.0 && norm_inf(&self.kres[..NZ]) <= INFEASIBILITY_TOLERANCE * certificate
+                    let mut z_norm = 1.0;
+                    for &v in self.z.iter() { z_norm += abs(v); }
+                    certificate > 0.0 && norm_inf(&self.kres[..NZ]) * z_norm <= INFEASIBILITY_TOLERANCE * certificate
                 }
 
                 /// One Mehrotra predictor-corrector step.
@@ -972,21 +1096,21 @@ fn emit_module(
                     for i in 0..NI {
                         let rc = self.s[i] * self.lam[i] + self.ds_aff[i] * self.dlam_aff[i] - sigma * mu;
                         self.rhs[NZ + NE + i] = -self.res[NZ + NE + i] + rc / self.lam[i];
-                        self.ds_aff[i] = rc;
+                        self.rc[i] = rc;
                     }
                     self.solve_refined(p);
                     for i in 0..NI {
                         let dlam = self.step[NZ + NE + i];
-                        self.dlam_aff[i] = dlam;
-                        self.ds_aff[i] = -(self.ds_aff[i] + self.s[i] * dlam) / self.lam[i];
+                        self.dlam[i] = dlam;
+                        self.ds[i] = -(self.rc[i] + self.s[i] * dlam) / self.lam[i];
                     }
-                    let alpha_max = max_step(&self.lam, &self.dlam_aff, max_step(&self.s, &self.ds_aff, 1.0 / STEP_FRACTION));
+                    let alpha_max = max_step(&self.lam, &self.dlam, max_step(&self.s, &self.ds, 1.0 / STEP_FRACTION));
                     let alpha = (STEP_FRACTION * alpha_max).min(1.0);
                     for i in 0..NZ { self.z[i] += alpha * self.step[i]; }
                     for i in 0..NE { self.nu[i] += alpha * self.step[NZ + i]; }
                     for i in 0..NI {
-                        self.s[i] += alpha * self.ds_aff[i];
-                        self.lam[i] += alpha * self.dlam_aff[i];
+                        self.s[i] += alpha * self.ds[i];
+                        self.lam[i] += alpha * self.dlam[i];
                     }
                 }
 

@@ -132,12 +132,26 @@ impl Kkt {
                 kkt.set(row0 + r, p.x_index(j + 1) + r, Coef::Const(1.0));
                 for c in 0..nu {
                     let source = ParamSource::Gamma { k, row: r, col: c };
-                    kkt.set(row0 + r, p.u_index(j) + c, Coef::Param { source, negate: true });
+                    kkt.set(
+                        row0 + r,
+                        p.u_index(j) + c,
+                        Coef::Param {
+                            source,
+                            negate: true,
+                        },
+                    );
                 }
                 if j > 0 {
                     for c in 0..nx {
                         let source = ParamSource::Phi { k, row: r, col: c };
-                        kkt.set(row0 + r, p.x_index(j) + c, Coef::Param { source, negate: true });
+                        kkt.set(
+                            row0 + r,
+                            p.x_index(j) + c,
+                            Coef::Param {
+                                source,
+                                negate: true,
+                            },
+                        );
                     }
                 }
             }
@@ -152,7 +166,10 @@ impl Kkt {
                     kkt.set(
                         lam0 + (j - 1) * nc + i,
                         p.x_index(j) + c,
-                        Coef::Param { source, negate: false },
+                        Coef::Param {
+                            source,
+                            negate: false,
+                        },
                     );
                 }
             }

@@ -4,8 +4,8 @@
 //! Nothing here interprets numbers; `check` turns a [`SpecFile`] into a
 //! validated [`crate::ir::Problem`] and reports every problem at once.
 
-use serde::Deserialize;
 use crate::error::Diagnostic;
+use serde::Deserialize;
 use toml::Spanned;
 
 /// A whole spec file (solver-contract.md, "Spec file").

@@ -15,8 +15,8 @@ use std::collections::BTreeSet;
 pub enum Strategy {
     /// Greedy minimum degree on the KKT graph.
     MinDegree,
-    /// Stage by stage from the end of the horizon: inequality multipliers of
-    /// x_j, x_j, nu_{j-1}, bound multipliers of u_{j-1}, u_{j-1} (Riccati-like).
+    /// Stage by stage from the end of the horizon: x_j, its row multipliers,
+    /// nu_{j-1}, bound multipliers of u_{j-1}, u_{j-1} (Riccati-like).
     Stagewise,
 }
 
@@ -64,7 +64,7 @@ pub fn analyse(p: &Problem, kkt: &Kkt) -> (Symbolic, Vec<Candidate>) {
         .into_iter()
         .map(|s| {
             let perm = match s {
-                Strategy::MinDegree => min_degree(&adj, &kkt.kinds),
+                Strategy::MinDegree => min_degree(&adj, &kkt.kinds, &waits(p, kkt)),
                 Strategy::Stagewise => stagewise(p, kkt),
             };
             factorise_symbolic(s, perm, &adj)
@@ -92,13 +92,20 @@ pub fn analyse(p: &Problem, kkt: &Kkt) -> (Symbolic, Vec<Candidate>) {
 /// Greedy minimum degree with explicit fill: eliminate the node with the
 /// fewest neighbours, connect its neighbours, repeat (ties: lowest index).
 ///
-/// A dynamics multiplier has a structurally zero diagonal (only the static
-/// regularisation -eps): eliminating it first would pivot on -eps and blow the
-/// factor up by 1/eps. It becomes eligible once a neighbour's elimination has
-/// filled its diagonal.
-fn min_degree(adj: &[Vec<usize>], kinds: &[NodeKind]) -> Vec<usize> {
+/// Some nodes wait until a primal neighbour has been eliminated:
+/// - a dynamics multiplier has a structurally zero diagonal (only the static
+///   regularisation -eps): pivoting on it first would scale the factor by 1/eps;
+/// - a state-row multiplier has the diagonal -W, which tends to zero on active
+///   rows: pivoting on it first adds a a'/W to the state block, whose other
+///   directions are then lost to cancellation. After its states, its pivot is
+///   -W - a'(.)^{-1}a, bounded away from zero.
+///
+/// Input-bound multipliers may go first: their update only adds 1/W to a diagonal.
+fn min_degree(adj: &[Vec<usize>], kinds: &[NodeKind], waits: &[bool]) -> Vec<usize> {
     let n = adj.len();
-    let mut diagonal_filled: Vec<bool> = kinds.iter().map(|k| *k != NodeKind::Equality).collect();
+    let mut diagonal_filled: Vec<bool> = (0..n)
+        .map(|v| kinds[v] == NodeKind::Primal || !waits[v])
+        .collect();
     let mut graph: Vec<BTreeSet<usize>> = adj.iter().map(|a| a.iter().copied().collect()).collect();
     let mut done = vec![false; n];
     let mut perm = Vec::with_capacity(n);
@@ -124,6 +131,17 @@ fn min_degree(adj: &[Vec<usize>], kinds: &[NodeKind]) -> Vec<usize> {
     perm
 }
 
+/// Which nodes must follow a primal neighbour (see [`min_degree`]).
+fn waits(p: &Problem, kkt: &Kkt) -> Vec<bool> {
+    let state_rows_end = p.num_primal() + p.num_equalities() + p.horizon * p.state_rows;
+    (0..kkt.size)
+        .map(|v| {
+            kkt.kinds[v] == NodeKind::Equality
+                || (kkt.kinds[v] == NodeKind::Inequality && v < state_rows_end)
+        })
+        .collect()
+}
+
 /// The stage-wise order, from the last stage back to the first.
 fn stagewise(p: &Problem, kkt: &Kkt) -> Vec<usize> {
     let (n, nx, nu, nc) = (p.horizon, p.states, p.inputs, p.state_rows);
@@ -131,8 +149,8 @@ fn stagewise(p: &Problem, kkt: &Kkt) -> Vec<usize> {
     let lam0 = nz + p.num_equalities();
     let mut perm = Vec::with_capacity(kkt.size);
     for j in (1..=n).rev() {
-        perm.extend((0..nc).map(|i| lam0 + (j - 1) * nc + i));
         perm.extend((0..nx).map(|i| p.x_index(j) + i));
+        perm.extend((0..nc).map(|i| lam0 + (j - 1) * nc + i));
         perm.extend((0..nx).map(|i| nz + (j - 1) * nx + i));
         if p.input_bounds.is_some() {
             let hi0 = lam0 + n * nc;

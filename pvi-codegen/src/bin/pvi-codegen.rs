@@ -35,7 +35,15 @@ fn run(args: &[String]) -> Result<(), String> {
             let generated = pvi_codegen::generate(&problem);
             pvi_codegen::write_if_changed(std::path::Path::new(out), &generated.source)
                 .map_err(|e| e.to_string())?;
-            eprintln!("wrote {out}: {}", generated.summary.to_string().lines().next().unwrap_or_default());
+            eprintln!(
+                "wrote {out}: {}",
+                generated
+                    .summary
+                    .to_string()
+                    .lines()
+                    .next()
+                    .unwrap_or_default()
+            );
             Ok(())
         }
         Some("-h" | "--help") => {

@@ -1,0 +1,82 @@
+//! The generated solvers against Clarabel on seeded random instances
+//! (pvi_codegen::verify holds the instance generator and the comparison).
+
+use pvi_codegen::verify::{self, Bars};
+
+const INSTANCES: usize = 1000;
+
+/// Stress families (random unstable dynamics, multipliers up to ~1e5) may
+/// stall at the iteration bound on this fraction of instances; see README.
+const STRESS_STALL_FRACTION: f64 = 0.01;
+
+fn check_family(spec: &str, solver: &mut dyn verify::GeneratedSolver, seed: u64) {
+    let path = format!("{}/generated/specs/{spec}", env!("CARGO_MANIFEST_DIR"));
+    let problem = pvi_codegen::load(&path).expect("the project's specs are valid");
+    let report = verify::run(&problem, solver, INSTANCES, seed, &Bars::default());
+    println!("{spec}:\n{report}");
+    assert_eq!(report.instances, INSTANCES);
+    assert!(report.max_iterations_solved <= problem.settings.max_iterations);
+    if spec.starts_with("tests/") {
+        assert_eq!(report.wrong_answers(), 0, "{spec}: wrong answers\n{report}");
+        assert!(
+            report.stalled as f64 <= STRESS_STALL_FRACTION * INSTANCES as f64,
+            "{spec}: too many stalls\n{report}"
+        );
+    } else {
+        assert!(report.all_agree(), "{spec}: disagreements\n{report}");
+    }
+}
+
+macro_rules! equivalence_test {
+    ($test:ident, $adapter:ident, $($module:ident)::+, $spec:literal, $seed:literal) => {
+        #[test]
+        fn $test() {
+            pvi_codegen::adapt_solver!($adapter, $($module)::+);
+            check_family($spec, &mut $adapter::new(), $seed);
+        }
+    };
+}
+
+equivalence_test!(
+    panda_pvi,
+    PandaPvi,
+    pvi_generated::panda_pvi,
+    "panda_pvi.toml",
+    1000
+);
+equivalence_test!(
+    panda_one_step,
+    PandaOneStep,
+    pvi_generated::panda_one_step,
+    "panda_one_step.toml",
+    2000
+);
+equivalence_test!(di2d, Di2d, pvi_generated::di2d, "di2d.toml", 3000);
+equivalence_test!(
+    bounded_rows,
+    BoundedRows,
+    pvi_generated::test_specs::bounded_rows,
+    "tests/bounded_rows.toml",
+    4000
+);
+equivalence_test!(
+    full_weights_terminal,
+    FullWeightsTerminal,
+    pvi_generated::test_specs::full_weights_terminal,
+    "tests/full_weights_terminal.toml",
+    5000
+);
+equivalence_test!(
+    time_varying_affine,
+    TimeVaryingAffine,
+    pvi_generated::test_specs::time_varying_affine,
+    "tests/time_varying_affine.toml",
+    6000
+);
+equivalence_test!(
+    per_stage_bounded,
+    PerStageBounded,
+    pvi_generated::test_specs::per_stage_bounded,
+    "tests/per_stage_bounded.toml",
+    7000
+);
