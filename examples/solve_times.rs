@@ -1,0 +1,67 @@
+//! Median and p99 solve time of the generated Panda solver beside Clarabel on
+//! the same seeded instances, in one run (a quick figure; the criterion bench
+//! is issue 3's).
+//!
+//! `cargo run --release --example solve_times [INSTANCES]`
+
+use pvi_codegen::verify;
+use std::time::Instant;
+
+pvi_codegen::adapt_solver!(PandaPvi, pvi_generated::panda_pvi);
+
+fn percentile(v: &mut [f64], q: f64) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * q).round() as usize]
+}
+
+fn main() {
+    let count: usize = match std::env::args().nth(1).map(|a| a.parse()) {
+        None => 1000,
+        Some(Ok(n)) if n > 0 => n,
+        Some(_) => {
+            eprintln!("error: INSTANCES must be a positive integer");
+            std::process::exit(2);
+        }
+    };
+    let path = format!(
+        "{}/generated/specs/panda_pvi.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let problem = pvi_codegen::load(&path).expect("valid spec");
+    let mut adapter = PandaPvi::new();
+    let (mut ours, mut reference, mut iterations) = (Vec::new(), Vec::new(), Vec::new());
+    for i in 0..count {
+        let activity = match i % 3 {
+            0 => verify::Activity::None,
+            1 => verify::Activity::Some,
+            _ => verify::Activity::All,
+        };
+        let inst = verify::random_instance(&problem, 10_000 + i as u64, activity);
+        let params = adapter.params(&inst).clone();
+        let solver = adapter.solver();
+        let start = Instant::now();
+        let reps = 20;
+        let mut it = 0;
+        for _ in 0..reps {
+            it = std::hint::black_box(solver.solve(std::hint::black_box(&params)))
+                .info
+                .iterations;
+        }
+        ours.push(start.elapsed().as_secs_f64() / f64::from(reps) * 1e6);
+        iterations.push(f64::from(it));
+        let start = Instant::now();
+        let r = verify::reference_solve(&problem, &inst);
+        reference.push(start.elapsed().as_secs_f64() * 1e6);
+        std::hint::black_box(r);
+    }
+    let (m_ours, p_ours) = (percentile(&mut ours, 0.5), percentile(&mut ours, 0.99));
+    let (m_ref, p_ref) = (
+        percentile(&mut reference, 0.5),
+        percentile(&mut reference, 0.99),
+    );
+    let max_ours = ours.iter().copied().fold(0.0, f64::max);
+    println!("panda_pvi, {count} instances (0 / some / all stages active)");
+    println!("generated: median {m_ours:.1} us, p99 {p_ours:.1} us, max {max_ours:.1} us, iterations median {} max {}", percentile(&mut iterations, 0.5), iterations.iter().copied().fold(0.0, f64::max));
+    println!("clarabel (setup + solve): median {m_ref:.1} us, p99 {p_ref:.1} us");
+    println!("ratio of medians: {:.1}x", m_ref / m_ours);
+}
