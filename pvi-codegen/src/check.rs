@@ -441,3 +441,49 @@ fn check_settings(s: &spec::SolverSection, report: &mut Report) -> Settings {
     }
     settings
 }
+
+#[cfg(test)]
+mod tests {
+    use super::load_str;
+
+    const GOOD: &str = "name = \"ok\"\nhorizon = 3\nstates = 2\ninputs = 1\n[cost]\nstate = [1, 2]\ninput = [0.5]\n";
+
+    fn problems(text: &str) -> Vec<String> {
+        match load_str(text, "spec.toml") {
+            Ok(_) => Vec::new(),
+            Err(e) => e.diagnostics.iter().map(|d| d.to_string()).collect(),
+        }
+    }
+
+    #[test]
+    fn a_good_spec_gives_its_problem() {
+        let p = load_str(GOOD, "spec.toml").expect("valid");
+        assert_eq!((p.horizon, p.states, p.inputs, p.state_rows), (3, 2, 1, 0));
+        assert_eq!(p.terminal_weight, p.state_weight);
+        assert_eq!(p.state_weight, vec![vec![1.0, 0.0], vec![0.0, 2.0]]);
+    }
+
+    #[test]
+    fn every_problem_is_reported_at_once() {
+        let text = "name = \"9lives\"\nhorizon = 0\nstates = 2\ninputs = 1\n[cost]\nstate = [1, -2]\ninput = [0.5, 1]\n[solver]\ntolerance = 2.0\n";
+        let found = problems(text);
+        assert_eq!(found.len(), 5, "{found:#?}");
+        assert!(found[0].starts_with("line 1: `name`"));
+        assert!(found[1].starts_with("line 2: `horizon`: must be at least 1"));
+        assert!(found[2].starts_with("line 6: `cost.state`: not positive definite"));
+        assert!(found[3].starts_with("line 7: `cost.input`: expected 1 numbers, found 2"));
+        assert!(found[4].starts_with("line 9: `solver.tolerance`"));
+    }
+
+    #[test]
+    fn keywords_asymmetry_and_half_bounds_are_refused() {
+        let keyword = GOOD.replace("\"ok\"", "\"loop\"");
+        assert!(problems(&keyword)[0].contains("is a Rust keyword"));
+        let asym = GOOD.replace("state = [1, 2]", "state = [[1, 0.5], [0.4, 1]]");
+        assert!(problems(&asym)[0].contains("not symmetric"));
+        let half = format!("{GOOD}[constraints]\ninput_lower = [-1]\n");
+        assert!(problems(&half)[0].contains("give both bounds or neither"));
+        let missing = GOOD.replace("inputs = 1\n", "");
+        assert!(problems(&missing)[0].contains("missing field `inputs`"));
+    }
+}
