@@ -2,10 +2,14 @@
 //!
 //! The runtime of the PVI toolchain: model-predictive variable impedance
 //! control for the Franka Emika Panda. The solvers it runs are generated at
-//! build time from spec files (see the `pvi-generated` crate and
-//! `pvi-codegen`); this crate re-exports them.
+//! build time from spec files (the `pvi-generated` crate, by `pvi-codegen`);
+//! this crate re-exports them.
 //!
-//! The Panda dynamics, impedance model, barrier, controller and simulator are
-//! tracked by their own issues and land here as they are built.
+//! - [`panda`]: parameters, kinematics, dynamics and operational space.
+//! - [`sim`]: the plant simulator.
+
+pub mod cli;
+pub mod panda;
+pub mod sim;
 
 pub use pvi_generated::{di2d, panda_one_step, panda_pvi};

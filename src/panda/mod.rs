@@ -1,0 +1,11 @@
+//! The Franka Emika Panda: parameters, kinematics, dynamics, operational
+//! space (pvi-math.md section 1).
+
+pub mod model;
+pub mod operational;
+pub mod params;
+pub mod spatial;
+
+pub use model::{ModelState, Panda};
+pub use operational::{OperationalSpace, SingularityError};
+pub use params::{InertialSet, PandaParams};

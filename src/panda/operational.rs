@@ -1,0 +1,146 @@
+//! Operational-space quantities of pvi-math.md section 1:
+//!
+//! ```text
+//! Lambda_inv = J_v M^-1 J_v'                              (3x3, = [M_xi^-1]_tt)
+//! Xi         = [J M^-1 C J^-1 - Jdot J^-1]_tt             (= [M_xi^-1 C_xi]_tt)
+//! M_xi = J^-T M J^-1,   C_xi = J^-T (C - M J^-1 Jdot) J^-1 (paper (8)-(11))
+//! ```
+//!
+//! Near a singularity nothing panics and nothing is NaN: the caller gets a
+//! [`SingularityError`] naming the smallest singular value of J.
+
+use super::model::ModelState;
+use nalgebra::{Cholesky, Matrix3, Matrix6, SMatrix, SymmetricEigen};
+use std::fmt;
+
+/// Why the operational-space model is not available.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SingularityError {
+    /// A model quantity was not finite (a NaN or infinite joint value upstream).
+    NonFinite,
+    /// The mass matrix was not positive definite (numerically).
+    MassMatrix,
+    /// J's smallest singular value is below the threshold.
+    Singular { sigma_min: f64, condition: f64 },
+}
+
+impl fmt::Display for SingularityError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SingularityError::NonFinite => write!(f, "non-finite model quantity"),
+            SingularityError::MassMatrix => write!(f, "mass matrix is not positive definite"),
+            SingularityError::Singular { sigma_min, condition } => write!(
+                f,
+                "Jacobian near a singularity: smallest singular value {sigma_min:.3e}, condition {condition:.3e}"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SingularityError {}
+
+/// Singular values of J (6 x N), largest first, from the eigenvalues of J J'.
+pub fn jacobian_singular_values<const N: usize>(j: &SMatrix<f64, 6, N>) -> [f64; 6] {
+    let eig = SymmetricEigen::new(j * j.transpose());
+    let mut s = [0.0; 6];
+    for (i, v) in eig.eigenvalues.iter().enumerate() {
+        s[i] = v.max(0.0).sqrt();
+    }
+    s.sort_by(|a, b| b.total_cmp(a));
+    s
+}
+
+/// Lambda_inv = J_v M^-1 J_v' for any number of joints (no inverse of J needed).
+pub fn lambda_inv_translational<const N: usize>(
+    state: &ModelState<N>,
+) -> Result<Matrix3<f64>, SingularityError> {
+    let chol = Cholesky::new(state.mass_matrix).ok_or(SingularityError::MassMatrix)?;
+    let jv: SMatrix<f64, 3, N> = state.jacobian.fixed_rows::<3>(0).into_owned();
+    let m_inv_jvt = chol.solve(&jv.transpose());
+    let out = jv * m_inv_jvt;
+    if out.iter().all(|v| v.is_finite()) {
+        Ok(out)
+    } else {
+        Err(SingularityError::NonFinite)
+    }
+}
+
+/// The translational model of the MPC and the full 6 x 6 quantities.
+#[derive(Clone, Copy, Debug)]
+pub struct OperationalSpace {
+    pub lambda_inv: Matrix3<f64>,
+    pub xi: Matrix3<f64>,
+    pub m_xi: Matrix6<f64>,
+    pub c_xi: Matrix6<f64>,
+    /// Smallest singular value of J.
+    pub sigma_min: f64,
+    /// sigma_max / sigma_min of J.
+    pub condition: f64,
+}
+
+impl OperationalSpace {
+    /// Default threshold on J's smallest singular value (m or rad per rad).
+    pub const DEFAULT_MIN_SIGMA: f64 = 1e-3;
+
+    /// Computes the operational-space model of the locked (6-joint) arm, or
+    /// says why it cannot: J closer to singular than `min_sigma`.
+    pub fn compute(state: &ModelState<6>, min_sigma: f64) -> Result<Self, SingularityError> {
+        let finite = state
+            .jacobian
+            .iter()
+            .chain(state.mass_matrix.iter())
+            .chain(state.coriolis_matrix.iter())
+            .all(|v| v.is_finite());
+        if !finite {
+            return Err(SingularityError::NonFinite);
+        }
+        let s = jacobian_singular_values(&state.jacobian);
+        let (sigma_max, sigma_min) = (s[0], s[5]);
+        let condition = if sigma_min > 0.0 {
+            sigma_max / sigma_min
+        } else {
+            f64::INFINITY
+        };
+        if sigma_min.is_nan() || sigma_min < min_sigma {
+            return Err(SingularityError::Singular {
+                sigma_min,
+                condition,
+            });
+        }
+        let lambda_inv = lambda_inv_translational(state)?;
+        let j_inv = state
+            .jacobian
+            .try_inverse()
+            .ok_or(SingularityError::Singular {
+                sigma_min,
+                condition,
+            })?;
+        let chol = Cholesky::new(state.mass_matrix).ok_or(SingularityError::MassMatrix)?;
+        let m = &state.mass_matrix;
+        let c = &state.coriolis_matrix;
+        // M_xi^-1 C_xi = J M^-1 C J^-1 - Jdot J^-1
+        let full = state.jacobian * chol.solve(&(c * j_inv)) - state.jacobian_dot * j_inv;
+        let xi = full.fixed_view::<3, 3>(0, 0).into_owned();
+        let m_xi = j_inv.transpose() * m * j_inv;
+        let c_xi = j_inv.transpose() * (c - m * j_inv * state.jacobian_dot) * j_inv;
+        let out = OperationalSpace {
+            lambda_inv,
+            xi,
+            m_xi,
+            c_xi,
+            sigma_min,
+            condition,
+        };
+        if out
+            .xi
+            .iter()
+            .chain(out.m_xi.iter())
+            .chain(out.c_xi.iter())
+            .all(|v| v.is_finite())
+        {
+            Ok(out)
+        } else {
+            Err(SingularityError::NonFinite)
+        }
+    }
+}
