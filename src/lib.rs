@@ -13,3 +13,9 @@ pub mod panda;
 pub mod sim;
 
 pub use pvi_generated::{di2d, panda_one_step, panda_pvi};
+pub mod barrier;
+pub mod controller;
+pub mod impedance;
+pub mod prediction;
+pub mod qp;
+pub mod robot;

@@ -1,6 +1,7 @@
 //! The Franka Emika Panda: parameters, kinematics, dynamics, operational
 //! space (pvi-math.md section 1).
 
+pub mod ik;
 pub mod model;
 pub mod operational;
 pub mod params;

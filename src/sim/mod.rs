@@ -1,5 +1,13 @@
-//! Simulation: the plant that stands in for the real robot.
+//! Simulation: the plant that stands in for the real robot, the paper's
+//! scenarios, their metrics, logs and figures.
 
+pub mod figures;
+pub mod metrics;
 pub mod plant;
+pub mod report;
+pub mod run;
+pub mod scenario;
 
 pub use plant::{Plant, PlantLimits, StepReport};
+pub use run::{run, RunResult, Sample};
+pub use scenario::Scenario;

@@ -1,0 +1,120 @@
+//! Force prediction (pvi-math.md section 3, paper (45)-(47), (76)-(77)):
+//! zero, constant, and linear (least squares over the last N_r samples of the
+//! measured force, the plain reading of (77)).
+
+use nalgebra::SVector;
+
+/// How the external force is predicted over the horizon.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Predictor {
+    /// F_hat = 0.
+    Zero,
+    /// F_hat(t) = F_ext(t_k).
+    Constant,
+    /// F_hat(t) = F_ext(t_k) + r_k (t - t_k), r_k fitted over N_r samples.
+    Linear,
+}
+
+impl Predictor {
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "zero" => Some(Predictor::Zero),
+            "constant" => Some(Predictor::Constant),
+            "linear" => Some(Predictor::Linear),
+            _ => None,
+        }
+    }
+}
+
+/// N_r of the paper.
+pub const HISTORY: usize = 10;
+
+/// The last HISTORY force samples (a ring buffer, no allocation).
+#[derive(Clone, Debug)]
+pub struct ForcePredictor<const D: usize> {
+    pub kind: Predictor,
+    times: [f64; HISTORY],
+    forces: [SVector<f64, D>; HISTORY],
+    len: usize,
+    next: usize,
+}
+
+impl<const D: usize> ForcePredictor<D> {
+    pub fn new(kind: Predictor) -> Self {
+        ForcePredictor {
+            kind,
+            times: [0.0; HISTORY],
+            forces: [SVector::zeros(); HISTORY],
+            len: 0,
+            next: 0,
+        }
+    }
+
+    /// Records the measurement at time t.
+    pub fn push(&mut self, t: f64, force: SVector<f64, D>) {
+        self.times[self.next] = t;
+        self.forces[self.next] = force;
+        self.next = (self.next + 1) % HISTORY;
+        self.len = (self.len + 1).min(HISTORY);
+    }
+
+    /// Least-squares slope r_k of the recorded samples (zero with fewer than two).
+    pub fn slope(&self) -> SVector<f64, D> {
+        if self.len < 2 {
+            return SVector::zeros();
+        }
+        let n = self.len as f64;
+        let t_mean = self.times[..self.len].iter().sum::<f64>() / n;
+        let f_mean = self.forces[..self.len].iter().sum::<SVector<f64, D>>() / n;
+        let mut stt = 0.0;
+        let mut stf = SVector::<f64, D>::zeros();
+        for i in 0..self.len {
+            let dt = self.times[i] - t_mean;
+            stt += dt * dt;
+            stf += (self.forces[i] - f_mean) * dt;
+        }
+        if stt > 0.0 {
+            stf / stt
+        } else {
+            SVector::zeros()
+        }
+    }
+
+    /// F_hat(t_k + lead) with t_k the latest sample.
+    pub fn predict(&self, lead: f64) -> SVector<f64, D> {
+        if self.len == 0 {
+            return SVector::zeros();
+        }
+        let latest = self.forces[(self.next + HISTORY - 1) % HISTORY];
+        match self.kind {
+            Predictor::Zero => SVector::zeros(),
+            Predictor::Constant => latest,
+            Predictor::Linear => latest + self.slope() * lead,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    #[test]
+    fn linear_predictor_extrapolates_a_ramp_exactly() {
+        let mut p = ForcePredictor::<3>::new(Predictor::Linear);
+        for i in 0..25 {
+            let t = i as f64 * 1e-3;
+            p.push(t, Vector3::new(2.0 * t, -5.0 * t + 1.0, 0.0));
+        }
+        let t_k = 24e-3;
+        let f = p.predict(0.5);
+        assert!((f - Vector3::new(2.0 * (t_k + 0.5), -5.0 * (t_k + 0.5) + 1.0, 0.0)).amax() < 1e-9);
+        let mut c = ForcePredictor::<3>::new(Predictor::Constant);
+        c.push(0.0, Vector3::new(1.0, 2.0, 3.0));
+        assert_eq!(c.predict(1.0), Vector3::new(1.0, 2.0, 3.0));
+        assert_eq!(
+            ForcePredictor::<3>::new(Predictor::Zero).predict(1.0),
+            Vector3::zeros()
+        );
+    }
+}

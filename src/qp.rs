@@ -1,0 +1,120 @@
+//! The one small trait through which the controller drives any generated
+//! solver (the project's own or a user's): element-wise setters into the
+//! solver's `Params`, a solve, and the plan. Implement it for a generated
+//! module with [`impl_mpc_qp!`](crate::impl_mpc_qp). Nothing allocates.
+
+/// How a solve ended (the generated module's `Status`, mapped).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum QpStatus {
+    Solved,
+    MaxIterations,
+    Infeasible,
+    InvalidInput,
+}
+
+impl QpStatus {
+    pub fn name(self) -> &'static str {
+        match self {
+            QpStatus::Solved => "solved",
+            QpStatus::MaxIterations => "max_iterations",
+            QpStatus::Infeasible => "infeasible",
+            QpStatus::InvalidInput => "invalid_input",
+        }
+    }
+}
+
+/// A generated MPC solver seen by the controller. Stage indices follow the
+/// contract: states x_j for j = 1..=N, inputs u_j for j = 0..N-1. Setters
+/// write the shared matrix at every stage when the spec is time-varying or
+/// per stage.
+pub trait MpcQp {
+    /// Horizon N, states NX, inputs NU, state rows NC.
+    fn dims(&self) -> (usize, usize, usize, usize);
+    fn set_phi(&mut self, r: usize, c: usize, v: f64);
+    fn set_gamma(&mut self, r: usize, c: usize, v: f64);
+    fn set_x0(&mut self, i: usize, v: f64);
+    /// xr_j, j = 1..=N.
+    fn set_x_ref(&mut self, j: usize, i: usize, v: f64);
+    /// ur_j, j = 0..N-1.
+    fn set_u_ref(&mut self, j: usize, i: usize, v: f64);
+    /// Entry k of constraint row `row` (all stages).
+    fn set_row(&mut self, row: usize, k: usize, v: f64);
+    /// b_j of row `row`, j = 1..=N.
+    fn set_rhs(&mut self, j: usize, row: usize, v: f64);
+    fn solve(&mut self) -> (QpStatus, u32);
+    /// Planned u_j of the last solve.
+    fn input(&self, j: usize, i: usize) -> f64;
+    /// Planned x_j (j = 1..=N) of the last solve.
+    fn state(&self, j: usize, i: usize) -> f64;
+}
+
+/// Implements [`MpcQp`] for a new type wrapping a generated module.
+///
+/// ```ignore
+/// pvi::impl_mpc_qp!(MyQp, my_crate::my_robot);
+/// let qp = MyQp::new();
+/// ```
+#[macro_export]
+macro_rules! impl_mpc_qp {
+    ($name:ident, $($m:ident)::+) => {
+        /// Generated solver and its parameters, driven through [`MpcQp`](crate::qp::MpcQp).
+        pub struct $name {
+            solver: ::std::boxed::Box<$($m)::+::Solver>,
+            params: ::std::boxed::Box<$($m)::+::Params>,
+        }
+        impl $name {
+            pub fn new() -> Self {
+                $name {
+                    solver: ::std::boxed::Box::new($($m)::+::Solver::new()),
+                    params: ::std::boxed::Box::default(),
+                }
+            }
+        }
+        impl ::core::default::Default for $name {
+            fn default() -> Self { Self::new() }
+        }
+        impl $crate::qp::MpcQp for $name {
+            fn dims(&self) -> (usize, usize, usize, usize) {
+                use $($m)::+ as m;
+                (m::N, m::NX, m::NU, m::NC)
+            }
+            fn set_phi(&mut self, r: usize, c: usize, v: f64) {
+                use $($m)::+ as m;
+                for k in 0..(if m::TIME_VARYING { m::N } else { 1 }) { self.params.stage_phi_mut(k)[r][c] = v; }
+            }
+            fn set_gamma(&mut self, r: usize, c: usize, v: f64) {
+                use $($m)::+ as m;
+                for k in 0..(if m::TIME_VARYING { m::N } else { 1 }) { self.params.stage_gamma_mut(k)[r][c] = v; }
+            }
+            fn set_x0(&mut self, i: usize, v: f64) { self.params.x0[i] = v; }
+            fn set_x_ref(&mut self, j: usize, i: usize, v: f64) { self.params.x_ref[j - 1][i] = v; }
+            fn set_u_ref(&mut self, j: usize, i: usize, v: f64) { self.params.u_ref[j][i] = v; }
+            fn set_row(&mut self, row: usize, k: usize, v: f64) {
+                use $($m)::+ as m;
+                for s in 0..(if m::PER_STAGE_CONSTRAINTS { m::N } else { 1 }) {
+                    if let Some(a) = self.params.stage_constraint_mut(s) { a[row][k] = v; }
+                }
+            }
+            fn set_rhs(&mut self, j: usize, row: usize, v: f64) {
+                if let Some(b) = self.params.stage_rhs_mut(j - 1) { b[row] = v; }
+            }
+            fn solve(&mut self) -> ($crate::qp::QpStatus, u32) {
+                use $($m)::+ as m;
+                let info = self.solver.solve(&self.params).info;
+                let status = match info.status {
+                    m::Status::Solved => $crate::qp::QpStatus::Solved,
+                    m::Status::MaxIterations => $crate::qp::QpStatus::MaxIterations,
+                    m::Status::Infeasible => $crate::qp::QpStatus::Infeasible,
+                    m::Status::InvalidInput => $crate::qp::QpStatus::InvalidInput,
+                };
+                (status, info.iterations)
+            }
+            fn input(&self, j: usize, i: usize) -> f64 { self.solver.solution().u[j][i] }
+            fn state(&self, j: usize, i: usize) -> f64 { self.solver.solution().x[j - 1][i] }
+        }
+    };
+}
+
+impl_mpc_qp!(PandaPviQp, pvi_generated::panda_pvi);
+impl_mpc_qp!(PandaOneStepQp, pvi_generated::panda_one_step);
+impl_mpc_qp!(Di2dQp, pvi_generated::di2d);

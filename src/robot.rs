@@ -1,0 +1,107 @@
+//! The PVI controller on the Panda: the Cartesian MPC of [`crate::controller`]
+//! fed with the locked arm's operational-space model, and the joint torque
+//!
+//! ```text
+//! tau = J' [F_t; F_r] + G(q),  F_t = K_t dp + D_t dpd + F_mod,  F_r = K_r theta - D_r omega
+//! ```
+//!
+//! (pvi-math.md sections 1 and 5; the robot compensates gravity itself, so
+//! G(q) is added here and the plant sees it). Rotation keeps its nominal
+//! impedance about the orientation held at start-up.
+
+use crate::controller::{CartesianMpc, Record};
+use crate::panda::operational::lambda_inv_translational;
+use crate::panda::{OperationalSpace, Panda};
+use crate::qp::MpcQp;
+use nalgebra::{Matrix3, Rotation3, SVector, Vector3, Vector6};
+
+/// Rotational impedance (N m / rad and N m s / rad).
+#[derive(Clone, Copy, Debug)]
+pub struct RotationalGains {
+    pub stiffness: f64,
+    pub damping: f64,
+}
+
+/// One tick of the Panda controller.
+#[derive(Clone, Copy, Debug)]
+pub struct PandaTick {
+    pub tau: SVector<f64, 6>,
+    pub record: Record<3>,
+    pub position: Vector3<f64>,
+    pub velocity: Vector3<f64>,
+    /// Commanded translational force F_t.
+    pub force: Vector3<f64>,
+}
+
+/// The PVI (or 1-step) controller for the locked Panda.
+pub struct PandaController<S: MpcQp> {
+    pub model: Panda<6>,
+    pub mpc: CartesianMpc<S, 3, 6, 9>,
+    pub rotational: RotationalGains,
+    pub orientation: Matrix3<f64>,
+    /// Ticks whose operational-space model was unavailable (near a singularity).
+    pub model_faults: u64,
+}
+
+impl<S: MpcQp> PandaController<S> {
+    pub fn new(
+        model: Panda<6>,
+        mpc: CartesianMpc<S, 3, 6, 9>,
+        rotational: RotationalGains,
+        orientation: Matrix3<f64>,
+    ) -> Self {
+        PandaController {
+            model,
+            mpc,
+            rotational,
+            orientation,
+            model_faults: 0,
+        }
+    }
+
+    /// One control period at joint state (q, qd), measured flange force, time t.
+    pub fn step(
+        &mut self,
+        t: f64,
+        q: &SVector<f64, 6>,
+        qd: &SVector<f64, 6>,
+        f_ext: &Vector3<f64>,
+    ) -> PandaTick {
+        let s = self.model.evaluate(q, qd);
+        let p = s.position;
+        let twist = s.jacobian * qd;
+        let v = Vector3::new(twist[0], twist[1], twist[2]);
+        let w = Vector3::new(twist[3], twist[4], twist[5]);
+        // Lambda_inv and Xi; near a singularity Xi falls back to zero and the tick is flagged.
+        let (lambda_inv, xi, fault) =
+            match OperationalSpace::compute(&s, OperationalSpace::DEFAULT_MIN_SIGMA) {
+                Ok(op) => (op.lambda_inv, op.xi, false),
+                Err(_) => match lambda_inv_translational(&s) {
+                    Ok(l) => (l, Matrix3::zeros(), true),
+                    Err(_) => (Matrix3::identity(), Matrix3::zeros(), true),
+                },
+            };
+        if fault {
+            self.model_faults += 1;
+        }
+        let mut record = self.mpc.step(t, &p, &v, &lambda_inv, &xi, f_ext);
+        record.fault |= fault;
+        let force = self.mpc.impedance_force(t, &p, &v) + record.f_mod;
+        let theta = Rotation3::from_matrix_unchecked(self.orientation * s.rotation.transpose())
+            .scaled_axis();
+        let moment = theta * self.rotational.stiffness - w * self.rotational.damping;
+        let wrench = Vector6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z);
+        let mut tau = s.jacobian.transpose() * wrench + s.gravity;
+        if !tau.iter().all(|x| x.is_finite()) {
+            record.fault = true;
+            tau = s.gravity;
+        }
+        PandaTick {
+            tau,
+            record,
+            position: p,
+            velocity: v,
+            force,
+        }
+    }
+}

@@ -1,0 +1,117 @@
+//! Metrics of a run (issue 5 / pvi-math.md section 7), with the thresholds
+//! they use written down:
+//!
+//! - `d_min`: smallest distance from the flange to an obstacle centre (m);
+//! - `final_error`: distance of the final position from the final reference (m);
+//! - `t_dur`: time during which |F_mod| > `T_DUR_THRESHOLD` (the commanded
+//!   force deviates from the nominal impedance force) (s);
+//! - `deviation_s`: time during which |p - p_nominal| > `DEVIATION_THRESHOLD` (s);
+//! - `mae_position`: mean |p - p_nominal| against the nominal, unperturbed run (m);
+//! - `min_h`, `violations` (samples closer than D_s - 1 mm), timing statistics,
+//!   `iterations_max`, `non_solved`, `faults`.
+
+use super::run::Sample;
+use serde::Serialize;
+
+/// |F_mod| above this counts towards t_dur (N; m/s^2 for the double integrator).
+pub const T_DUR_THRESHOLD: f64 = 0.5;
+/// |p - p_nominal| above this counts towards deviation_s (m).
+pub const DEVIATION_THRESHOLD: f64 = 0.002;
+
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct Stats {
+    pub median: f64,
+    pub p99: f64,
+    pub max: f64,
+}
+
+impl Stats {
+    pub fn of(values: &mut [f64]) -> Stats {
+        if values.is_empty() {
+            return Stats::default();
+        }
+        values.sort_by(f64::total_cmp);
+        let at = |q: f64| values[((values.len() - 1) as f64 * q).round() as usize];
+        Stats {
+            median: at(0.5),
+            p99: at(0.99),
+            max: values[values.len() - 1],
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Metrics {
+    pub id: String,
+    pub d_min: f64,
+    pub final_error: f64,
+    pub t_dur: f64,
+    pub t_dur_threshold: f64,
+    pub deviation_s: f64,
+    pub mae_position: f64,
+    pub min_h: f64,
+    pub violations: usize,
+    pub solve_us: Stats,
+    pub tick_us: Stats,
+    pub iterations_max: u32,
+    pub non_solved: u64,
+    pub faults: usize,
+    pub samples: usize,
+}
+
+fn norm3(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// Metrics of `samples`; `radius` is the (smallest) safety distance D_s.
+pub fn compute(
+    id: &str,
+    samples: &[Sample],
+    dt: f64,
+    radius: Option<f64>,
+    non_solved: u64,
+) -> Metrics {
+    let last = samples.last().cloned().unwrap_or_default();
+    let d_min = samples
+        .iter()
+        .map(|s| s.distance)
+        .fold(f64::INFINITY, f64::min);
+    let violations = radius.map_or(0, |r| {
+        samples.iter().filter(|s| s.distance < r - 1e-3).count()
+    });
+    let f_norm = |s: &Sample| (s.f_mod[0].powi(2) + s.f_mod[1].powi(2) + s.f_mod[2].powi(2)).sqrt();
+    let t_dur = samples
+        .iter()
+        .filter(|s| f_norm(s) > T_DUR_THRESHOLD)
+        .count() as f64
+        * dt;
+    let deviation_s = samples
+        .iter()
+        .filter(|s| norm3(&s.position, &s.nominal) > DEVIATION_THRESHOLD)
+        .count() as f64
+        * dt;
+    let mae_position = samples
+        .iter()
+        .map(|s| norm3(&s.position, &s.nominal))
+        .sum::<f64>()
+        / samples.len().max(1) as f64;
+    let mut solve: Vec<f64> = samples.iter().map(|s| s.solve_us).collect();
+    let mut tick: Vec<f64> = samples.iter().map(|s| s.tick_us).collect();
+    Metrics {
+        id: id.to_owned(),
+        d_min,
+        final_error: norm3(&last.position, &last.reference),
+        t_dur,
+        t_dur_threshold: T_DUR_THRESHOLD,
+        deviation_s,
+        mae_position,
+        min_h: samples.iter().map(|s| s.h).fold(f64::INFINITY, f64::min),
+        violations,
+        solve_us: Stats::of(&mut solve),
+        tick_us: Stats::of(&mut tick),
+        iterations_max: samples.iter().map(|s| s.iterations).max().unwrap_or(0),
+        non_solved,
+        faults: samples.iter().filter(|s| s.fault).count(),
+        samples: samples.len(),
+    }
+}

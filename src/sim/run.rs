@@ -1,0 +1,278 @@
+//! Running a scenario: the controlled run and the nominal, unperturbed run
+//! (no barrier) side by side, sampled every control period.
+
+use super::scenario::{ControllerKind, Robot, Scenario};
+use crate::barrier::Obstacle;
+use crate::controller::{CartesianMpc, Settings, Trajectory};
+use crate::impedance::{continuous_model, discretise, Gains};
+use crate::panda::{ik, Panda, PandaParams};
+use crate::qp::{Di2dQp, MpcQp, PandaOneStepQp, PandaPviQp};
+use crate::robot::{PandaController, RotationalGains};
+use crate::sim::Plant;
+use nalgebra::{Matrix2, SVector, Vector3, Vector6};
+use std::time::Instant;
+
+/// One control period of a run (positions padded to 3-D for the 2-D case).
+#[derive(Clone, Debug, Default)]
+pub struct Sample {
+    pub t: f64,
+    pub position: [f64; 3],
+    pub velocity: [f64; 3],
+    pub reference: [f64; 3],
+    /// The same time's position in the nominal run (filled by [`run`]).
+    pub nominal: [f64; 3],
+    pub force: [f64; 3],
+    pub f_mod: [f64; 3],
+    pub f_ext: [f64; 3],
+    pub h: f64,
+    pub distance: f64,
+    pub status: &'static str,
+    pub iterations: u32,
+    pub solve_us: f64,
+    pub tick_us: f64,
+    pub fault: bool,
+}
+
+/// The controlled and nominal runs of a scenario.
+pub struct RunResult {
+    pub samples: Vec<Sample>,
+    pub non_solved: u64,
+}
+
+fn pad<const D: usize>(v: &SVector<f64, D>) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    for i in 0..D.min(3) {
+        out[i] = v[i];
+    }
+    out
+}
+
+fn vec_of<const D: usize>(v: &[f64]) -> SVector<f64, D> {
+    SVector::<f64, D>::from_iterator(v.iter().copied())
+}
+
+fn obstacles<const D: usize>(s: &Scenario) -> Vec<Obstacle<D>> {
+    s.obstacles
+        .iter()
+        .map(|o| Obstacle {
+            centre: vec_of(&o.centre),
+            velocity: o.velocity.as_ref().map_or(SVector::zeros(), |v| vec_of(v)),
+            radius: o.radius,
+        })
+        .collect()
+}
+
+fn trajectory<const D: usize>(s: &Scenario) -> Result<Trajectory<D>, String> {
+    let points: Vec<(f64, SVector<f64, D>)> = s
+        .reference
+        .waypoints
+        .iter()
+        .map(|w| (w[0], vec_of(&w[1..])))
+        .collect();
+    Trajectory::new(&points).map_err(|e| format!("{}: reference: {e}", s.id))
+}
+
+fn settings<const D: usize>(s: &Scenario) -> Settings<D> {
+    Settings {
+        gains: Gains {
+            stiffness: SVector::repeat(s.stiffness),
+            damping: SVector::repeat(s.damping),
+        },
+        gamma: s.gamma,
+        prediction_step: s.prediction_step,
+        predictor: s.predictor,
+        f_mod_limit: s.f_mod_limit,
+    }
+}
+
+/// Gaussian noise from a seeded generator (SplitMix64 and Box-Muller).
+struct Noise(u64);
+
+impl Noise {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn normal(&mut self) -> f64 {
+        let (u1, u2) = (self.uniform().max(1e-300), self.uniform());
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+}
+
+/// The external force at t: the operator's push.
+fn push_force<const D: usize>(s: &Scenario, t: f64) -> SVector<f64, D> {
+    match &s.push {
+        Some(p) => vec_of::<D>(&p.direction) * p.magnitude(t),
+        None => SVector::zeros(),
+    }
+}
+
+fn simulate_panda<S: MpcQp + Default>(
+    s: &Scenario,
+    with_obstacles: bool,
+) -> Result<RunResult, String> {
+    let reference = trajectory::<3>(s)?;
+    let obstacles = if with_obstacles {
+        obstacles::<3>(s)
+    } else {
+        Vec::new()
+    };
+    let mpc =
+        CartesianMpc::<S, 3, 6, 9>::new(S::default(), settings::<3>(s), reference, &obstacles)
+            .map_err(|e| format!("{}: {e}", s.id))?;
+    let controller_model = Panda::locked();
+    // Start: the flange at the first waypoint, pointing down as in Franka's ready pose.
+    let ready = SVector::<f64, 6>::from([
+        0.0,
+        -std::f64::consts::FRAC_PI_4,
+        0.0,
+        -3.0 * std::f64::consts::FRAC_PI_4,
+        0.0,
+        std::f64::consts::FRAC_PI_2,
+    ]);
+    let (_, orientation) = controller_model.flange_pose(&ready);
+    let (p0, _) = reference.at(0.0);
+    let q0 = ik::solve_locked(&controller_model, &p0, &orientation, &ready)
+        .map_err(|e| format!("{}: start pose: {e}", s.id))?;
+    let plant_params = PandaParams::load(s.inertials)?;
+    let mut plant = Plant::new(
+        Panda::<6>::with_params(plant_params, controller_model.locked_angle),
+        q0,
+    );
+    let rotational = RotationalGains {
+        stiffness: s.rotational_stiffness,
+        damping: 2.0 * s.rotational_stiffness.sqrt(),
+    };
+    let mut controller = PandaController::new(controller_model, mpc, rotational, orientation);
+    let mut noise = Noise(s.seed);
+    let steps = (s.duration / s.control_period).round() as usize;
+    let mut samples = Vec::with_capacity(steps);
+    for k in 0..steps {
+        let t = k as f64 * s.control_period;
+        let f_true = push_force::<3>(s, t);
+        let f_meas =
+            f_true + Vector3::new(noise.normal(), noise.normal(), noise.normal()) * s.force_noise;
+        let start = Instant::now();
+        let tick = controller.step(t, &plant.q, &plant.qd, &f_meas);
+        let tick_us = start.elapsed().as_secs_f64() * 1e6;
+        let (p_d, _) = controller.mpc.reference.at(t);
+        let distance = controller
+            .mpc
+            .obstacles()
+            .iter()
+            .map(|o| o.distance(&tick.position, t))
+            .fold(f64::INFINITY, f64::min);
+        samples.push(Sample {
+            t,
+            position: pad(&tick.position),
+            velocity: pad(&tick.velocity),
+            reference: pad(&p_d),
+            nominal: [0.0; 3],
+            force: pad(&tick.force),
+            f_mod: pad(&tick.record.f_mod),
+            f_ext: pad(&f_true),
+            h: tick.record.h,
+            distance,
+            status: tick.record.status.name(),
+            iterations: tick.record.iterations,
+            solve_us: tick.record.solve_us,
+            tick_us,
+            fault: tick.record.fault,
+        });
+        let wrench = Vector6::new(f_true.x, f_true.y, f_true.z, 0.0, 0.0, 0.0);
+        let report = plant.step(&tick.tau, &wrench, s.control_period);
+        if report.numerical_failure {
+            return Err(format!("{}: the plant diverged at t = {t:.3} s", s.id));
+        }
+    }
+    Ok(RunResult {
+        samples,
+        non_solved: controller.mpc.non_solved,
+    })
+}
+
+/// The double integrator: unit mass, Lambda_inv = I, Xi = 0, plant stepped
+/// exactly by the same zero-order hold as the controller's model.
+fn simulate_di2d(s: &Scenario, with_obstacles: bool) -> Result<RunResult, String> {
+    let reference = trajectory::<2>(s)?;
+    let obstacles = if with_obstacles {
+        obstacles::<2>(s)
+    } else {
+        Vec::new()
+    };
+    let set = settings::<2>(s);
+    let mut mpc =
+        CartesianMpc::<Di2dQp, 2, 4, 6>::new(Di2dQp::default(), set, reference, &obstacles)
+            .map_err(|e| format!("{}: {e}", s.id))?;
+    let (a, b) = continuous_model::<2, 4>(&Matrix2::identity(), &Matrix2::zeros(), &set.gains);
+    let (phi, gamma) =
+        discretise::<4, 2, 6>(&a, &b, s.control_period).ok_or("di2d: discretisation failed")?;
+    // Start at rest on the first waypoint: dp = 0, dpd = v_d(0).
+    let (_, v0) = reference.at(1e-9);
+    let mut x = SVector::<f64, 4>::new(0.0, 0.0, v0[0], v0[1]);
+    let steps = (s.duration / s.control_period).round() as usize;
+    let mut samples = Vec::with_capacity(steps);
+    for k in 0..steps {
+        let t = k as f64 * s.control_period;
+        let (p_d, v_d) = mpc.reference.at(t);
+        let p = p_d - SVector::<f64, 2>::new(x[0], x[1]);
+        let v = v_d - SVector::<f64, 2>::new(x[2], x[3]);
+        let f_ext = push_force::<2>(s, t);
+        let start = Instant::now();
+        let r = mpc.step(t, &p, &v, &Matrix2::identity(), &Matrix2::zeros(), &f_ext);
+        let tick_us = start.elapsed().as_secs_f64() * 1e6;
+        let distance = mpc
+            .obstacles()
+            .iter()
+            .map(|o| o.distance(&p, t))
+            .fold(f64::INFINITY, f64::min);
+        let u = r.f_mod + f_ext;
+        samples.push(Sample {
+            t,
+            position: pad(&p),
+            velocity: pad(&v),
+            reference: pad(&p_d),
+            nominal: [0.0; 3],
+            force: pad(&(mpc.impedance_force(t, &p, &v) + r.f_mod)),
+            f_mod: pad(&r.f_mod),
+            f_ext: pad(&f_ext),
+            h: r.h,
+            distance,
+            status: r.status.name(),
+            iterations: r.iterations,
+            solve_us: r.solve_us,
+            tick_us,
+            fault: r.fault,
+        });
+        // The reference moves at constant velocity within a segment, so the
+        // error dynamics are exactly x+ = Phi x + Gamma u.
+        x = phi * x + gamma * u;
+    }
+    Ok(RunResult {
+        samples,
+        non_solved: mpc.non_solved,
+    })
+}
+
+fn simulate(s: &Scenario, with_obstacles: bool) -> Result<RunResult, String> {
+    match (s.robot, s.controller) {
+        (Robot::DoubleIntegrator, _) => simulate_di2d(s, with_obstacles),
+        (Robot::Panda, ControllerKind::Pvi) => simulate_panda::<PandaPviQp>(s, with_obstacles),
+        (Robot::Panda, ControllerKind::OneStep) => {
+            simulate_panda::<PandaOneStepQp>(s, with_obstacles)
+        }
+    }
+}
+
+/// Runs the scenario and its nominal (no-barrier) twin.
+pub fn run(s: &Scenario) -> Result<RunResult, String> {
+    let nominal = simulate(s, false)?;
+    let mut result = simulate(s, true)?;
+    for (a, b) in result.samples.iter_mut().zip(&nominal.samples) {
+        a.nominal = b.position;
+    }
+    Ok(result)
+}

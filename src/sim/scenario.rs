@@ -1,0 +1,279 @@
+//! Scenario files (TOML): robot, controller, reference, obstacles, operator
+//! push, noise. The built-in ones live in `scenarios/` and are embedded; a
+//! user copies one and changes it.
+
+use crate::panda::InertialSet;
+use crate::prediction::Predictor;
+use serde::Deserialize;
+
+/// Which plant and controller dimension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Robot {
+    /// The locked Panda at the control period, RK4 plant.
+    Panda,
+    /// The 2-D double integrator of the paper's section V (unit mass, exact ZOH plant).
+    DoubleIntegrator,
+}
+
+/// Which generated solver drives the controller.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ControllerKind {
+    Pvi,
+    OneStep,
+}
+
+/// The operator's push on the flange.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Push {
+    /// "half_sine": f(t) = amplitude sin(pi (t - start) / duration) on [start, start + duration];
+    /// "ramp_hold": linear from 0 to amplitude over `ramp`, held for `duration - ramp`.
+    pub profile: String,
+    pub amplitude: f64,
+    /// Unit direction of the force.
+    pub direction: Vec<f64>,
+    pub start: f64,
+    pub duration: f64,
+    #[serde(default)]
+    pub ramp: f64,
+}
+
+impl Push {
+    /// Magnitude at time t.
+    pub fn magnitude(&self, t: f64) -> f64 {
+        let s = t - self.start;
+        if s < 0.0 || s > self.duration {
+            return 0.0;
+        }
+        match self.profile.as_str() {
+            "half_sine" => self.amplitude * (std::f64::consts::PI * s / self.duration).sin(),
+            _ => {
+                self.amplitude
+                    * if self.ramp > 0.0 {
+                        (s / self.ramp).min(1.0)
+                    } else {
+                        1.0
+                    }
+            }
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleSpec {
+    pub centre: Vec<f64>,
+    pub radius: f64,
+    #[serde(default)]
+    pub velocity: Option<Vec<f64>>,
+}
+
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceSpec {
+    /// [t, x, y(, z)] rows, times increasing.
+    pub waypoints: Vec<Vec<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    id: String,
+    description: String,
+    robot: String,
+    controller: String,
+    duration: f64,
+    control_period: f64,
+    prediction_step: f64,
+    gamma: f64,
+    predictor: String,
+    stiffness: f64,
+    damping: Option<f64>,
+    rotational_stiffness: Option<f64>,
+    force_noise: Option<f64>,
+    seed: Option<u64>,
+    inertials: Option<String>,
+    f_mod_limit: Option<f64>,
+    reference: ReferenceSpec,
+    #[serde(default)]
+    obstacles: Vec<ObstacleSpec>,
+    push: Option<Push>,
+    paper: Option<toml::Table>,
+}
+
+/// One scenario, checked.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    pub id: String,
+    pub description: String,
+    pub robot: Robot,
+    pub controller: ControllerKind,
+    pub duration: f64,
+    pub control_period: f64,
+    pub prediction_step: f64,
+    pub gamma: f64,
+    pub predictor: Predictor,
+    pub stiffness: f64,
+    pub damping: f64,
+    pub rotational_stiffness: f64,
+    pub force_noise: f64,
+    pub seed: u64,
+    pub inertials: InertialSet,
+    pub f_mod_limit: f64,
+    pub reference: ReferenceSpec,
+    pub obstacles: Vec<ObstacleSpec>,
+    pub push: Option<Push>,
+    /// The paper's reported values, for the summary table.
+    pub paper: toml::Table,
+}
+
+/// Built-in scenarios: (id, file text).
+pub const BUILT_IN: [(&str, &str); 9] = [
+    ("di2d", include_str!("../../scenarios/di2d.toml")),
+    (
+        "free-gamma-1",
+        include_str!("../../scenarios/free-gamma-1.toml"),
+    ),
+    (
+        "free-gamma-3",
+        include_str!("../../scenarios/free-gamma-3.toml"),
+    ),
+    (
+        "free-gamma-5",
+        include_str!("../../scenarios/free-gamma-5.toml"),
+    ),
+    (
+        "free-one-step-gamma-5",
+        include_str!("../../scenarios/free-one-step-gamma-5.toml"),
+    ),
+    (
+        "force-pred",
+        include_str!("../../scenarios/force-pred.toml"),
+    ),
+    (
+        "guidance-pvi",
+        include_str!("../../scenarios/guidance-pvi.toml"),
+    ),
+    (
+        "guidance-one-step",
+        include_str!("../../scenarios/guidance-one-step.toml"),
+    ),
+    ("assembly", include_str!("../../scenarios/assembly.toml")),
+];
+
+impl Scenario {
+    /// A built-in id or a path to a scenario file.
+    pub fn load(name: &str) -> Result<Scenario, String> {
+        if let Some((_, text)) = BUILT_IN.iter().find(|(id, _)| *id == name) {
+            return Scenario::parse(text, name);
+        }
+        let text = std::fs::read_to_string(name).map_err(|e| {
+            let ids: Vec<&str> = BUILT_IN.iter().map(|(id, _)| *id).collect();
+            format!(
+                "{name}: not a built-in scenario ({}) and not readable: {e}",
+                ids.join(", ")
+            )
+        })?;
+        Scenario::parse(&text, name)
+    }
+
+    /// Parses and checks a scenario's text; `origin` names it in messages.
+    pub fn parse(text: &str, origin: &str) -> Result<Scenario, String> {
+        let f: File = toml::from_str(text)
+            .map_err(|e| format!("{origin}: {}", e.to_string().replace('\n', " ").trim()))?;
+        let err = |m: String| format!("{origin}: {m}");
+        let robot = match f.robot.as_str() {
+            "panda" => Robot::Panda,
+            "double_integrator" => Robot::DoubleIntegrator,
+            other => {
+                return Err(err(format!(
+                    "robot: expected \"panda\" or \"double_integrator\", found \"{other}\""
+                )))
+            }
+        };
+        let controller = match f.controller.as_str() {
+            "pvi" => ControllerKind::Pvi,
+            "one_step" => ControllerKind::OneStep,
+            other => {
+                return Err(err(format!(
+                    "controller: expected \"pvi\" or \"one_step\", found \"{other}\""
+                )))
+            }
+        };
+        let predictor = Predictor::parse(&f.predictor).ok_or_else(|| {
+            err(format!(
+                "predictor: expected \"zero\", \"constant\" or \"linear\", found \"{}\"",
+                f.predictor
+            ))
+        })?;
+        let dim = if robot == Robot::Panda { 3 } else { 2 };
+        let positive = [
+            ("duration", f.duration),
+            ("control_period", f.control_period),
+            ("prediction_step", f.prediction_step),
+            ("gamma", f.gamma),
+            ("stiffness", f.stiffness),
+        ];
+        for (key, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(err(format!("{key}: must be a positive number, found {v}")));
+            }
+        }
+        if f.reference.waypoints.is_empty()
+            || f.reference
+                .waypoints
+                .iter()
+                .any(|w| w.len() != dim + 1 || w.iter().any(|v| !v.is_finite()))
+        {
+            return Err(err(format!(
+                "reference.waypoints: each row must be [t, {} coordinates] of finite numbers",
+                dim
+            )));
+        }
+        for (i, o) in f.obstacles.iter().enumerate() {
+            let bad_velocity = o.velocity.as_ref().is_some_and(|v| v.len() != dim);
+            if o.centre.len() != dim || bad_velocity || o.radius.is_nan() || o.radius <= 0.0 {
+                return Err(err(format!(
+                    "obstacles[{i}]: centre (and velocity) need {dim} numbers and radius > 0"
+                )));
+            }
+        }
+        if let Some(p) = &f.push {
+            if p.direction.len() != dim || !["half_sine", "ramp_hold"].contains(&p.profile.as_str())
+            {
+                return Err(err(format!("push: direction needs {dim} numbers; profile is \"half_sine\" or \"ramp_hold\"")));
+            }
+        }
+        let inertials = match f.inertials.as_deref() {
+            None | Some("primary") => InertialSet::Primary,
+            Some("alternative") => InertialSet::Alternative,
+            Some(other) => {
+                return Err(err(format!(
+                    "inertials: expected \"primary\" or \"alternative\", found \"{other}\""
+                )))
+            }
+        };
+        Ok(Scenario {
+            id: f.id,
+            description: f.description,
+            robot,
+            controller,
+            duration: f.duration,
+            control_period: f.control_period,
+            prediction_step: f.prediction_step,
+            gamma: f.gamma,
+            predictor,
+            stiffness: f.stiffness,
+            damping: f.damping.unwrap_or(2.0 * f.stiffness.sqrt()),
+            rotational_stiffness: f.rotational_stiffness.unwrap_or(10.0),
+            force_noise: f.force_noise.unwrap_or(0.0),
+            seed: f.seed.unwrap_or(1),
+            inertials,
+            f_mod_limit: f.f_mod_limit.unwrap_or(100.0),
+            reference: f.reference,
+            obstacles: f.obstacles,
+            push: f.push,
+            paper: f.paper.unwrap_or_default(),
+        })
+    }
+}
