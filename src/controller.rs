@@ -97,6 +97,11 @@ pub struct Settings<const D: usize> {
     pub predictor: Predictor,
     /// Bound on |F_mod| (N): a last safety net on the solver's output.
     pub f_mod_limit: f64,
+    /// Added to every obstacle's D_s in the QP rows (m). The barrier holds at
+    /// the prediction stages, 0.1 s apart; between them, and under a
+    /// mispredicted push, the arm can enter the sphere by a fraction of a
+    /// millimetre. Planning a little outside it keeps the true h >= 0.
+    pub planning_margin: f64,
 }
 
 /// What one control period did.
@@ -169,7 +174,10 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
             reference,
             obstacles: [Obstacle::fixed(SVector::zeros(), 0.0); MAX_OBSTACLES],
             num_obstacles: obstacles.len(),
-            predictor: ForcePredictor::new(settings.predictor),
+            predictor: ForcePredictor::with_bin(
+                settings.predictor,
+                settings.prediction_step / crate::prediction::HISTORY as f64,
+            ),
             plan: [SVector::zeros(); 64],
             plan_len: 0,
             plan_time: 0.0,
@@ -263,6 +271,8 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
             let normal = obstacle.and_then(|o| o.normal(p, t));
             match (obstacle, normal) {
                 (Some(o), Some(normal)) => {
+                    // Plan against the sphere of radius D_s + margin.
+                    let normal = normal * ((o.radius + self.settings.planning_margin) / o.radius);
                     let barrier = BarrierRow {
                         normal,
                         gamma: self.settings.gamma,

@@ -1,6 +1,13 @@
 //! Force prediction (pvi-math.md section 3, paper (45)-(47), (76)-(77)):
 //! zero, constant, and linear (least squares over the last N_r samples of the
 //! measured force, the plain reading of (77)).
+//!
+//! At 1 kHz ten raw samples span 10 ms, and a slope fitted over them from a
+//! noisy force sensor is useless a second ahead (0.5 N of noise gives slope
+//! errors of tens of N/s). The samples are therefore bin means over `bin`
+//! seconds (the controller uses Ts / N_r, so the fit spans one prediction
+//! step), and the linear predictor starts from the fitted line at t_k rather
+//! than from the raw last sample.
 
 use nalgebra::SVector;
 
@@ -37,25 +44,69 @@ pub struct ForcePredictor<const D: usize> {
     forces: [SVector<f64, D>; HISTORY],
     len: usize,
     next: usize,
+    /// Bin width (s); 0: every sample is its own bin.
+    bin: f64,
+    bin_start: f64,
+    bin_time: f64,
+    bin_sum: SVector<f64, D>,
+    bin_count: usize,
+    latest: SVector<f64, D>,
+    latest_time: f64,
 }
 
 impl<const D: usize> ForcePredictor<D> {
     pub fn new(kind: Predictor) -> Self {
+        Self::with_bin(kind, 0.0)
+    }
+
+    /// Samples averaged over bins of `bin` seconds before the fit.
+    pub fn with_bin(kind: Predictor, bin: f64) -> Self {
         ForcePredictor {
             kind,
             times: [0.0; HISTORY],
             forces: [SVector::zeros(); HISTORY],
             len: 0,
             next: 0,
+            bin: bin.max(0.0),
+            bin_start: f64::NEG_INFINITY,
+            bin_time: 0.0,
+            bin_sum: SVector::zeros(),
+            bin_count: 0,
+            latest: SVector::zeros(),
+            latest_time: 0.0,
         }
     }
 
-    /// Records the measurement at time t.
-    pub fn push(&mut self, t: f64, force: SVector<f64, D>) {
+    fn record(&mut self, t: f64, force: SVector<f64, D>) {
         self.times[self.next] = t;
         self.forces[self.next] = force;
         self.next = (self.next + 1) % HISTORY;
         self.len = (self.len + 1).min(HISTORY);
+    }
+
+    /// Records the measurement at time t.
+    pub fn push(&mut self, t: f64, force: SVector<f64, D>) {
+        self.latest = force;
+        self.latest_time = t;
+        if self.bin_count > 0 && t - self.bin_start >= self.bin {
+            let n = self.bin_count as f64;
+            let (bt, bf) = (self.bin_time / n, self.bin_sum / n);
+            self.record(bt, bf);
+            self.bin_count = 0;
+        }
+        if self.bin_count == 0 {
+            self.bin_start = t;
+            self.bin_time = 0.0;
+            self.bin_sum = SVector::zeros();
+        }
+        self.bin_time += t;
+        self.bin_sum += force;
+        self.bin_count += 1;
+        if self.bin == 0.0 {
+            let (bt, bf) = (self.bin_time, self.bin_sum);
+            self.record(bt, bf);
+            self.bin_count = 0;
+        }
     }
 
     /// Least-squares slope r_k of the recorded samples (zero with fewer than two).
@@ -80,16 +131,18 @@ impl<const D: usize> ForcePredictor<D> {
         }
     }
 
-    /// F_hat(t_k + lead) with t_k the latest sample.
+    /// F_hat(t_k + lead) with t_k the latest measurement.
     pub fn predict(&self, lead: f64) -> SVector<f64, D> {
-        if self.len == 0 {
-            return SVector::zeros();
-        }
-        let latest = self.forces[(self.next + HISTORY - 1) % HISTORY];
         match self.kind {
             Predictor::Zero => SVector::zeros(),
-            Predictor::Constant => latest,
-            Predictor::Linear => latest + self.slope() * lead,
+            Predictor::Constant => self.latest,
+            Predictor::Linear if self.len < 2 => self.latest,
+            Predictor::Linear => {
+                let n = self.len as f64;
+                let t_mean = self.times[..self.len].iter().sum::<f64>() / n;
+                let f_mean = self.forces[..self.len].iter().sum::<SVector<f64, D>>() / n;
+                f_mean + self.slope() * (self.latest_time + lead - t_mean)
+            }
         }
     }
 }

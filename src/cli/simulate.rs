@@ -21,7 +21,10 @@ fn prediction_errors(s: &Scenario, r: &RunResult, horizon: usize) -> serde_json:
         ("constant", Predictor::Constant),
         ("linear", Predictor::Linear),
     ] {
-        let mut predictor = ForcePredictor::<3>::new(kind);
+        let mut predictor = ForcePredictor::<3>::with_bin(
+            kind,
+            s.prediction_step / crate::prediction::HISTORY as f64,
+        );
         let mut sums = vec![0.0; horizon];
         let mut counts = vec![0usize; horizon];
         let mut noise = 0x5eed_u64 ^ s.seed;

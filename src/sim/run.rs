@@ -82,6 +82,7 @@ fn settings<const D: usize>(s: &Scenario) -> Settings<D> {
         prediction_step: s.prediction_step,
         predictor: s.predictor,
         f_mod_limit: s.f_mod_limit,
+        planning_margin: s.planning_margin,
     }
 }
 

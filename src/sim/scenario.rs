@@ -94,6 +94,7 @@ struct File {
     seed: Option<u64>,
     inertials: Option<String>,
     f_mod_limit: Option<f64>,
+    planning_margin: Option<f64>,
     reference: ReferenceSpec,
     #[serde(default)]
     obstacles: Vec<ObstacleSpec>,
@@ -120,6 +121,8 @@ pub struct Scenario {
     pub seed: u64,
     pub inertials: InertialSet,
     pub f_mod_limit: f64,
+    /// Margin added to D_s in the controller's rows (m, default 0.002).
+    pub planning_margin: f64,
     pub reference: ReferenceSpec,
     pub obstacles: Vec<ObstacleSpec>,
     pub push: Option<Push>,
@@ -270,6 +273,7 @@ impl Scenario {
             seed: f.seed.unwrap_or(1),
             inertials,
             f_mod_limit: f.f_mod_limit.unwrap_or(100.0),
+            planning_margin: f.planning_margin.unwrap_or(0.002),
             reference: f.reference,
             obstacles: f.obstacles,
             push: f.push,

@@ -1,0 +1,83 @@
+//! The paper's scenarios in closed loop: safety in every one, and the shapes
+//! the paper reports where this simulation reproduces them.
+
+use pvi::sim::report::metrics;
+use pvi::sim::scenario::BUILT_IN;
+use pvi::sim::{run, Scenario};
+
+fn run_metrics(id: &str) -> pvi::sim::metrics::Metrics {
+    let s = Scenario::load(id).expect("built-in scenario");
+    let r = run(&s).expect("runs");
+    metrics(&s, &r)
+}
+
+#[test]
+fn every_scenario_keeps_the_safety_distance() {
+    for (id, _) in BUILT_IN {
+        let m = run_metrics(id);
+        println!(
+            "{id}: d_min {:.4}, min_h {:.3e}, violations {}, non_solved {}",
+            m.d_min, m.min_h, m.violations, m.non_solved
+        );
+        let s = Scenario::load(id).unwrap();
+        let radius = s
+            .obstacles
+            .iter()
+            .map(|o| o.radius)
+            .fold(f64::INFINITY, f64::min);
+        assert_eq!(m.violations, 0, "{id}: closer than D_s - 1 mm");
+        assert!(m.d_min >= radius - 1e-3, "{id}: d_min {}", m.d_min);
+        assert!(m.min_h >= -1e-6, "{id}: h reached {:e}", m.min_h);
+        assert!(m.final_error < 0.06, "{id}: final error {}", m.final_error);
+    }
+}
+
+#[test]
+fn free_gamma_shape_d_min_and_t_dur_fall_as_gamma_grows() {
+    let m: Vec<_> = ["free-gamma-1", "free-gamma-3", "free-gamma-5"]
+        .iter()
+        .map(|id| run_metrics(id))
+        .collect();
+    for w in m.windows(2) {
+        assert!(
+            w[1].d_min < w[0].d_min,
+            "d_min: {} then {}",
+            w[0].d_min,
+            w[1].d_min
+        );
+        assert!(
+            w[1].t_dur < w[0].t_dur,
+            "t_dur: {} then {}",
+            w[0].t_dur,
+            w[1].t_dur
+        );
+    }
+}
+
+#[test]
+fn double_integrator_detours_and_rejoins() {
+    let s = Scenario::load("di2d").unwrap();
+    let r = run(&s).unwrap();
+    let m = metrics(&s, &r);
+    let off: f64 = r
+        .samples
+        .iter()
+        .map(|x| {
+            ((x.position[0] - x.reference[0]).powi(2) + (x.position[1] - x.reference[1]).powi(2))
+                .sqrt()
+        })
+        .fold(0.0, f64::max);
+    assert!(off > 0.2, "the path leaves the reference by {off} m");
+    assert!(m.d_min >= 0.5 - 1e-3);
+    // rejoined: in the last second the tracking error is the nominal lag only
+    let tail = &r.samples[r.samples.len() - 10..];
+    for x in tail {
+        let d = ((x.position[0] - x.nominal[0]).powi(2) + (x.position[1] - x.nominal[1]).powi(2))
+            .sqrt();
+        assert!(
+            d < 0.05,
+            "not rejoined: {d} m from the nominal path at t = {}",
+            x.t
+        );
+    }
+}

@@ -1,0 +1,82 @@
+//! The controller's `step` never allocates: a counting global allocator
+//! around many control periods of the PVI controller on the Panda.
+
+use nalgebra::{SVector, Vector3};
+use pvi::barrier::Obstacle;
+use pvi::controller::{CartesianMpc, Settings, Trajectory};
+use pvi::impedance::Gains;
+use pvi::panda::Panda;
+use pvi::prediction::Predictor;
+use pvi::qp::PandaPviQp;
+use pvi::robot::{PandaController, RotationalGains};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn controller_step_does_not_allocate() {
+    let settings = Settings {
+        gains: Gains::critically_damped(150.0),
+        gamma: 5.0,
+        prediction_step: 0.1,
+        predictor: Predictor::Linear,
+        f_mod_limit: 100.0,
+        planning_margin: 0.002,
+    };
+    let reference = Trajectory::line(
+        Vector3::new(0.358, -0.2, 0.395),
+        Vector3::new(0.458, 0.3, 0.495),
+        0.0,
+        10.0,
+    );
+    let obstacle = Obstacle::fixed(Vector3::new(0.4, 0.0, 0.45), 0.05);
+    let mpc = CartesianMpc::<PandaPviQp, 3, 6, 9>::new(
+        PandaPviQp::new(),
+        settings,
+        reference,
+        &[obstacle],
+    )
+    .unwrap();
+    let model = Panda::locked();
+    let q = SVector::<f64, 6>::from([0.0, -0.6, 0.0, -2.3, 0.0, 1.7]);
+    let orientation = model.flange_pose(&q).1;
+    let mut controller = PandaController::new(
+        model,
+        mpc,
+        RotationalGains {
+            stiffness: 10.0,
+            damping: 6.0,
+        },
+        orientation,
+    );
+    let qd = SVector::<f64, 6>::from([0.05, -0.02, 0.0, 0.03, 0.0, 0.01]);
+    controller.step(0.0, &q, &qd, &Vector3::zeros());
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let mut solved = 0;
+    for k in 1..500 {
+        let t = k as f64 * 1e-3;
+        let tick = controller.step(t, &q, &qd, &Vector3::new(0.0, 0.0, -5.0 * t));
+        if !tick.record.fallback {
+            solved += 1;
+        }
+        assert!(tick.tau.iter().all(|v| v.is_finite()));
+    }
+    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    assert_eq!(after - before, 0, "step allocated {} times", after - before);
+    assert!(solved > 400);
+}
