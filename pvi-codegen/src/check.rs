@@ -433,7 +433,7 @@ fn check_settings(s: &spec::SolverSection, report: &mut Report) -> Settings {
                 "solver.ordering",
                 span(v),
                 format!(
-                    "expected \"auto\", \"min_degree\" or \"stagewise\", found \"{}\"",
+                    "expected \"auto\", \"min_degree\", \"stagewise\" or \"schur\", found \"{}\"",
                     v.get_ref()
                 ),
             ),

@@ -21,6 +21,12 @@ const DYNAMIC_REGULARISATION: f64 = 1e-13;
 pub struct KernelStats {
     /// Runtime flops of one numeric factorisation (constants folded).
     pub factor_flops: usize,
+    /// Of which once per solve (the part that does not depend on W).
+    pub factor_static_flops: usize,
+    /// Of which every iteration.
+    pub factor_dynamic_flops: usize,
+    /// Partial sums stored between the two parts.
+    pub stored_partial: usize,
     /// Runtime flops of one LDL' solve.
     pub solve_flops: usize,
     /// Runtime flops of one product with K_struct.
@@ -36,7 +42,7 @@ impl KernelStats {
     pub fn flops_per_iteration(&self, refinement: u32, vector_work: usize) -> usize {
         let refined_solve =
             self.solve_flops * (1 + refinement as usize) + refinement as usize * self.product_flops;
-        self.factor_flops + 2 * refined_solve + self.product_flops + vector_work
+        self.factor_dynamic_flops + 2 * refined_solve + self.product_flops + vector_work
     }
 }
 
@@ -105,11 +111,32 @@ impl Slot {
 
 /// The numeric factorisation, emitted, with the slots it fills.
 struct Factor {
-    body: TokenStream,
+    /// Once per solve: the columns that do not see W, and their updates of the later ones.
+    static_body: TokenStream,
+    /// Every iteration: the rest.
+    dynamic_body: TokenStream,
     l: HashMap<(usize, usize), Slot>,
     dinv: Vec<Slot>,
     stored_l: usize,
-    flops: usize,
+    /// Stored partial sums handed from the static to the dynamic part.
+    stored_partial: usize,
+    flops_static: usize,
+    flops_dynamic: usize,
+}
+
+/// A partial sum folded to a constant, or emitted into `partial[idx]`.
+fn settle(sum: &Sum, body: &mut TokenStream, stored: &mut usize, flops: &mut usize) -> Mono {
+    match sum.value() {
+        Some(v) => Mono::constant(v),
+        None => {
+            let at = ix(*stored);
+            *stored += 1;
+            *flops += sum.flops();
+            let e = sum.to_tokens();
+            body.extend(quote!(partial[#at] = #e;));
+            Mono::atom(1.0, quote!(partial[#at]))
+        }
+    }
 }
 
 /// Straight-line LDL' of the regularised KKT matrix in the chosen order.
@@ -117,70 +144,91 @@ struct Factor {
 /// Column j (left-looking): t_k = L_jk D_k; D_j = K_jj + reg_j - sum_k L_jk t_k,
 /// clamped away from zero with its known sign (dynamic regularisation);
 /// L_ij = (K_ij - sum_k L_ik t_k) / D_j.
+///
+/// Columns before `sym.static_columns` do not depend on W = diag(s / lam):
+/// they, and the sums over them that later columns need, are computed once
+/// per solve (`partial[..]`); each iteration finishes the remaining columns.
 fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Factor {
     let n = kkt.size;
+    let split = sym.static_columns;
     let eps = p.settings.regularisation;
     let mut l: HashMap<(usize, usize), Slot> = HashMap::new();
-    let mut d = Vec::with_capacity(n);
+    let mut d: Vec<Slot> = Vec::with_capacity(n);
     let mut dinv = Vec::with_capacity(n);
-    let mut body = TokenStream::new();
-    let mut stored = 0usize;
-    let mut flops = 0usize;
+    let (mut static_body, mut dynamic_body) = (TokenStream::new(), TokenStream::new());
+    let (mut stored, mut stored_partial) = (0usize, 0usize);
+    let (mut flops_static, mut flops_dynamic) = (0usize, 0usize);
     let l_arr = quote!(l);
     let lam0 = kkt.num_primal + kkt.num_equalities;
     for j in 0..n {
         let node = sym.perm[j];
         let kind = kkt.kinds[node];
         let sign = pivot_sign(kind);
-        let mut column = TokenStream::new();
-        // t_k = L_jk D_k for the columns k that update column j
+        let is_static = j < split;
+        let (mut s_col, mut d_col) = (TokenStream::new(), TokenStream::new());
+        // t_k = L_jk D_k, in the part that owns column k
         let mut t: HashMap<usize, Mono> = HashMap::new();
         for &k in &sym.rows[j] {
-            let prod = l[&(j, k)].mono(&l_arr).mul(&d_mono(&d, k));
-            let s = Sum::from(prod);
-            let m = match s.value() {
+            let prod = Sum::from(l[&(j, k)].mono(&l_arr).mul(&d[k].mono(&quote!(d))));
+            let m = match prod.value() {
                 Some(v) => Mono::constant(v),
                 None => {
                     let name = format_ident!("t{}", k);
-                    let e = s.to_tokens();
-                    flops += s.flops();
-                    column.extend(quote!(let #name = #e;));
+                    let e = prod.to_tokens();
+                    if k < split {
+                        flops_static += prod.flops();
+                        s_col.extend(quote!(let #name = #e;));
+                    } else {
+                        flops_dynamic += prod.flops();
+                        d_col.extend(quote!(let #name = #e;));
+                    }
                     Mono::atom(1.0, quote!(#name))
                 }
             };
             t.insert(k, m);
         }
-        // pivot
-        let mut pivot = Sum::default();
-        match kind {
-            NodeKind::Primal => pivot.add(coef_mono(p, kkt.diag[node]).mul(&Mono::constant(1.0))),
-            NodeKind::Equality => {}
-            NodeKind::Inequality => {
-                let i = ix(node - lam0);
-                pivot.add(Mono::atom(-1.0, quote!(w[#i])));
-            }
+        // pivot: the W-free part (diagonal, regularisation, updates from static columns) ...
+        let mut pivot_static = Sum::default();
+        if kind == NodeKind::Primal {
+            pivot_static.add(coef_mono(p, kkt.diag[node]));
         }
         match kind {
-            NodeKind::Primal => pivot.add(Mono::constant(eps)),
-            NodeKind::Equality => pivot.add(Mono::constant(-eps)),
+            NodeKind::Primal => pivot_static.add(Mono::constant(eps)),
+            NodeKind::Equality => pivot_static.add(Mono::constant(-eps)),
             NodeKind::Inequality => {}
         }
+        let mut pivot_dynamic = Sum::default();
         for &k in &sym.rows[j] {
-            pivot.sub(l[&(j, k)].mono(&l_arr).mul(&t[&k]));
+            let term = l[&(j, k)].mono(&l_arr).mul(&t[&k]);
+            if k < split {
+                pivot_static.sub(term);
+            } else {
+                pivot_dynamic.sub(term);
+            }
         }
+        // ... and the rest: -W_i and the updates from dynamic columns.
+        let pivot = if is_static {
+            pivot_static
+        } else {
+            let mut full = Sum::from(settle(&pivot_static, &mut s_col, &mut stored_partial, &mut flops_static));
+            if kind == NodeKind::Inequality {
+                let i = ix(node - lam0);
+                full.add(Mono::atom(-1.0, quote!(w[#i])));
+            }
+            for m in pivot_dynamic.terms() {
+                full.add(m.clone());
+            }
+            full
+        };
         let label = &kkt.labels[node];
         match pivot.value() {
             Some(v) => {
-                let v = if sign * v >= DYNAMIC_REGULARISATION {
-                    v
-                } else {
-                    sign * DYNAMIC_REGULARISATION
-                };
+                let v = if sign * v >= DYNAMIC_REGULARISATION { v } else { sign * DYNAMIC_REGULARISATION };
                 d.push(Slot::Const(v));
                 dinv.push(Slot::Const(1.0 / v));
             }
             None => {
-                flops += pivot.flops() + 1;
+                let flops = pivot.flops() + 1;
                 let e = pivot.to_tokens();
                 let clamp = if sign > 0.0 {
                     quote!(if dj > DELTA { dj } else { DELTA })
@@ -188,12 +236,19 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Factor {
                     quote!(if dj < -DELTA { dj } else { -DELTA })
                 };
                 let jl = ix(j);
-                column.extend(quote! {
+                let code = quote! {
                     let dj = #e;
                     let dj = #clamp;
                     d[#jl] = dj;
                     dinv[#jl] = 1.0 / dj;
-                });
+                };
+                if is_static {
+                    flops_static += flops;
+                    s_col.extend(code);
+                } else {
+                    flops_dynamic += flops;
+                    d_col.extend(code);
+                }
                 d.push(Slot::Stored(j));
                 dinv.push(Slot::Stored(j));
             }
@@ -202,14 +257,19 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Factor {
         for &i in &sym.columns[j] {
             let (a, b) = (sym.perm[i], node);
             let key = if a > b { (a, b) } else { (b, a) };
-            let mut s = Sum::default();
+            let (mut s_sum, mut d_sum) = (Sum::default(), Sum::default());
             if let Some(&c) = kkt.lower.get(&key) {
-                s.add(coef_mono(p, c));
+                s_sum.add(coef_mono(p, c));
             }
             let (mut ri, mut rj) = (sym.rows[i].iter().peekable(), sym.rows[j].iter().peekable());
             while let (Some(&&x), Some(&&y)) = (ri.peek(), rj.peek()) {
                 if x == y {
-                    s.sub(l[&(i, x)].mono(&l_arr).mul(&t[&x]));
+                    let term = l[&(i, x)].mono(&l_arr).mul(&t[&x]);
+                    if x < split {
+                        s_sum.sub(term);
+                    } else {
+                        d_sum.sub(term);
+                    }
                     ri.next();
                     rj.next();
                 } else if x < y {
@@ -218,21 +278,27 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Factor {
                     rj.next();
                 }
             }
-            let scaled = match s.value() {
-                Some(v) => match dinv[j] {
-                    Slot::Const(di) => Some(v * di),
-                    Slot::Stored(_) => None,
-                },
-                None => None,
+            let sum = if is_static {
+                s_sum
+            } else {
+                let mut full = Sum::from(settle(&s_sum, &mut s_col, &mut stored_partial, &mut flops_static));
+                for m in d_sum.terms() {
+                    full.add(m.clone());
+                }
+                full
             };
-            match scaled {
+            let folded = match (sum.value(), dinv[j]) {
+                (Some(v), Slot::Const(di)) => Some(v * di),
+                _ => None,
+            };
+            match folded {
                 Some(v) => {
                     l.insert((i, j), Slot::Const(v));
                 }
                 None => {
                     let idx = stored;
                     stored += 1;
-                    let e = s.to_factor_tokens();
+                    let e = sum.to_factor_tokens();
                     let factor = match dinv[j] {
                         Slot::Const(di) => lit(di),
                         Slot::Stored(k) => {
@@ -240,33 +306,41 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Factor {
                             quote!(dinv[#k])
                         }
                     };
-                    flops += s.flops() + 1;
                     let at = ix(idx);
-                    column.extend(quote!(l[#at] = #e * #factor;));
+                    let code = quote!(l[#at] = #e * #factor;);
+                    if is_static {
+                        flops_static += sum.flops() + 1;
+                        s_col.extend(code);
+                    } else {
+                        flops_dynamic += sum.flops() + 1;
+                        d_col.extend(code);
+                    }
                     l.insert((i, j), Slot::Stored(idx));
                 }
             }
         }
-        if !column.is_empty() {
-            body.extend(comment(&format!(
-                "column {j}: pivot {label}, {} entries below",
-                sym.columns[j].len()
-            )));
-            body.extend(quote!({ #column }));
+        let note = format!("column {j}: pivot {label}, {} entries below", sym.columns[j].len());
+        if !s_col.is_empty() {
+            static_body.extend(comment(&note));
+            static_body.extend(quote!({ #s_col }));
+        }
+        if !d_col.is_empty() {
+            dynamic_body.extend(comment(&note));
+            dynamic_body.extend(quote!({ #d_col }));
         }
     }
     Factor {
-        body,
+        static_body,
+        dynamic_body,
         l,
         dinv,
         stored_l: stored,
-        flops,
+        stored_partial,
+        flops_static,
+        flops_dynamic,
     }
 }
 
-fn d_mono(d: &[Slot], k: usize) -> Mono {
-    d[k].mono(&quote!(d))
-}
 
 /// Straight-line solve with the factor: forward (L y = P b), diagonal, backward.
 fn emit_solve(kkt: &Kkt, sym: &Symbolic, f: &Factor) -> (TokenStream, usize) {
@@ -338,6 +412,36 @@ fn emit_product(p: &Problem, kkt: &Kkt) -> (TokenStream, usize) {
     (body, flops)
 }
 
+/// Straight-line product out = P v on the primal variables (the weights, constants).
+fn emit_hessian_product(p: &Problem, kkt: &Kkt) -> TokenStream {
+    let nz = kkt.num_primal;
+    let mut rows: Vec<Vec<(usize, Coef)>> = vec![Vec::new(); nz];
+    for (i, &c) in kkt.diag.iter().enumerate().take(nz) {
+        if c != Coef::Const(0.0) {
+            rows[i].push((i, c));
+        }
+    }
+    for (&(r, c), &v) in &kkt.lower {
+        if r < nz && c < nz {
+            rows[r].push((c, v));
+            rows[c].push((r, v));
+        }
+    }
+    let mut body = TokenStream::new();
+    for (r, entries) in rows.iter_mut().enumerate() {
+        entries.sort_by_key(|e| e.0);
+        let mut s = Sum::default();
+        for &(c, v) in entries.iter() {
+            let c = ix(c);
+            s.add(coef_mono(p, v).mul(&Mono::atom(1.0, quote!(v[#c]))));
+        }
+        let e = s.to_tokens();
+        let r = ix(r);
+        body.extend(quote!(out[#r] = #e;));
+    }
+    body
+}
+
 /// Header facts about one generated solver.
 #[derive(Clone, Debug)]
 pub struct Emitted {
@@ -350,20 +454,17 @@ pub fn emit(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Emitted {
     let factor = emit_factor(p, kkt, sym);
     let (solve_body, solve_flops) = emit_solve(kkt, sym, &factor);
     let (product_body, product_flops) = emit_product(p, kkt);
+    let hessian_body = emit_hessian_product(p, kkt);
     let stats = KernelStats {
-        factor_flops: factor.flops,
+        factor_flops: factor.flops_static + factor.flops_dynamic,
+        factor_static_flops: factor.flops_static,
+        factor_dynamic_flops: factor.flops_dynamic,
+        stored_partial: factor.stored_partial,
         solve_flops,
         product_flops,
         stored_l: factor.stored_l,
     };
-    let tokens = emit_module(
-        p,
-        kkt,
-        &factor,
-        factor.body.clone(),
-        solve_body,
-        product_body,
-    );
+    let tokens = emit_module(p, kkt, &factor, solve_body, product_body, hessian_body);
     Emitted { tokens, stats }
 }
 
@@ -385,9 +486,9 @@ fn emit_module(
     p: &Problem,
     kkt: &Kkt,
     factor: &Factor,
-    factor_body: TokenStream,
     solve_body: TokenStream,
     product_body: TokenStream,
+    hessian_body: TokenStream,
 ) -> TokenStream {
     let name = format_ident!("{}", p.name);
     let (n, nx, nu, nc) = (ix(p.horizon), ix(p.states), ix(p.inputs), ix(p.state_rows));
@@ -398,6 +499,9 @@ fn emit_module(
         ix(kkt.size),
     );
     let nl = ix(factor.stored_l.max(1));
+    let np = ix(factor.stored_partial.max(1));
+    let static_body = &factor.static_body;
+    let dynamic_body = &factor.dynamic_body;
     let na = ix(p.num_constraint_matrices());
     let max_iter = p.settings.max_iterations;
     let tol = lit(p.settings.tolerance);
@@ -699,6 +803,7 @@ fn emit_module(
             const NI: usize = #ni;
             const NK: usize = #nk;
             const NL: usize = #nl;
+            const NP: usize = #np;
             const NA: usize = #na;
             const REFINEMENT_STEPS: u32 = #refine;
             const DELTA: f64 = #delta;
@@ -814,6 +919,7 @@ fn emit_module(
                 lam: [f64; NI],
                 w: [f64; NI],
                 l: [f64; NL],
+                partial: [f64; NP],
                 dd: [f64; NK],
                 dinv: [f64; NK],
                 res: [f64; NK],
@@ -869,6 +975,11 @@ fn emit_module(
                 #product_body
             }
 
+            /// out = P v (the cost's Hessian, weights folded in).
+            fn hessian_mul(v: &[f64; NZ], out: &mut [f64; NZ]) {
+                #hessian_body
+            }
+
             /// x = (L D L')^{-1} b with the factor of the regularised KKT matrix.
             fn ldl_solve(l: &[f64; NL], dinv: &[f64; NK], b: &[f64; NK], x: &mut [f64; NK]) {
                 #solve_body
@@ -892,6 +1003,7 @@ fn emit_module(
                         lam: [0.0; NI],
                         w: [0.0; NI],
                         l: [0.0; NL],
+                        partial: [0.0; NP],
                         dd: [0.0; NK],
                         dinv: [0.0; NK],
                         res: [0.0; NK],
@@ -937,7 +1049,7 @@ fn emit_module(
                     let mut r = self.residuals(p);
                     loop {
                         if self.converged(&r) { status = Status::Solved; break; }
-                        if iterations > 0 && self.infeasible(p) { status = Status::Infeasible; break; }
+                        if iterations > 0 && self.infeasible() { status = Status::Infeasible; break; }
                         if iterations >= MAX_ITERATIONS { break; }
                         self.newton_step(p, &r);
                         iterations += 1;
@@ -977,14 +1089,26 @@ fn emit_module(
                     #c_add
                 }
 
-                /// Factorises the regularised KKT matrix with the current W = diag(s / lam).
-                fn factor(&mut self, p: &Params) {
+                /// The part of the LDL' factorisation that does not depend on W:
+                /// once per solve.
+                fn factor_static(&mut self, p: &Params) {
                     let a_s = &self.a_s;
-                    let w = &self.w;
                     let l = &mut self.l;
+                    let partial = &mut self.partial;
                     let d = &mut self.dd;
                     let dinv = &mut self.dinv;
-                    #factor_body
+                    #static_body
+                }
+
+                /// The rest of the factorisation, with the current W = diag(s / lam):
+                /// every iteration.
+                fn factor_dynamic(&mut self) {
+                    let w = &self.w;
+                    let l = &mut self.l;
+                    let partial = &self.partial;
+                    let d = &mut self.dd;
+                    let dinv = &mut self.dinv;
+                    #dynamic_body
                 }
 
                 /// step = K^{-1} rhs, refined against the unregularised matrix.
@@ -1003,7 +1127,8 @@ fn emit_module(
                 /// then shift s and lam into the positive orthant.
                 fn initialise(&mut self, p: &Params) {
                     self.w = [1.0; NI];
-                    self.factor(p);
+                    self.factor_static(p);
+                    self.factor_dynamic();
                     for i in 0..NZ { self.rhs[i] = -self.q[i]; }
                     for i in 0..NE { self.rhs[NZ + i] = self.d[i]; }
                     for i in 0..NI { self.rhs[NZ + NE + i] = self.h[i]; }
@@ -1056,12 +1181,12 @@ fn emit_module(
                 /// -(d'nu + h'lam) = z'(Pz + q) <= ||z||_1 ||Pz + q||, so the test
                 /// cannot fire there for eps < 1; on an infeasible problem the
                 /// multipliers grow along a certificate and it does.
-                fn infeasible(&mut self, p: &Params) -> bool {
+                /// Uses the residuals of the current iterate: E'nu + G'lam = r_z - q - P z.
+                fn infeasible(&mut self) -> bool {
                     if NI == 0 { return false; }
-                    self.tmp[..NZ].copy_from_slice(&[0.0; NZ]);
-                    self.tmp[NZ..NZ + NE].copy_from_slice(&self.nu);
-                    self.tmp[NZ + NE..].copy_from_slice(&self.lam);
-                    kkt_mul(p, &self.a_s, &self.tmp, &mut self.kres);
+                    let mut pz = [0.0; NZ];
+                    hessian_mul(&self.z, &mut pz);
+                    for i in 0..NZ { self.kres[i] = self.res[i] - self.q[i] - pz[i]; }
                     let certificate = -(dot(&self.d, &self.nu) + dot(&self.h, &self.lam));
                     let mut z_norm = 1.0;
                     for &v in self.z.iter() { z_norm += abs(v); }
@@ -1071,7 +1196,7 @@ fn emit_module(
                 /// One Mehrotra predictor-corrector step.
                 fn newton_step(&mut self, p: &Params, r: &Residuals) {
                     for i in 0..NI { self.w[i] = self.s[i] / self.lam[i]; }
-                    self.factor(p);
+                    self.factor_dynamic();
                     let mu = if NI > 0 { r.gap / NI as f64 } else { 0.0 };
                     __pvi_comment!("predictor: complementarity target 0");
                     for i in 0..NZ + NE { self.rhs[i] = -self.res[i]; }

@@ -79,6 +79,11 @@ impl Sum {
         });
     }
 
+    /// The runtime terms (the constant apart).
+    pub fn terms(&self) -> &[Mono] {
+        &self.terms
+    }
+
     /// The folded value, when nothing runtime is left.
     pub fn value(&self) -> Option<f64> {
         self.terms.is_empty().then_some(self.constant)

@@ -66,7 +66,7 @@ impl Default for Settings {
         Settings {
             max_iterations: 30,
             tolerance: 1e-9,
-            refinement_steps: 2,
+            refinement_steps: 0,
             regularisation: 1e-9,
             ordering: OrderingChoice::Auto,
         }
@@ -82,6 +82,8 @@ pub enum OrderingChoice {
     MinDegree,
     /// Stage by stage from the end of the horizon (a Riccati-like sweep).
     Stagewise,
+    /// Cost-and-dynamics block first (factorised once per solve), inequality rows last.
+    Schur,
 }
 
 impl OrderingChoice {
@@ -90,6 +92,7 @@ impl OrderingChoice {
             "auto" => Some(Self::Auto),
             "min_degree" => Some(Self::MinDegree),
             "stagewise" => Some(Self::Stagewise),
+            "schur" => Some(Self::Schur),
             _ => None,
         }
     }

@@ -66,9 +66,12 @@ pub struct Summary {
     /// Entries of L that are runtime values (the rest are folded constants).
     pub factor_stored: usize,
     pub strategy: &'static str,
-    /// Every candidate order with its flops per factorisation.
-    pub candidates: Vec<(&'static str, usize, u64)>,
+    /// Every candidate order: (name, nnz(L), flops per factorisation, once per
+    /// solve, per iteration, estimated per solve).
+    pub candidates: Vec<(&'static str, usize, u64, u64, u64, u64)>,
     pub flops_factor: usize,
+    /// Flops once per solve (the W-free part of the factorisation).
+    pub flops_setup: usize,
     pub flops_solve: usize,
     pub flops_product: usize,
     pub flops_per_iteration: usize,
@@ -93,10 +96,10 @@ impl std::fmt::Display for Summary {
             "KKT: {} x {}, {} nonzeros (lower triangle)",
             self.kkt_size, self.kkt_size, self.kkt_nonzeros
         )?;
-        for (name, nnz, flops) in &self.candidates {
+        for (name, nnz, flops, setup, dynamic, estimate) in &self.candidates {
             writeln!(
                 f,
-                "  candidate order {name}: nnz(L) = {nnz}, {flops} flops per factorisation"
+                "  candidate order {name}: nnz(L) = {nnz}, factorisation {flops} flops ({setup} once per solve, {dynamic} per iteration), about {estimate} flops per solve"
             )?;
         }
         writeln!(
@@ -106,8 +109,8 @@ impl std::fmt::Display for Summary {
         )?;
         writeln!(
             f,
-            "flops: factorisation {}, solve {}, KKT product {}, per iteration {}",
-            self.flops_factor, self.flops_solve, self.flops_product, self.flops_per_iteration
+            "flops: once per solve {}, per iteration {} (factorisation part {}, LDL' solve {}, KKT product {})",
+            self.flops_setup, self.flops_per_iteration, self.flops_factor, self.flops_solve, self.flops_product
         )?;
         write!(
             f,
@@ -171,9 +174,12 @@ pub fn generate(p: &Problem) -> Generated {
         strategy: sym.strategy.name(),
         candidates: candidates
             .iter()
-            .map(|c| (c.strategy.name(), c.nnz_l, c.flops_factor))
+            .map(|c| {
+                (c.strategy.name(), c.nnz_l, c.flops_factor, c.flops_static, c.flops_dynamic, c.flops_estimate)
+            })
             .collect(),
-        flops_factor: stats.factor_flops,
+        flops_factor: stats.factor_dynamic_flops,
+        flops_setup: stats.factor_static_flops,
         flops_solve: stats.solve_flops,
         flops_product: stats.product_flops,
         flops_per_iteration: stats.flops_per_iteration(p.settings.refinement_steps, vector_work),

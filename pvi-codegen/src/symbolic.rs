@@ -18,6 +18,12 @@ pub enum Strategy {
     /// Stage by stage from the end of the horizon: x_j, its row multipliers,
     /// nu_{j-1}, bound multipliers of u_{j-1}, u_{j-1} (Riccati-like).
     Stagewise,
+    /// Minimum degree on the cost-and-dynamics block [[P, E'], [E, 0]], the
+    /// inequality multipliers last (pvi-math.md section 4): that block and
+    /// its contribution to the Schur complement of the inequality rows are
+    /// factorised once per solve; each iteration refactorises only the small
+    /// dense block -W - G H^-1 G'.
+    Schur,
 }
 
 impl Strategy {
@@ -25,6 +31,7 @@ impl Strategy {
         match self {
             Strategy::MinDegree => "min_degree",
             Strategy::Stagewise => "stagewise",
+            Strategy::Schur => "schur",
         }
     }
 }
@@ -45,6 +52,12 @@ pub struct Symbolic {
     pub nnz_l: usize,
     /// Floating-point operations of one numeric factorisation.
     pub flops_factor: u64,
+    /// Leading columns whose values do not depend on W (factorised once per solve).
+    pub static_columns: usize,
+    /// Flops of the once-per-solve part of the factorisation.
+    pub flops_static: u64,
+    /// Flops of the per-iteration part.
+    pub flops_dynamic: u64,
     /// Floating-point operations of one solve with the factor.
     pub flops_solve: u64,
 }
@@ -55,19 +68,37 @@ pub struct Candidate {
     pub strategy: Strategy,
     pub nnz_l: usize,
     pub flops_factor: u64,
+    pub flops_static: u64,
+    pub flops_dynamic: u64,
+    /// Estimated flops of one solve: setup plus ITERATIONS_ESTIMATE iterations
+    /// (factorisation part and two solves each).
+    pub flops_estimate: u64,
+}
+
+/// Iterations assumed when comparing orders (the Panda family's median is about 10).
+pub const ITERATIONS_ESTIMATE: u64 = 10;
+
+impl Symbolic {
+    pub fn flops_estimate(&self) -> u64 {
+        self.flops_static + ITERATIONS_ESTIMATE * (self.flops_dynamic + 2 * self.flops_solve)
+    }
 }
 
 /// Chooses and computes the symbolic factorisation for `p`'s KKT matrix.
 pub fn analyse(p: &Problem, kkt: &Kkt) -> (Symbolic, Vec<Candidate>) {
     let adj = kkt.adjacency();
-    let candidates: Vec<Symbolic> = [Strategy::MinDegree, Strategy::Stagewise]
+    let candidates: Vec<Symbolic> = [Strategy::MinDegree, Strategy::Stagewise, Strategy::Schur]
         .into_iter()
         .map(|s| {
             let perm = match s {
-                Strategy::MinDegree => min_degree(&adj, &kkt.kinds, &waits(p, kkt)),
+                Strategy::MinDegree => min_degree(&adj, &kkt.kinds, &waits(p, kkt), &vec![false; kkt.size]),
                 Strategy::Stagewise => stagewise(p, kkt),
+                Strategy::Schur => {
+                    let last: Vec<bool> = kkt.kinds.iter().map(|k| *k == NodeKind::Inequality).collect();
+                    min_degree(&adj, &kkt.kinds, &waits(p, kkt), &last)
+                }
             };
-            factorise_symbolic(s, perm, &adj)
+            factorise_symbolic(s, perm, &adj, &kkt.kinds)
         })
         .collect();
     let summary = candidates
@@ -76,15 +107,19 @@ pub fn analyse(p: &Problem, kkt: &Kkt) -> (Symbolic, Vec<Candidate>) {
             strategy: c.strategy,
             nnz_l: c.nnz_l,
             flops_factor: c.flops_factor,
+            flops_static: c.flops_static,
+            flops_dynamic: c.flops_dynamic,
+            flops_estimate: c.flops_estimate(),
         })
         .collect();
     let chosen = match p.settings.ordering {
         OrderingChoice::MinDegree => candidates[0].clone(),
         OrderingChoice::Stagewise => candidates[1].clone(),
+        OrderingChoice::Schur => candidates[2].clone(),
         OrderingChoice::Auto => candidates
             .into_iter()
-            .min_by_key(|c| (c.flops_factor, c.nnz_l))
-            .expect("two candidates"),
+            .min_by_key(|c| (c.flops_estimate(), c.nnz_l))
+            .expect("three candidates"),
     };
     (chosen, summary)
 }
@@ -101,7 +136,9 @@ pub fn analyse(p: &Problem, kkt: &Kkt) -> (Symbolic, Vec<Candidate>) {
 ///   -W - a'(.)^{-1}a, bounded away from zero.
 ///
 /// Input-bound multipliers may go first: their update only adds 1/W to a diagonal.
-fn min_degree(adj: &[Vec<usize>], kinds: &[NodeKind], waits: &[bool]) -> Vec<usize> {
+///
+/// Nodes marked `last` are eliminated only after all others.
+fn min_degree(adj: &[Vec<usize>], kinds: &[NodeKind], waits: &[bool], last: &[bool]) -> Vec<usize> {
     let n = adj.len();
     let mut diagonal_filled: Vec<bool> = (0..n)
         .map(|v| kinds[v] == NodeKind::Primal || !waits[v])
@@ -110,8 +147,9 @@ fn min_degree(adj: &[Vec<usize>], kinds: &[NodeKind], waits: &[bool]) -> Vec<usi
     let mut done = vec![false; n];
     let mut perm = Vec::with_capacity(n);
     for _ in 0..n {
+        let first_phase = (0..n).any(|v| !done[v] && !last[v]);
         let v = (0..n)
-            .filter(|&v| !done[v] && diagonal_filled[v])
+            .filter(|&v| !done[v] && (diagonal_filled[v] || last[v]) && (last[v] != first_phase))
             .min_by_key(|&v| (graph[v].len(), v))
             .expect("a node is left");
         done[v] = true;
@@ -165,7 +203,7 @@ fn stagewise(p: &Problem, kkt: &Kkt) -> Vec<usize> {
 }
 
 /// Fill pattern of L for the order `perm`, via the elimination tree.
-fn factorise_symbolic(strategy: Strategy, perm: Vec<usize>, adj: &[Vec<usize>]) -> Symbolic {
+fn factorise_symbolic(strategy: Strategy, perm: Vec<usize>, adj: &[Vec<usize>], kinds: &[NodeKind]) -> Symbolic {
     let n = perm.len();
     let mut position = vec![0; n];
     for (k, &v) in perm.iter().enumerate() {
@@ -202,7 +240,24 @@ fn factorise_symbolic(strategy: Strategy, perm: Vec<usize>, adj: &[Vec<usize>]) 
         })
         .sum();
     let flops_solve = 4 * nnz_l as u64 + n as u64;
+    // Columns before the first inequality multiplier do not see W; the
+    // updates a column k makes are done once per solve when k is one of them.
+    let static_columns = perm.iter().position(|&v| kinds[v] == NodeKind::Inequality).unwrap_or(n);
+    let (mut flops_static, mut flops_dynamic) = (0u64, 0u64);
+    for (k, col) in columns.iter().enumerate() {
+        let c = col.len() as u64;
+        let updates = c * (c + 1) + c;
+        let own = c + 1;
+        if k < static_columns {
+            flops_static += updates + own;
+        } else {
+            flops_dynamic += updates + own;
+        }
+    }
     Symbolic {
+        static_columns,
+        flops_static,
+        flops_dynamic,
         strategy,
         perm,
         position,
