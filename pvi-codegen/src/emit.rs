@@ -27,6 +27,8 @@ pub struct KernelStats {
     pub factor_dynamic_flops: usize,
     /// Partial sums stored between the two parts.
     pub stored_partial: usize,
+    /// With the dual path: flops of one iteration's trailing solves and M product.
+    pub dual_iteration_flops: Option<usize>,
     /// Runtime flops of one LDL' solve.
     pub solve_flops: usize,
     /// Runtime flops of one product with K_struct.
@@ -40,6 +42,9 @@ impl KernelStats {
     /// with `refinement` refinement passes (a product and a solve), plus the
     /// residual product and O(n) vector work.
     pub fn flops_per_iteration(&self, refinement: u32, vector_work: usize) -> usize {
+        if let Some(kernels) = self.dual_iteration_flops {
+            return self.factor_dynamic_flops + kernels + vector_work;
+        }
         let refined_solve =
             self.solve_flops * (1 + refinement as usize) + refinement as usize * self.product_flops;
         self.factor_dynamic_flops + 2 * refined_solve + self.product_flops + vector_work
@@ -117,6 +122,9 @@ struct Factor {
     dynamic_body: TokenStream,
     l: HashMap<(usize, usize), Slot>,
     dinv: Vec<Slot>,
+    /// W-free partial sums of the trailing columns, by permuted (row, column):
+    /// with the inequality rows last these are -G H^-1 G'.
+    schur: HashMap<(usize, usize), Mono>,
     stored_l: usize,
     /// Stored partial sums handed from the static to the dynamic part.
     stored_partial: usize,
@@ -153,6 +161,7 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Factor {
     let split = sym.static_columns;
     let eps = p.settings.regularisation;
     let mut l: HashMap<(usize, usize), Slot> = HashMap::new();
+    let mut schur: HashMap<(usize, usize), Mono> = HashMap::new();
     let mut d: Vec<Slot> = Vec::with_capacity(n);
     let mut dinv = Vec::with_capacity(n);
     let (mut static_body, mut dynamic_body) = (TokenStream::new(), TokenStream::new());
@@ -210,20 +219,29 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Factor {
         let pivot = if is_static {
             pivot_static
         } else {
-            let mut full = Sum::from(settle(&pivot_static, &mut s_col, &mut stored_partial, &mut flops_static));
+            let settled = settle(
+                &pivot_static,
+                &mut s_col,
+                &mut stored_partial,
+                &mut flops_static,
+            );
+            schur.insert((j, j), settled.clone());
+            let mut full = Sum::from(settled);
             if kind == NodeKind::Inequality {
                 let i = ix(node - lam0);
                 full.add(Mono::atom(-1.0, quote!(w[#i])));
             }
-            for m in pivot_dynamic.terms() {
-                full.add(m.clone());
-            }
+            full.add_sum(&pivot_dynamic);
             full
         };
         let label = &kkt.labels[node];
         match pivot.value() {
             Some(v) => {
-                let v = if sign * v >= DYNAMIC_REGULARISATION { v } else { sign * DYNAMIC_REGULARISATION };
+                let v = if sign * v >= DYNAMIC_REGULARISATION {
+                    v
+                } else {
+                    sign * DYNAMIC_REGULARISATION
+                };
                 d.push(Slot::Const(v));
                 dinv.push(Slot::Const(1.0 / v));
             }
@@ -281,10 +299,10 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Factor {
             let sum = if is_static {
                 s_sum
             } else {
-                let mut full = Sum::from(settle(&s_sum, &mut s_col, &mut stored_partial, &mut flops_static));
-                for m in d_sum.terms() {
-                    full.add(m.clone());
-                }
+                let settled = settle(&s_sum, &mut s_col, &mut stored_partial, &mut flops_static);
+                schur.insert((i, j), settled.clone());
+                let mut full = Sum::from(settled);
+                full.add_sum(&d_sum);
                 full
             };
             let folded = match (sum.value(), dinv[j]) {
@@ -319,7 +337,10 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Factor {
                 }
             }
         }
-        let note = format!("column {j}: pivot {label}, {} entries below", sym.columns[j].len());
+        let note = format!(
+            "column {j}: pivot {label}, {} entries below",
+            sym.columns[j].len()
+        );
         if !s_col.is_empty() {
             static_body.extend(comment(&note));
             static_body.extend(quote!({ #s_col }));
@@ -334,13 +355,13 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Factor {
         dynamic_body,
         l,
         dinv,
+        schur,
         stored_l: stored,
         stored_partial,
         flops_static,
         flops_dynamic,
     }
 }
-
 
 /// Straight-line solve with the factor: forward (L y = P b), diagonal, backward.
 fn emit_solve(kkt: &Kkt, sym: &Symbolic, f: &Factor) -> (TokenStream, usize) {
@@ -412,6 +433,116 @@ fn emit_product(p: &Problem, kkt: &Kkt) -> (TokenStream, usize) {
     (body, flops)
 }
 
+/// The dual kernels, when the inequality rows come last (Schur order):
+/// x = H^-1 b on the leading block, x = (-W - M)^-1 b on the trailing one,
+/// and out = M v with M = G H^-1 G' from the once-per-solve partial sums.
+struct DualKernels {
+    h_solve: TokenStream,
+    lam_solve: TokenStream,
+    m_mul: TokenStream,
+    /// Flops of one dual iteration's kernels (two trailing solves, one M product).
+    flops: usize,
+}
+
+fn emit_dual_kernels(kkt: &Kkt, sym: &Symbolic, f: &Factor) -> DualKernels {
+    let (n, split) = (kkt.size, sym.static_columns);
+    let lam0 = kkt.num_primal + kkt.num_equalities;
+    let l_arr = quote!(l);
+    let mut flops = 0;
+    // H^-1 b over the leading columns only (the trailing rows of L are not touched).
+    let mut h_solve = comment("forward over the cost-and-dynamics block");
+    for k in 0..split {
+        let src = ix(sym.perm[k]);
+        let mut s = Sum::from(Mono::atom(1.0, quote!(b[#src])));
+        for &j in &sym.rows[k] {
+            let yj = format_ident!("y{}", j);
+            s.sub(f.l[&(k, j)].mono(&l_arr).mul(&Mono::atom(1.0, quote!(#yj))));
+        }
+        let (e, yk) = (s.to_tokens(), format_ident!("y{}", k));
+        h_solve.extend(quote!(let #yk = #e;));
+    }
+    h_solve.extend(comment("backward"));
+    for k in (0..split).rev() {
+        let yk = format_ident!("y{}", k);
+        let mut s = Sum::from(
+            f.dinv[k]
+                .mono(&quote!(dinv))
+                .mul(&Mono::atom(1.0, quote!(#yk))),
+        );
+        for &i in sym.columns[k].iter().filter(|&&i| i < split) {
+            let xi = format_ident!("x{}", i);
+            s.sub(f.l[&(i, k)].mono(&l_arr).mul(&Mono::atom(1.0, quote!(#xi))));
+        }
+        let (e, xk, dst) = (s.to_tokens(), format_ident!("x{}", k), ix(sym.perm[k]));
+        h_solve.extend(quote!(let #xk = #e; x[#dst] = #xk;));
+    }
+    // (-W - M)^-1 b over the trailing (inequality) block, indexed by inequality row.
+    let mut lam_solve = comment("forward over the inequality block");
+    for k in split..n {
+        let src = ix(sym.perm[k] - lam0);
+        let mut s = Sum::from(Mono::atom(1.0, quote!(b[#src])));
+        for &j in sym.rows[k].iter().filter(|&&j| j >= split) {
+            let yj = format_ident!("y{}", j);
+            s.sub(f.l[&(k, j)].mono(&l_arr).mul(&Mono::atom(1.0, quote!(#yj))));
+        }
+        flops += s.flops();
+        let (e, yk) = (s.to_tokens(), format_ident!("y{}", k));
+        lam_solve.extend(quote!(let #yk = #e;));
+    }
+    lam_solve.extend(comment("backward"));
+    for k in (split..n).rev() {
+        let yk = format_ident!("y{}", k);
+        let mut s = Sum::from(
+            f.dinv[k]
+                .mono(&quote!(dinv))
+                .mul(&Mono::atom(1.0, quote!(#yk))),
+        );
+        for &i in &sym.columns[k] {
+            let xi = format_ident!("x{}", i);
+            s.sub(f.l[&(i, k)].mono(&l_arr).mul(&Mono::atom(1.0, quote!(#xi))));
+        }
+        flops += s.flops();
+        let (e, xk, dst) = (
+            s.to_tokens(),
+            format_ident!("x{}", k),
+            ix(sym.perm[k] - lam0),
+        );
+        lam_solve.extend(quote!(let #xk = #e; x[#dst] = #xk;));
+    }
+    // out = M v, M_ab = -(partial sum of the pair), symmetric.
+    let ni = n - split;
+    let mut rows: Vec<Vec<(usize, Mono)>> = vec![Vec::new(); ni];
+    for (&(i, j), m) in &f.schur {
+        let (a, b) = (sym.perm[i] - lam0, sym.perm[j] - lam0);
+        let neg = Mono {
+            coef: -m.coef,
+            factors: m.factors.clone(),
+        };
+        rows[a].push((b, neg.clone()));
+        if a != b {
+            rows[b].push((a, neg));
+        }
+    }
+    let mut m_mul = TokenStream::new();
+    for (a, entries) in rows.iter_mut().enumerate() {
+        entries.sort_by_key(|e| e.0);
+        let mut s = Sum::default();
+        for (b, m) in entries.iter() {
+            let b = ix(*b);
+            s.add(m.mul(&Mono::atom(1.0, quote!(v[#b]))));
+        }
+        flops += s.flops();
+        let (e, a) = (s.to_tokens(), ix(a));
+        m_mul.extend(quote!(out[#a] = #e;));
+    }
+    DualKernels {
+        h_solve,
+        lam_solve,
+        m_mul,
+        flops,
+    }
+}
+
 /// Straight-line product out = P v on the primal variables (the weights, constants).
 fn emit_hessian_product(p: &Problem, kkt: &Kkt) -> TokenStream {
     let nz = kkt.num_primal;
@@ -442,6 +573,154 @@ fn emit_hessian_product(p: &Problem, kkt: &Kkt) -> TokenStream {
     body
 }
 
+/// The solver methods of the dual path (only emitted with the Schur order).
+fn dual_solver_code(k: &DualKernels) -> TokenStream {
+    let (h_solve, lam_solve, m_mul) = (&k.h_solve, &k.lam_solve, &k.m_mul);
+    quote! {
+        /// x = H^-1 b on the cost-and-dynamics block (b, x in KKT order; lam part ignored).
+        fn h_solve(l: &[f64; NL], dinv: &[f64; NK], b: &[f64; NK], x: &mut [f64; NK]) {
+            #h_solve
+        }
+
+        /// x = (-W - M)^-1 b, M = G H^-1 G', with the per-iteration factor.
+        fn lam_solve(l: &[f64; NL], dinv: &[f64; NK], b: &[f64; NI], x: &mut [f64; NI]) {
+            #lam_solve
+        }
+
+        /// out = M v, M = G H^-1 G' (from the once-per-solve factorisation).
+        fn m_mul(partial: &[f64; NP], v: &[f64; NI], out: &mut [f64; NI]) {
+            #m_mul
+        }
+
+        /// [z; nu] = H^-1 rhs (rhs in KKT order, lam part zero), with one
+        /// refinement pass against the unregularised matrix when `refine`; the
+        /// result lands in `step`.
+        fn h_solve_refined(&mut self, p: &Params, refine: bool) {
+            Self::h_solve(&self.l, &self.dinv, &self.rhs, &mut self.step);
+            for i in 0..NI { self.step[NZ + NE + i] = 0.0; }
+            if !refine { return; }
+            kkt_mul(p, &self.a_s, &self.step, &mut self.kres);
+            for i in 0..NZ + NE { self.kres[i] = self.rhs[i] - self.kres[i]; }
+            for i in 0..NI { self.kres[NZ + NE + i] = 0.0; }
+            Self::h_solve(&self.l, &self.dinv, &self.kres, &mut self.corr);
+            for i in 0..NZ + NE { self.step[i] += self.corr[i]; }
+        }
+
+        /// [z; nu] = H^-1 [-q - G' lam; d]: the minimiser of the Lagrangian at lam.
+        fn recover(&mut self, p: &Params, refine: bool) {
+            self.tmp = [0.0; NK];
+            self.tmp[NZ + NE..].copy_from_slice(&self.lam);
+            kkt_mul(p, &self.a_s, &self.tmp, &mut self.kres);
+            for i in 0..NZ { self.rhs[i] = -self.q[i] - self.kres[i]; }
+            for i in 0..NE { self.rhs[NZ + i] = self.d[i]; }
+            for i in 0..NI { self.rhs[NZ + NE + i] = 0.0; }
+            self.h_solve_refined(p, refine);
+            self.z.copy_from_slice(&self.step[..NZ]);
+            self.nu.copy_from_slice(&self.step[NZ..NZ + NE]);
+        }
+
+        /// The Farkas test of the full method at (z(lam), nu(lam), lam), where
+        /// E'nu + G'lam = -(P z + q): checked every tenth iteration, as it costs an H-solve.
+        fn dual_infeasible(&mut self, p: &Params) -> bool {
+            self.recover(p, false);
+            let mut pz = [0.0; NZ];
+            hessian_mul(&self.z, &mut pz);
+            let mut stationarity = 0.0f64;
+            for i in 0..NZ { stationarity = stationarity.max(abs(pz[i] + self.q[i])); }
+            let certificate = -(dot(&self.d, &self.nu) + dot(&self.h, &self.lam));
+            let mut z_norm = 1.0;
+            for &v in self.z.iter() { z_norm += abs(v); }
+            certificate > 0.0 && stationarity * z_norm <= INFEASIBILITY_TOLERANCE * certificate
+        }
+
+        /// The interior-point method on the multipliers alone. With z(lam) the
+        /// minimiser of the Lagrangian over the dynamics, the slacks are
+        /// s = c + M lam (c = h - G z_unc, M = G H^-1 G'), and each Newton
+        /// step solves (M + W) dlam = r - r_c / lam: an NI x NI system, whose
+        /// factor is the trailing block of the KKT factor. Stationarity and
+        /// the dynamics hold by construction; z is recovered at the end.
+        fn solve_dual(&mut self, p: &Params) -> (Status, u32) {
+            self.factor_static(p);
+            __pvi_comment!("unconstrained optimum: H [z; nu] = [-q; d]");
+            for i in 0..NZ { self.rhs[i] = -self.q[i]; }
+            for i in 0..NE { self.rhs[NZ + i] = self.d[i]; }
+            for i in 0..NI { self.rhs[NZ + NE + i] = 0.0; }
+            self.h_solve_refined(p, false);
+            let mut z_unc = [0.0; NZ];
+            z_unc.copy_from_slice(&self.step[..NZ]);
+            let f_unc = objective(p, &z_unc);
+            kkt_mul(p, &self.a_s, &self.step, &mut self.kres);
+            for i in 0..NI { self.c_dual[i] = self.h[i] - self.kres[NZ + NE + i]; }
+            __pvi_comment!("start: (M + I) lam = -c, then shift s = -lam and lam into the orthant");
+            self.w = [1.0; NI];
+            self.factor_dynamic();
+            Self::lam_solve(&self.l, &self.dinv, &self.c_dual, &mut self.dlam);
+            let mut min_s = f64::INFINITY;
+            let mut min_lam = f64::INFINITY;
+            for i in 0..NI {
+                min_s = min_s.min(-self.dlam[i]);
+                min_lam = min_lam.min(self.dlam[i]);
+            }
+            let shift_s = if -min_s < 0.0 { 0.0 } else { 1.0 - min_s };
+            let shift_lam = if -min_lam < 0.0 { 0.0 } else { 1.0 - min_lam };
+            for i in 0..NI {
+                self.s[i] = -self.dlam[i] + shift_s;
+                self.lam[i] = self.dlam[i] + shift_lam;
+            }
+            let primal_scale = 1.0 + norm_inf(&self.d).max(norm_inf(&self.h));
+            let mut status = Status::MaxIterations;
+            let mut iterations = 0u32;
+            let mut m_lam = [0.0; NI];
+            loop {
+                Self::m_mul(&self.partial, &self.lam, &mut m_lam);
+                for i in 0..NI { self.r_dual[i] = self.s[i] - self.c_dual[i] - m_lam[i]; }
+                let gap = dot(&self.s, &self.lam);
+                let curvature = dot(&self.lam, &m_lam);
+                if norm_inf(&self.r_dual) <= TOLERANCE * primal_scale && gap <= TOLERANCE * (1.0f64).max(abs(f_unc) + abs(curvature)) {
+                    status = Status::Solved;
+                    break;
+                }
+                if iterations >= 10 && iterations % 10 == 0 && self.dual_infeasible(p) {
+                    status = Status::Infeasible;
+                    break;
+                }
+                if iterations >= MAX_ITERATIONS { break; }
+                let mu = gap / NI as f64;
+                for i in 0..NI { self.w[i] = self.s[i] / self.lam[i]; }
+                self.factor_dynamic();
+                __pvi_comment!("predictor: (-W - M) dlam = s - r");
+                for i in 0..NI { self.rc[i] = self.s[i] - self.r_dual[i]; }
+                Self::lam_solve(&self.l, &self.dinv, &self.rc, &mut self.dlam_aff);
+                for i in 0..NI { self.ds_aff[i] = -self.s[i] - self.w[i] * self.dlam_aff[i]; }
+                let alpha_aff = max_step(&self.lam, &self.dlam_aff, max_step(&self.s, &self.ds_aff, 1.0));
+                let mut mu_aff = 0.0;
+                for i in 0..NI {
+                    mu_aff += (self.s[i] + alpha_aff * self.ds_aff[i]) * (self.lam[i] + alpha_aff * self.dlam_aff[i]);
+                }
+                let ratio = (mu_aff / NI as f64 / mu).max(0.0).min(1.0);
+                let sigma = ratio * ratio * ratio;
+                __pvi_comment!("corrector: (-W - M) dlam = r_c / lam - r");
+                for i in 0..NI {
+                    let rc = self.s[i] * self.lam[i] + self.ds_aff[i] * self.dlam_aff[i] - sigma * mu;
+                    self.ds[i] = rc;
+                    self.rc[i] = rc / self.lam[i] - self.r_dual[i];
+                }
+                Self::lam_solve(&self.l, &self.dinv, &self.rc, &mut self.dlam);
+                for i in 0..NI { self.ds[i] = -(self.ds[i] + self.s[i] * self.dlam[i]) / self.lam[i]; }
+                let alpha_max = max_step(&self.lam, &self.dlam, max_step(&self.s, &self.ds, 1.0 / STEP_FRACTION));
+                let alpha = (STEP_FRACTION * alpha_max).min(1.0);
+                for i in 0..NI {
+                    self.s[i] += alpha * self.ds[i];
+                    self.lam[i] += alpha * self.dlam[i];
+                }
+                iterations += 1;
+            }
+            self.recover(p, true);
+            (status, iterations)
+        }
+    }
+}
+
 /// Header facts about one generated solver.
 #[derive(Clone, Debug)]
 pub struct Emitted {
@@ -455,7 +734,12 @@ pub fn emit(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Emitted {
     let (solve_body, solve_flops) = emit_solve(kkt, sym, &factor);
     let (product_body, product_flops) = emit_product(p, kkt);
     let hessian_body = emit_hessian_product(p, kkt);
+    let dual = (sym.static_columns == kkt.num_primal + kkt.num_equalities
+        && kkt.num_inequalities > 0)
+        .then(|| emit_dual_kernels(kkt, sym, &factor));
+    let dual_iteration_flops = dual.as_ref().map(|k| k.flops);
     let stats = KernelStats {
+        dual_iteration_flops,
         factor_flops: factor.flops_static + factor.flops_dynamic,
         factor_static_flops: factor.flops_static,
         factor_dynamic_flops: factor.flops_dynamic,
@@ -464,7 +748,15 @@ pub fn emit(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Emitted {
         product_flops,
         stored_l: factor.stored_l,
     };
-    let tokens = emit_module(p, kkt, &factor, solve_body, product_body, hessian_body);
+    let tokens = emit_module(
+        p,
+        kkt,
+        &factor,
+        solve_body,
+        product_body,
+        hessian_body,
+        dual.as_ref(),
+    );
     Emitted { tokens, stats }
 }
 
@@ -489,7 +781,35 @@ fn emit_module(
     solve_body: TokenStream,
     product_body: TokenStream,
     hessian_body: TokenStream,
+    dual: Option<&DualKernels>,
 ) -> TokenStream {
+    let dual_code = dual.map(dual_solver_code).unwrap_or_default();
+    let is_dual = dual.is_some();
+    let dual_dispatch = if is_dual {
+        quote! {
+            if DUAL {
+                let (status, mut iterations) = self.solve_dual(p);
+                let mut r = self.residuals(p);
+                let mut status = status;
+                // Polish on the full KKT system: the dual iterates rest on
+                // M = G H^-1 G' as factorised; the full residuals are exact.
+                if status == Status::Solved {
+                    status = Status::MaxIterations;
+                    loop {
+                        if self.converged(&r) { status = Status::Solved; break; }
+                        if iterations >= MAX_ITERATIONS { break; }
+                        self.newton_step(p, &r);
+                        iterations += 1;
+                        r = self.residuals(p);
+                    }
+                }
+                self.extract(p, status, iterations, &r);
+                return &self.solution;
+            }
+        }
+    } else {
+        quote!()
+    };
     let name = format_ident!("{}", p.name);
     let (n, nx, nu, nc) = (ix(p.horizon), ix(p.states), ix(p.inputs), ix(p.state_rows));
     let (nz, ne, ni, nk) = (
@@ -809,6 +1129,8 @@ fn emit_module(
             const DELTA: f64 = #delta;
             const INFEASIBILITY_TOLERANCE: f64 = 1e-3;
             const STEP_FRACTION: f64 = 0.99;
+            /// Iterate on the inequality multipliers only (Schur order, see `solve_dual`).
+            const DUAL: bool = #is_dual;
 
             /// The runtime parameters of one QP instance. `Default` is all zeros.
             #[derive(Clone, Debug)]
@@ -933,6 +1255,8 @@ fn emit_module(
                 ds: [f64; NI],
                 dlam: [f64; NI],
                 rc: [f64; NI],
+                c_dual: [f64; NI],
+                r_dual: [f64; NI],
                 solution: Solution,
             }
 
@@ -1017,6 +1341,8 @@ fn emit_module(
                         ds: [0.0; NI],
                         dlam: [0.0; NI],
                         rc: [0.0; NI],
+                        c_dual: [0.0; NI],
+                        r_dual: [0.0; NI],
                         solution: Solution {
                             u: [[0.0; NU]; N],
                             x: [[0.0; NX]; N],
@@ -1043,6 +1369,7 @@ fn emit_module(
                         return &self.solution;
                     }
                     self.setup(p);
+                    #dual_dispatch
                     self.initialise(p);
                     let mut status = Status::MaxIterations;
                     let mut iterations = 0u32;
@@ -1088,6 +1415,8 @@ fn emit_module(
                     }
                     #c_add
                 }
+
+                #dual_code
 
                 /// The part of the LDL' factorisation that does not depend on W:
                 /// once per solve.

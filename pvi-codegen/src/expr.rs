@@ -79,9 +79,10 @@ impl Sum {
         });
     }
 
-    /// The runtime terms (the constant apart).
-    pub fn terms(&self) -> &[Mono] {
-        &self.terms
+    /// Adds every term of `other`, its constant included.
+    pub fn add_sum(&mut self, other: &Sum) {
+        self.constant += other.constant;
+        self.terms.extend(other.terms.iter().cloned());
     }
 
     /// The folded value, when nothing runtime is left.

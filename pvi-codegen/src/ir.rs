@@ -67,7 +67,7 @@ impl Default for Settings {
             max_iterations: 30,
             tolerance: 1e-9,
             refinement_steps: 0,
-            regularisation: 1e-9,
+            regularisation: 1e-12,
             ordering: OrderingChoice::Auto,
         }
     }

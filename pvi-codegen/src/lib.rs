@@ -146,7 +146,21 @@ pub fn generate(p: &Problem) -> Generated {
     let (sym, candidates) = symbolic::analyse(p, &kkt);
     let emitted = emit::emit(p, &kkt, &sym);
     let stats = &emitted.stats;
-    let vector_work = 40 * kkt.size;
+    // O(n) vector work per iteration: ~40 flops per KKT row on the full path,
+    // ~30 per inequality row on the dual path.
+    let vector_work = if stats.dual_iteration_flops.is_some() {
+        30 * kkt.num_inequalities
+    } else {
+        40 * kkt.size
+    };
+    // Once per solve: the W-free factorisation, and on the dual path two refined
+    // H-solves (two solves and a product each) and two KKT products.
+    let setup = stats.factor_static_flops
+        + if stats.dual_iteration_flops.is_some() {
+            2 * (2 * stats.solve_flops + stats.product_flops) + 2 * stats.product_flops
+        } else {
+            0
+        };
     let nl = stats.stored_l.max(1);
     let nk = kkt.size;
     let (nz, ne, ni) = (kkt.num_primal, kkt.num_equalities, kkt.num_inequalities);
@@ -175,11 +189,18 @@ pub fn generate(p: &Problem) -> Generated {
         candidates: candidates
             .iter()
             .map(|c| {
-                (c.strategy.name(), c.nnz_l, c.flops_factor, c.flops_static, c.flops_dynamic, c.flops_estimate)
+                (
+                    c.strategy.name(),
+                    c.nnz_l,
+                    c.flops_factor,
+                    c.flops_static,
+                    c.flops_dynamic,
+                    c.flops_estimate,
+                )
             })
             .collect(),
         flops_factor: stats.factor_dynamic_flops,
-        flops_setup: stats.factor_static_flops,
+        flops_setup: setup,
         flops_solve: stats.solve_flops,
         flops_product: stats.product_flops,
         flops_per_iteration: stats.flops_per_iteration(p.settings.refinement_steps, vector_work),
@@ -210,18 +231,27 @@ fn format_source(tokens: &proc_macro2::TokenStream, s: &Summary) -> String {
         out.push('\n');
     }
     out.push('\n');
-    for line in pretty.lines() {
+    let mut lines = pretty.lines();
+    while let Some(line) = lines.next() {
         let trimmed = line.trim_start();
+        let indent = &line[..line.len() - trimmed.len()];
         if let Some(rest) = trimmed.strip_prefix(&marker) {
-            let indent = &line[..line.len() - trimmed.len()];
-            let text = rest.trim_end_matches("\");");
-            out.push_str(indent);
-            out.push_str("// ");
-            out.push_str(text);
+            // one line: `__pvi_comment!("text");`
+            out.push_str(&format!("{indent}// {}\n", rest.trim_end_matches("\");")));
+        } else if trimmed == format!("{}!(", emit::COMMENT_MARKER) {
+            // wrapped by prettyplease: the string on the next line, `);` after it
+            let text = lines
+                .next()
+                .unwrap_or_default()
+                .trim()
+                .trim_matches('"')
+                .to_owned();
+            lines.next();
+            out.push_str(&format!("{indent}// {text}\n"));
         } else {
             out.push_str(line);
+            out.push('\n');
         }
-        out.push('\n');
     }
     out
 }

@@ -91,10 +91,16 @@ pub fn analyse(p: &Problem, kkt: &Kkt) -> (Symbolic, Vec<Candidate>) {
         .into_iter()
         .map(|s| {
             let perm = match s {
-                Strategy::MinDegree => min_degree(&adj, &kkt.kinds, &waits(p, kkt), &vec![false; kkt.size]),
+                Strategy::MinDegree => {
+                    min_degree(&adj, &kkt.kinds, &waits(p, kkt), &vec![false; kkt.size])
+                }
                 Strategy::Stagewise => stagewise(p, kkt),
                 Strategy::Schur => {
-                    let last: Vec<bool> = kkt.kinds.iter().map(|k| *k == NodeKind::Inequality).collect();
+                    let last: Vec<bool> = kkt
+                        .kinds
+                        .iter()
+                        .map(|k| *k == NodeKind::Inequality)
+                        .collect();
                     min_degree(&adj, &kkt.kinds, &waits(p, kkt), &last)
                 }
             };
@@ -203,7 +209,12 @@ fn stagewise(p: &Problem, kkt: &Kkt) -> Vec<usize> {
 }
 
 /// Fill pattern of L for the order `perm`, via the elimination tree.
-fn factorise_symbolic(strategy: Strategy, perm: Vec<usize>, adj: &[Vec<usize>], kinds: &[NodeKind]) -> Symbolic {
+fn factorise_symbolic(
+    strategy: Strategy,
+    perm: Vec<usize>,
+    adj: &[Vec<usize>],
+    kinds: &[NodeKind],
+) -> Symbolic {
     let n = perm.len();
     let mut position = vec![0; n];
     for (k, &v) in perm.iter().enumerate() {
@@ -242,7 +253,10 @@ fn factorise_symbolic(strategy: Strategy, perm: Vec<usize>, adj: &[Vec<usize>], 
     let flops_solve = 4 * nnz_l as u64 + n as u64;
     // Columns before the first inequality multiplier do not see W; the
     // updates a column k makes are done once per solve when k is one of them.
-    let static_columns = perm.iter().position(|&v| kinds[v] == NodeKind::Inequality).unwrap_or(n);
+    let static_columns = perm
+        .iter()
+        .position(|&v| kinds[v] == NodeKind::Inequality)
+        .unwrap_or(n);
     let (mut flops_static, mut flops_dynamic) = (0u64, 0u64);
     for (k, col) in columns.iter().enumerate() {
         let c = col.len() as u64;

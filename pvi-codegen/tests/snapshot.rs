@@ -35,7 +35,14 @@ fn tiny_snapshot_compiles_and_solves() {
     };
     let mut solver = tiny::Solver::new();
     let sol = solver.solve(&p);
-    assert_eq!(sol.info.status, tiny::Status::Solved);
+    assert_eq!(
+        sol.info.status,
+        tiny::Status::Solved,
+        "{:?} {:?} {:?}",
+        sol.info,
+        sol.u,
+        sol.x
+    );
     assert!(
         sol.x[0][0] <= 0.999 + 1e-7 && sol.x[1][0] <= 0.985 + 1e-7,
         "{:?}",
