@@ -32,6 +32,7 @@ pub mod check;
 pub mod emit;
 pub mod error;
 pub mod expr;
+pub mod harness;
 pub mod ir;
 pub mod kkt;
 pub mod spec;

@@ -58,6 +58,11 @@ pub struct Symbolic {
     pub flops_static: u64,
     /// Flops of the per-iteration part.
     pub flops_dynamic: u64,
+    /// Every node after the static columns is an inequality multiplier (the
+    /// emitted solver then takes the dual path).
+    pub dual: bool,
+    /// Nonzeros of L within the trailing (W-dependent) block.
+    pub trailing_nnz: usize,
     /// Floating-point operations of one solve with the factor.
     pub flops_solve: u64,
 }
@@ -79,8 +84,20 @@ pub struct Candidate {
 pub const ITERATIONS_ESTIMATE: u64 = 10;
 
 impl Symbolic {
+    /// With the inequality rows last the emitted solver iterates on the
+    /// multipliers alone (two solves with the trailing block and one product
+    /// with M per iteration, three H-solves per solve); otherwise every
+    /// iteration refactorises the dynamic part and makes two full solves.
     pub fn flops_estimate(&self) -> u64 {
-        self.flops_static + ITERATIONS_ESTIMATE * (self.flops_dynamic + 2 * self.flops_solve)
+        if self.dual {
+            let ni = (self.perm.len() - self.static_columns) as u64;
+            let trailing = self.trailing_nnz as u64;
+            self.flops_static
+                + 3 * self.flops_solve
+                + ITERATIONS_ESTIMATE * (self.flops_dynamic + 2 * (4 * trailing + ni) + 2 * ni * ni)
+        } else {
+            self.flops_static + ITERATIONS_ESTIMATE * (self.flops_dynamic + 2 * self.flops_solve)
+        }
     }
 }
 
@@ -268,10 +285,17 @@ fn factorise_symbolic(
             flops_dynamic += updates + own;
         }
     }
+    let dual = static_columns < n
+        && perm[static_columns..]
+            .iter()
+            .all(|&v| kinds[v] == NodeKind::Inequality);
+    let trailing_nnz = columns[static_columns..].iter().map(Vec::len).sum();
     Symbolic {
         static_columns,
         flops_static,
         flops_dynamic,
+        dual,
+        trailing_nnz,
         strategy,
         perm,
         position,

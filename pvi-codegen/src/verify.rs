@@ -57,7 +57,11 @@ pub struct Outcome {
 
 /// A generated solver behind a common, allocating interface (for tests and tools).
 pub trait GeneratedSolver {
-    fn solve_instance(&mut self, inst: &Instance) -> Outcome;
+    fn solve_instance(&mut self, inst: &Instance) -> Outcome {
+        self.solve_timed(inst).0
+    }
+    /// The outcome and the time of `Solver::solve` alone (us), parameters copied before.
+    fn solve_timed(&mut self, inst: &Instance) -> (Outcome, f64);
 }
 
 /// Implements [`GeneratedSolver`] for a new type wrapping a generated module's `Solver`.
@@ -108,24 +112,26 @@ macro_rules! adapt_solver {
             pub fn solver(&mut self) -> &mut $($m)::+::Solver { &mut self.0 }
         }
         impl $crate::verify::GeneratedSolver for $name {
-            fn solve_instance(&mut self, inst: &$crate::verify::Instance) -> $crate::verify::Outcome {
+            fn solve_timed(&mut self, inst: &$crate::verify::Instance) -> ($crate::verify::Outcome, f64) {
                 use $($m)::+ as m;
                 self.params(inst);
+                let start = ::std::time::Instant::now();
                 let sol = self.0.solve(&self.1);
+                let elapsed = start.elapsed().as_secs_f64() * 1e6;
                 let status = match sol.info.status {
                     m::Status::Solved => $crate::verify::Status::Solved,
                     m::Status::MaxIterations => $crate::verify::Status::MaxIterations,
                     m::Status::Infeasible => $crate::verify::Status::Infeasible,
                     m::Status::InvalidInput => $crate::verify::Status::InvalidInput,
                 };
-                $crate::verify::Outcome {
+                ($crate::verify::Outcome {
                     status: Some(status),
                     u: sol.u.iter().map(|v| v.to_vec()).collect(),
                     x: sol.x.iter().map(|v| v.to_vec()).collect(),
                     y: sol.y.iter().map(|v| v.to_vec()).collect(),
                     objective: sol.objective,
                     iterations: sol.info.iterations,
-                }
+                }, elapsed)
             }
         }
     };
@@ -594,7 +600,7 @@ fn poison(inst: &mut Instance, rng: &mut Rng) {
 
 /// The dense QP in Clarabel's form: min ½ z'Pz + q'z, [E; G] z + s = [d; h],
 /// s in {0}^NE x R+^NI, with the constant of the cost kept apart.
-pub fn reference_solve(p: &Problem, inst: &Instance) -> Outcome {
+pub fn prepare_reference(p: &Problem, inst: &Instance) -> Option<ReferenceQp> {
     let (n, nx, nu, nc) = (p.horizon, p.states, p.inputs, p.state_rows);
     let nz = p.num_primal();
     let mut q = vec![0.0; nz];
@@ -691,33 +697,66 @@ pub fn reference_solve(p: &Problem, inst: &Instance) -> Outcome {
         .max_iter(200)
         .build()
         .expect("valid settings");
-    let Ok(mut solver) = DefaultSolver::new(&pm, &q, &am, &rhs, &cones, settings) else {
-        return Outcome {
+    let solver = DefaultSolver::new(&pm, &q, &am, &rhs, &cones, settings).ok()?;
+    Some(ReferenceQp {
+        solver,
+        constant,
+        dims: (n, nx, nu, nc, ne),
+        index: (0..n).map(|j| (p.u_index(j), p.x_index(j + 1))).collect(),
+    })
+}
+
+/// Clarabel set up for one instance (for timing the solve alone).
+pub struct ReferenceQp {
+    solver: DefaultSolver<f64>,
+    constant: f64,
+    dims: (usize, usize, usize, usize, usize),
+    index: Vec<(usize, usize)>,
+}
+
+impl ReferenceQp {
+    /// Solves (again) and maps the result into the contract's layout.
+    pub fn solve(&mut self) -> Outcome {
+        let (n, nx, nu, nc, ne) = self.dims;
+        self.solver.solve();
+        let sol = &self.solver.solution;
+        let status = match sol.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => Status::Solved,
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                Status::Infeasible
+            }
+            SolverStatus::MaxIterations => Status::MaxIterations,
+            _ => Status::Other,
+        };
+        Outcome {
+            status: Some(status),
+            u: self
+                .index
+                .iter()
+                .map(|&(u, _)| sol.x[u..u + nu].to_vec())
+                .collect(),
+            x: self
+                .index
+                .iter()
+                .map(|&(_, x)| sol.x[x..x + nx].to_vec())
+                .collect(),
+            y: (0..n)
+                .map(|j| sol.z[ne + j * nc..ne + (j + 1) * nc].to_vec())
+                .collect(),
+            objective: sol.obj_val + self.constant,
+            iterations: sol.iterations,
+        }
+    }
+}
+
+/// Clarabel's solution of one instance (setup and solve).
+pub fn reference_solve(p: &Problem, inst: &Instance) -> Outcome {
+    match prepare_reference(p, inst) {
+        Some(mut qp) => qp.solve(),
+        None => Outcome {
             status: Some(Status::InvalidInput),
             ..Outcome::default()
-        };
-    };
-    solver.solve();
-    let sol = &solver.solution;
-    let status = match sol.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => Status::Solved,
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Status::Infeasible,
-        SolverStatus::MaxIterations => Status::MaxIterations,
-        _ => Status::Other,
-    };
-    Outcome {
-        status: Some(status),
-        u: (0..n)
-            .map(|j| sol.x[p.u_index(j)..p.u_index(j) + nu].to_vec())
-            .collect(),
-        x: (1..=n)
-            .map(|j| sol.x[p.x_index(j)..p.x_index(j) + nx].to_vec())
-            .collect(),
-        y: (0..n)
-            .map(|j| sol.z[ne + j * nc..ne + (j + 1) * nc].to_vec())
-            .collect(),
-        objective: sol.obj_val + constant,
-        iterations: sol.iterations,
+        },
     }
 }
 
@@ -861,6 +900,10 @@ pub struct Report {
     /// Disagreements where the generated solver hit its iteration bound
     /// (a clearly reported failure, not a wrong answer).
     pub stalled: usize,
+    /// Generated solver time per instance (us, `solve` alone).
+    pub ours_us: Vec<f64>,
+    /// Clarabel setup + solve time per instance (us).
+    pub reference_us: Vec<f64>,
 }
 
 impl Report {
@@ -933,6 +976,15 @@ impl std::fmt::Display for Report {
             self.max_iterations_solved,
             hist.join(", ")
         )?;
+        let (ours, reference) = (median(&self.ours_us), median(&self.reference_us));
+        writeln!(
+            f,
+            "median time per instance: generated {ours:.1} us, Clarabel (setup + solve) {reference:.1} us, ratio {:.1}",
+            reference / ours
+        )?;
+        if let Some((i, reason)) = self.disagreements.first() {
+            writeln!(f, "first disagreeing instance: {i} ({reason})")?;
+        }
         for (i, reason) in &self.disagreements {
             writeln!(f, "  instance {i}: {reason}")?;
         }
@@ -949,14 +1001,289 @@ pub fn run(
     seed: u64,
     bars: &Bars,
 ) -> Report {
-    let mut report = Report::default();
-    for i in 0..count {
+    let instances = (0..count).map(|i| {
         let activity = activity_for(p, i);
-        let inst = random_instance(p, seed.wrapping_add(i as u64), activity);
-        let ours = solver.solve_instance(&inst);
-        let reference = (activity != Activity::NonFinite).then(|| reference_solve(p, &inst));
+        (
+            activity,
+            random_instance(p, seed.wrapping_add(i as u64), activity),
+        )
+    });
+    run_instances(p, solver, instances, bars, &mut |_, _| {})
+}
+
+/// Runs the given (activity, instance) pairs through `solver` and Clarabel;
+/// `progress(done, report)` is called after each.
+pub fn run_instances(
+    p: &Problem,
+    solver: &mut dyn GeneratedSolver,
+    instances: impl Iterator<Item = (Activity, Instance)>,
+    bars: &Bars,
+    progress: &mut dyn FnMut(usize, &Report),
+) -> Report {
+    let mut report = Report::default();
+    for (i, (activity, inst)) in instances.enumerate() {
+        let (ours, us) = solver.solve_timed(&inst);
+        report.ours_us.push(us);
+        let reference = (activity != Activity::NonFinite).then(|| {
+            let start = std::time::Instant::now();
+            let r = reference_solve(p, &inst);
+            report
+                .reference_us
+                .push(start.elapsed().as_secs_f64() * 1e6);
+            r
+        });
         let c = compare(activity, &ours, reference.as_ref(), bars);
         report.add(i, &c);
+        progress(i + 1, &report);
     }
     report
+}
+
+/// The median of `v` (NaN when empty).
+pub fn median(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+// ---------------------------------------------------------------------------
+// User instances: a JSON list of parameter sets in the layout of `Params`.
+
+fn json_number(x: &serde_json::Value) -> Result<f64, String> {
+    match x {
+        serde_json::Value::Number(n) => n.as_f64().ok_or_else(|| "not a number".to_owned()),
+        // JSON has no NaN: "NaN", "inf" and "-inf" are accepted as strings.
+        serde_json::Value::String(t) => t
+            .parse::<f64>()
+            .map_err(|_| format!("\"{t}\" is not a number")),
+        other => Err(format!("expected a number, found {other}")),
+    }
+}
+
+fn json_vector(v: &serde_json::Value, len: usize) -> Result<Vec<f64>, String> {
+    let items = v
+        .as_array()
+        .ok_or(format!("expected a list of {len} numbers"))?;
+    if items.len() != len {
+        return Err(format!("expected {len} numbers, found {}", items.len()));
+    }
+    items.iter().map(json_number).collect()
+}
+
+fn json_matrix(v: &serde_json::Value, rows: usize, cols: usize) -> Result<Matrix, String> {
+    let items = v
+        .as_array()
+        .ok_or(format!("expected {rows} rows of {cols} numbers"))?;
+    if items.len() != rows {
+        return Err(format!(
+            "expected {rows} rows of {cols} numbers, found {} rows",
+            items.len()
+        ));
+    }
+    items
+        .iter()
+        .enumerate()
+        .map(|(r, row)| json_vector(row, cols).map_err(|e| format!("row {r}: {e}")))
+        .collect()
+}
+
+fn json_stack(
+    v: &serde_json::Value,
+    count: usize,
+    rows: usize,
+    cols: usize,
+) -> Result<Vec<Matrix>, String> {
+    let items = v
+        .as_array()
+        .ok_or(format!("expected {count} matrices of {rows} x {cols}"))?;
+    if items.len() != count {
+        return Err(format!(
+            "expected {count} matrices of {rows} x {cols}, found {}",
+            items.len()
+        ));
+    }
+    items
+        .iter()
+        .enumerate()
+        .map(|(k, m)| json_matrix(m, rows, cols).map_err(|e| format!("matrix {k}: {e}")))
+        .collect()
+}
+
+/// Parses a params file: a JSON list of objects with the fields of the
+/// generated `Params` (`phi`, `gamma`, `c` when affine, `x0`, `x_ref`,
+/// `u_ref`, `a` and `b` when NC > 0), nested as in the contract. Errors name
+/// the entry and the field.
+pub fn parse_params(p: &Problem, text: &str) -> Result<Vec<Instance>, String> {
+    let doc: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| format!("not JSON: {e}"))?;
+    let entries = doc
+        .as_array()
+        .ok_or("expected a JSON list of parameter sets")?;
+    let (n, nx, nu, nc) = (p.horizon, p.states, p.inputs, p.state_rows);
+    let mut out = Vec::with_capacity(entries.len());
+    for (k, e) in entries.iter().enumerate() {
+        let obj = e
+            .as_object()
+            .ok_or(format!("entry {k}: expected an object"))?;
+        let mut allowed = vec!["phi", "gamma", "x0", "x_ref", "u_ref"];
+        if p.affine {
+            allowed.push("c");
+        }
+        if nc > 0 {
+            allowed.extend(["a", "b"]);
+        }
+        if let Some(extra) = obj.keys().find(|key| !allowed.contains(&key.as_str())) {
+            return Err(format!(
+                "entry {k}: unknown field `{extra}` (expected {})",
+                allowed.join(", ")
+            ));
+        }
+        let field = |name: &str| {
+            obj.get(name)
+                .ok_or(format!("entry {k}: field `{name}` is missing"))
+        };
+        let at = |name: &str, r: Result<Matrix, String>| {
+            r.map_err(|m| format!("entry {k}: field `{name}`: {m}"))
+        };
+        let stack = |name: &str, r: Result<Vec<Matrix>, String>| {
+            r.map_err(|m| format!("entry {k}: field `{name}`: {m}"))
+        };
+        let mut inst = Instance::default();
+        if p.time_varying {
+            inst.phi = stack("phi", json_stack(field("phi")?, n, nx, nx))?;
+            inst.gamma = stack("gamma", json_stack(field("gamma")?, n, nx, nu))?;
+        } else {
+            inst.phi = vec![at("phi", json_matrix(field("phi")?, nx, nx))?];
+            inst.gamma = vec![at("gamma", json_matrix(field("gamma")?, nx, nu))?];
+        }
+        if p.affine {
+            inst.c = at("c", json_matrix(field("c")?, n, nx))?;
+        }
+        inst.x0 =
+            json_vector(field("x0")?, nx).map_err(|m| format!("entry {k}: field `x0`: {m}"))?;
+        inst.x_ref = at("x_ref", json_matrix(field("x_ref")?, n, nx))?;
+        inst.u_ref = at("u_ref", json_matrix(field("u_ref")?, n, nu))?;
+        if nc > 0 {
+            inst.a = if p.per_stage_constraints {
+                stack("a", json_stack(field("a")?, n, nc, nx))?
+            } else {
+                vec![at("a", json_matrix(field("a")?, nc, nx))?]
+            };
+            inst.b = at("b", json_matrix(field("b")?, n, nc))?;
+        } else {
+            inst.b = vec![Vec::new(); n];
+        }
+        out.push(inst);
+    }
+    Ok(out)
+}
+
+/// Whether any parameter of `inst` is NaN or infinite.
+pub fn has_non_finite(inst: &Instance) -> bool {
+    let mats = inst
+        .phi
+        .iter()
+        .chain(&inst.gamma)
+        .chain(&inst.a)
+        .flatten()
+        .flatten();
+    let vecs = inst
+        .c
+        .iter()
+        .chain(&inst.x_ref)
+        .chain(&inst.u_ref)
+        .chain(&inst.b)
+        .flatten()
+        .chain(&inst.x0);
+    mats.chain(vecs).any(|v| !v.is_finite())
+}
+
+/// The body of `pvi-codegen verify`, run inside the harness crate that holds
+/// the generated solver: arguments `SPEC COUNT SEED [PARAMS]`; progress on
+/// stderr, the report on stdout. Ok(true) when every instance agreed.
+pub fn harness_main(solver: &mut dyn GeneratedSolver, args: &[String]) -> Result<bool, String> {
+    let [spec, count, seed, rest @ ..] = args else {
+        return Err("harness: expected SPEC COUNT SEED [PARAMS]".into());
+    };
+    let p = crate::load(spec).map_err(|e| e.to_string())?;
+    let count: usize = count
+        .parse()
+        .map_err(|_| "harness: COUNT must be a number")?;
+    let seed: u64 = seed.parse().map_err(|_| "harness: SEED must be a number")?;
+    let instances: Vec<(Activity, Instance)> = match rest.first() {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
+            parse_params(&p, &text)
+                .map_err(|e| format!("{path}: {e}"))?
+                .into_iter()
+                .map(|i| {
+                    (
+                        if has_non_finite(&i) {
+                            Activity::NonFinite
+                        } else {
+                            Activity::Some
+                        },
+                        i,
+                    )
+                })
+                .collect()
+        }
+        None => (0..count)
+            .map(|i| {
+                let a = activity_for(&p, i);
+                (a, random_instance(&p, seed.wrapping_add(i as u64), a))
+            })
+            .collect(),
+    };
+    let total = instances.len();
+    let step = (total / 10).max(1);
+    let report = run_instances(
+        &p,
+        solver,
+        instances.into_iter(),
+        &Bars::default(),
+        &mut |done, r| {
+            if done % step == 0 || done == total {
+                eprintln!(
+                    "  {done} / {total} instances, {} disagreeing",
+                    r.instances - r.agreed
+                );
+            }
+        },
+    );
+    print!("{report}");
+    Ok(report.all_agree())
+}
+
+/// The body of `pvi-codegen scaling`'s timing run: arguments `SPEC COUNT`;
+/// prints `median_us p99_us iterations_median`.
+pub fn timing_main(solver: &mut dyn GeneratedSolver, args: &[String]) -> Result<(), String> {
+    let [spec, count, ..] = args else {
+        return Err("timing: expected SPEC COUNT".into());
+    };
+    let p = crate::load(spec).map_err(|e| e.to_string())?;
+    let count: usize = count
+        .parse()
+        .map_err(|_| "timing: COUNT must be a number")?;
+    let (mut times, mut iterations) = (Vec::with_capacity(count), Vec::with_capacity(count));
+    for i in 0..count {
+        let activity = [Activity::None, Activity::Some, Activity::All][i % 3];
+        let inst = random_instance(&p, 50_000 + i as u64, activity);
+        let mut best = f64::INFINITY;
+        let mut it = 0;
+        for _ in 0..5 {
+            let (o, us) = solver.solve_timed(&inst);
+            best = best.min(us);
+            it = o.iterations;
+        }
+        times.push(best);
+        iterations.push(f64::from(it));
+    }
+    times.sort_by(f64::total_cmp);
+    let p99 = times[((times.len() - 1) as f64 * 0.99) as usize];
+    println!("{:.2} {:.2} {}", median(&times), p99, median(&iterations));
+    Ok(())
 }

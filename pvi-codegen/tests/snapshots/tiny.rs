@@ -5,7 +5,7 @@
 // KKT: 16 x 16, 36 nonzeros (lower triangle)
 //   candidate order min_degree: nnz(L) = 26, factorisation 144 flops (0 once per solve, 144 per iteration), about 3840 flops per solve
 //   candidate order stagewise: nnz(L) = 30, factorisation 178 flops (22 once per solve, 156 per iteration), about 4302 flops per solve
-//   candidate order schur: nnz(L) = 59, factorisation 466 flops (360 once per solve, 106 per iteration), about 6460 flops per solve
+//   candidate order schur: nnz(L) = 59, factorisation 466 flops (360 once per solve, 106 per iteration), about 4216 flops per solve
 // elimination strategy: min_degree (nnz(L) = 26, 24 runtime entries after folding constants)
 // flops: once per solve 0, per iteration 1066 (factorisation part 128, LDL' solve 120, KKT product 58)
 // iteration bound: 30; workspace: 1784 bytes

@@ -1,0 +1,82 @@
+//! A throwaway crate that holds one generated solver and the verification
+//! code, built in release mode, for `pvi-codegen verify` and
+//! `pvi-codegen scaling`. All harness crates share one target directory
+//! (`$PVI_HARNESS_DIR`, default `<temp>/pvi-codegen-harness`), so Clarabel
+//! and the rest are compiled once and reused between runs.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+/// Where harness crates and their shared target directory live.
+pub fn harness_dir() -> PathBuf {
+    std::env::var_os("PVI_HARNESS_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| std::env::temp_dir().join("pvi-codegen-harness"))
+}
+
+/// What the harness binary runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// `pvi_codegen::verify::harness_main`.
+    Verify,
+    /// `pvi_codegen::verify::timing_main`.
+    Timing,
+}
+
+/// A built harness: its binary and how long the build took.
+pub struct Built {
+    pub binary: PathBuf,
+    pub build_seconds: f64,
+}
+
+/// Writes the crate for `module` (a generated source whose module is `name`)
+/// and builds it with `cargo build --release`.
+pub fn build(name: &str, source: &str, mode: Mode) -> Result<Built, String> {
+    let root = harness_dir();
+    let krate = root.join(format!(
+        "{name}-{}",
+        if mode == Mode::Verify {
+            "verify"
+        } else {
+            "timing"
+        }
+    ));
+    std::fs::create_dir_all(krate.join("src")).map_err(|e| format!("{}: {e}", krate.display()))?;
+    let codegen = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let package = format!("pvi-harness-{}", name.replace('_', "-"));
+    let manifest = format!(
+        "[package]\nname = \"{package}\"\nversion = \"0.0.0\"\nedition = \"2021\"\npublish = false\n\n[dependencies]\npvi-codegen = {{ path = {:?}, features = [\"verify\"] }}\n\n[workspace]\n",
+        codegen.display().to_string()
+    );
+    let entry = match mode {
+        Mode::Verify => "pvi_codegen::verify::harness_main(&mut Adapter::new(), &args).map(|all| if !all { std::process::exit(1) })",
+        Mode::Timing => "pvi_codegen::verify::timing_main(&mut Adapter::new(), &args)",
+    };
+    let main = format!(
+        "//! @generated harness for the `{name}` solver.\nmod solver {{\n    include!(\"solver.rs\");\n}}\npvi_codegen::adapt_solver!(Adapter, solver::{name});\n\nfn main() {{\n    let args: Vec<String> = std::env::args().skip(1).collect();\n    if let Err(e) = {entry} {{\n        eprintln!(\"error: {{e}}\");\n        std::process::exit(2);\n    }}\n}}\n"
+    );
+    let write =
+        |path: PathBuf, text: &str| crate::write_if_changed(&path, text).map_err(|e| e.to_string());
+    write(krate.join("Cargo.toml"), &manifest)?;
+    write(krate.join("src/main.rs"), &main)?;
+    write(krate.join("src/solver.rs"), source)?;
+    let target = root.join("target");
+    let start = Instant::now();
+    let status = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
+        .args(["build", "--release", "--quiet", "--manifest-path"])
+        .arg(krate.join("Cargo.toml"))
+        .env("CARGO_TARGET_DIR", &target)
+        .status()
+        .map_err(|e| format!("running cargo: {e}"))?;
+    if !status.success() {
+        return Err(format!(
+            "building the harness crate {} failed",
+            krate.display()
+        ));
+    }
+    Ok(Built {
+        binary: target.join("release").join(&package),
+        build_seconds: start.elapsed().as_secs_f64(),
+    })
+}
