@@ -328,6 +328,12 @@ fn operational_space_identities_and_singularities() {
         let m_xi_inv = op.m_xi.try_inverse().unwrap();
         assert!((m_xi_inv.fixed_view::<3, 3>(0, 0) - op.lambda_inv).amax() < 1e-8);
         assert!(((m_xi_inv * op.c_xi).fixed_view::<3, 3>(0, 0) - op.xi).amax() < 1e-8);
+        // The cheap conditioning estimate brackets the exact smallest singular value.
+        let exact = pvi::panda::operational::jacobian_singular_values(&s.jacobian)[5];
+        assert!(
+            op.sigma_min <= exact * (1.0 + 1e-12)
+                && exact <= op.sigma_min * 6f64.sqrt() * (1.0 + 1e-12)
+        );
         // Lambda_inv is symmetric positive definite.
         assert!((op.lambda_inv - op.lambda_inv.transpose()).amax() < 1e-12);
         assert!(

@@ -72,9 +72,9 @@ pub struct OperationalSpace {
     pub xi: Matrix3<f64>,
     pub m_xi: Matrix6<f64>,
     pub c_xi: Matrix6<f64>,
-    /// Smallest singular value of J.
+    /// 1 / ||J^-1||_F: a lower bound on J's smallest singular value (>= sigma_min / sqrt 6).
     pub sigma_min: f64,
-    /// sigma_max / sigma_min of J.
+    /// ||J||_F ||J^-1||_F: an upper bound on J's condition number.
     pub condition: f64,
 }
 
@@ -94,13 +94,24 @@ impl OperationalSpace {
         if !finite {
             return Err(SingularityError::NonFinite);
         }
-        let s = jacobian_singular_values(&state.jacobian);
-        let (sigma_max, sigma_min) = (s[0], s[5]);
-        let condition = if sigma_min > 0.0 {
-            sigma_max / sigma_min
-        } else {
-            f64::INFINITY
+        // Conditioning from the inverse we need anyway: 1 / ||J^-1||_F is a
+        // lower bound on J's smallest singular value (within a factor sqrt 6),
+        // and ||J||_F ||J^-1||_F an upper bound on its condition number; the
+        // exact singular values (`jacobian_singular_values`) cost an
+        // eigen-decomposition per tick.
+        let Some(j_inv) = state.jacobian.try_inverse() else {
+            return Err(SingularityError::Singular {
+                sigma_min: 0.0,
+                condition: f64::INFINITY,
+            });
         };
+        let inv_norm = j_inv.norm();
+        let sigma_min = if inv_norm.is_finite() && inv_norm > 0.0 {
+            1.0 / inv_norm
+        } else {
+            0.0
+        };
+        let condition = state.jacobian.norm() * inv_norm;
         if sigma_min.is_nan() || sigma_min < min_sigma {
             return Err(SingularityError::Singular {
                 sigma_min,
