@@ -9,24 +9,10 @@ use pvi::panda::Panda;
 use pvi::prediction::Predictor;
 use pvi::qp::PandaPviQp;
 use pvi::robot::{PandaController, RotationalGains};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+mod common;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: common::Counting = common::Counting;
 
 #[test]
 fn controller_step_does_not_allocate() {
@@ -66,7 +52,7 @@ fn controller_step_does_not_allocate() {
     );
     let qd = SVector::<f64, 6>::from([0.05, -0.02, 0.0, 0.03, 0.0, 0.01]);
     controller.step(0.0, &q, &qd, &Vector3::zeros());
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = common::allocations();
     let mut solved = 0;
     for k in 1..500 {
         let t = k as f64 * 1e-3;
@@ -76,7 +62,7 @@ fn controller_step_does_not_allocate() {
         }
         assert!(tick.tau.iter().all(|v| v.is_finite()));
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = common::allocations();
     assert_eq!(after - before, 0, "step allocated {} times", after - before);
     assert!(solved > 400);
 }

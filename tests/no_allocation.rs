@@ -1,23 +1,9 @@
 //! `solve` never allocates: a counting global allocator around repeated solves.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+mod common;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: common::Counting = common::Counting;
 
 pvi_codegen::adapt_solver!(PandaPvi, pvi_generated::panda_pvi);
 
@@ -38,7 +24,7 @@ fn panda_solve_does_not_allocate() {
         .collect();
     let solver = adapter.solver();
     let mut solved = 0;
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = common::allocations();
     for p in &instances {
         for _ in 0..20 {
             if solver.solve(p).info.status == pvi_generated::panda_pvi::Status::Solved {
@@ -46,7 +32,7 @@ fn panda_solve_does_not_allocate() {
             }
         }
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = common::allocations();
     assert_eq!(
         after - before,
         0,

@@ -363,44 +363,57 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Factor {
     }
 }
 
-/// Straight-line solve with the factor: forward (L y = P b), diagonal, backward.
-fn emit_solve(kkt: &Kkt, sym: &Symbolic, f: &Factor) -> (TokenStream, usize) {
-    let n = kkt.size;
+/// Straight-line solve with the block of the factor on the permuted
+/// positions `range`: forward (L y = P b), diagonal, backward, with entries
+/// of L outside the block left out. `offset` is subtracted from node indices
+/// to index `b` and `x` (0 for KKT-ordered vectors).
+fn emit_triangular(
+    sym: &Symbolic,
+    f: &Factor,
+    range: std::ops::Range<usize>,
+    offset: usize,
+) -> (TokenStream, usize) {
     let l_arr = quote!(l);
-    let mut body = TokenStream::new();
+    let inside = |i: &usize| range.contains(i);
+    let mut body = comment("forward: y_k = b_{perm k} - sum_j L_kj y_j");
     let mut flops = 0;
-    body.extend(comment("forward: y_k = b_{perm k} - sum_j L_kj y_j"));
-    for k in 0..n {
-        let src = ix(sym.perm[k]);
+    for k in range.clone() {
+        let src = ix(sym.perm[k] - offset);
         let mut s = Sum::from(Mono::atom(1.0, quote!(b[#src])));
-        for &j in &sym.rows[k] {
+        for &j in sym.rows[k].iter().filter(|j| inside(j)) {
             let yj = format_ident!("y{}", j);
             s.sub(f.l[&(k, j)].mono(&l_arr).mul(&Mono::atom(1.0, quote!(#yj))));
         }
         flops += s.flops();
-        let e = s.to_tokens();
-        let yk = format_ident!("y{}", k);
+        let (e, yk) = (s.to_tokens(), format_ident!("y{}", k));
         body.extend(quote!(let #yk = #e;));
     }
     body.extend(comment("backward: x_k = y_k / D_k - sum_i L_ik x_i"));
-    for k in (0..n).rev() {
+    for k in range.clone().rev() {
         let yk = format_ident!("y{}", k);
         let mut s = Sum::from(
             f.dinv[k]
                 .mono(&quote!(dinv))
                 .mul(&Mono::atom(1.0, quote!(#yk))),
         );
-        for &i in &sym.columns[k] {
+        for &i in sym.columns[k].iter().filter(|i| inside(i)) {
             let xi = format_ident!("x{}", i);
             s.sub(f.l[&(i, k)].mono(&l_arr).mul(&Mono::atom(1.0, quote!(#xi))));
         }
         flops += s.flops();
-        let e = s.to_tokens();
-        let xk = format_ident!("x{}", k);
-        let dst = ix(sym.perm[k]);
+        let (e, xk, dst) = (
+            s.to_tokens(),
+            format_ident!("x{}", k),
+            ix(sym.perm[k] - offset),
+        );
         body.extend(quote!(let #xk = #e; x[#dst] = #xk;));
     }
     (body, flops)
+}
+
+/// The full solve with the factor.
+fn emit_solve(kkt: &Kkt, sym: &Symbolic, f: &Factor) -> (TokenStream, usize) {
+    emit_triangular(sym, f, 0..kkt.size, 0)
 }
 
 /// Straight-line product out = K_struct v (both triangles, no -W, no regularisation).
@@ -447,68 +460,9 @@ struct DualKernels {
 fn emit_dual_kernels(kkt: &Kkt, sym: &Symbolic, f: &Factor) -> DualKernels {
     let (n, split) = (kkt.size, sym.static_columns);
     let lam0 = kkt.num_primal + kkt.num_equalities;
-    let l_arr = quote!(l);
-    let mut flops = 0;
-    // H^-1 b over the leading columns only (the trailing rows of L are not touched).
-    let mut h_solve = comment("forward over the cost-and-dynamics block");
-    for k in 0..split {
-        let src = ix(sym.perm[k]);
-        let mut s = Sum::from(Mono::atom(1.0, quote!(b[#src])));
-        for &j in &sym.rows[k] {
-            let yj = format_ident!("y{}", j);
-            s.sub(f.l[&(k, j)].mono(&l_arr).mul(&Mono::atom(1.0, quote!(#yj))));
-        }
-        let (e, yk) = (s.to_tokens(), format_ident!("y{}", k));
-        h_solve.extend(quote!(let #yk = #e;));
-    }
-    h_solve.extend(comment("backward"));
-    for k in (0..split).rev() {
-        let yk = format_ident!("y{}", k);
-        let mut s = Sum::from(
-            f.dinv[k]
-                .mono(&quote!(dinv))
-                .mul(&Mono::atom(1.0, quote!(#yk))),
-        );
-        for &i in sym.columns[k].iter().filter(|&&i| i < split) {
-            let xi = format_ident!("x{}", i);
-            s.sub(f.l[&(i, k)].mono(&l_arr).mul(&Mono::atom(1.0, quote!(#xi))));
-        }
-        let (e, xk, dst) = (s.to_tokens(), format_ident!("x{}", k), ix(sym.perm[k]));
-        h_solve.extend(quote!(let #xk = #e; x[#dst] = #xk;));
-    }
-    // (-W - M)^-1 b over the trailing (inequality) block, indexed by inequality row.
-    let mut lam_solve = comment("forward over the inequality block");
-    for k in split..n {
-        let src = ix(sym.perm[k] - lam0);
-        let mut s = Sum::from(Mono::atom(1.0, quote!(b[#src])));
-        for &j in sym.rows[k].iter().filter(|&&j| j >= split) {
-            let yj = format_ident!("y{}", j);
-            s.sub(f.l[&(k, j)].mono(&l_arr).mul(&Mono::atom(1.0, quote!(#yj))));
-        }
-        flops += s.flops();
-        let (e, yk) = (s.to_tokens(), format_ident!("y{}", k));
-        lam_solve.extend(quote!(let #yk = #e;));
-    }
-    lam_solve.extend(comment("backward"));
-    for k in (split..n).rev() {
-        let yk = format_ident!("y{}", k);
-        let mut s = Sum::from(
-            f.dinv[k]
-                .mono(&quote!(dinv))
-                .mul(&Mono::atom(1.0, quote!(#yk))),
-        );
-        for &i in &sym.columns[k] {
-            let xi = format_ident!("x{}", i);
-            s.sub(f.l[&(i, k)].mono(&l_arr).mul(&Mono::atom(1.0, quote!(#xi))));
-        }
-        flops += s.flops();
-        let (e, xk, dst) = (
-            s.to_tokens(),
-            format_ident!("x{}", k),
-            ix(sym.perm[k] - lam0),
-        );
-        lam_solve.extend(quote!(let #xk = #e; x[#dst] = #xk;));
-    }
+    // H^-1 b on the leading block; (-W - M)^-1 b on the trailing one, indexed by inequality row.
+    let (h_solve, _) = emit_triangular(sym, f, 0..split, 0);
+    let (lam_solve, mut flops) = emit_triangular(sym, f, split..n, lam0);
     // out = M v, M_ab = -(partial sum of the pair), symmetric.
     let ni = n - split;
     let mut rows: Vec<Vec<(usize, Mono)>> = vec![Vec::new(); ni];
