@@ -32,6 +32,7 @@ pub mod check;
 pub mod emit;
 pub mod error;
 pub mod expr;
+pub mod front;
 pub mod harness;
 pub mod ir;
 pub mod kkt;

@@ -1,0 +1,62 @@
+//! The macro front end: the same module as the build-time generator, token
+//! for token, and an error (never a panic) for bad input.
+
+use proc_macro2::TokenStream;
+use quote::{quote, ToTokens};
+
+#[test]
+fn macro_expansion_equals_the_generated_file() {
+    let dir = env!("CARGO_MANIFEST_DIR");
+    let spec = "../generated/specs/panda_pvi.toml";
+    let expanded: syn::File = syn::parse2(pvi_codegen::front::expand(quote!(#spec), dir)).unwrap();
+    let problem = pvi_codegen::load(format!("{dir}/{spec}")).unwrap();
+    let file: syn::File = syn::parse_file(&pvi_codegen::generate(&problem).source).unwrap();
+    assert_eq!(file.items.len(), 1);
+    assert_eq!(expanded.items.len(), 2, "the module and the tracking item");
+    assert_eq!(
+        expanded.items[0].to_token_stream().to_string(),
+        file.items[0].to_token_stream().to_string()
+    );
+    let tracking = expanded.items[1].to_token_stream().to_string();
+    assert!(tracking.contains("include_bytes"), "{tracking}");
+}
+
+#[test]
+fn inline_form_lowers_to_the_same_problem() {
+    let inline = pvi_codegen::front::expand(
+        quote!(PandaPvi<horizon = 10, states = 6, inputs = 3> {
+            state_weight = diag(1, 1, 1, 1, 1, 1),
+            input_weight = diag(0.1, 0.1, 0.1),
+            state_rows = 1,
+            state_matrix = "shared",
+            max_iterations = 30,
+            tolerance = 1e-9,
+        }),
+        ".",
+    )
+    .to_string();
+    let dir = env!("CARGO_MANIFEST_DIR");
+    let problem = pvi_codegen::load(format!("{dir}/../generated/specs/panda_pvi.toml")).unwrap();
+    assert_eq!(
+        inline,
+        pvi_codegen::front::module_tokens(&problem).to_string()
+    );
+}
+
+#[test]
+fn bad_input_is_a_compile_error_not_a_panic() {
+    let inputs: Vec<TokenStream> = vec![
+        quote!(),
+        quote!(123),
+        quote!(Foo),
+        quote!(Foo { x = }),
+        quote!(Foo<horizon = 0, states = 1, inputs = 1> { state_weight = diag(1), input_weight = diag(1) }),
+        quote!(Foo<horizon = 2, states = 1, inputs = 1> { state_weight = diag(x), input_weight = diag(1) }),
+        quote!(Foo<horizon = 2, states = 1, inputs = 1> { state_weight = diag(-1), input_weight = [[1]] }),
+        quote!("no/such/file.toml"),
+    ];
+    for input in inputs {
+        let out = pvi_codegen::front::expand(input.clone(), ".").to_string();
+        assert!(out.contains("compile_error"), "{input}: {out}");
+    }
+}

@@ -1,0 +1,23 @@
+//! `pvi_solver!`: a generated interior-point solver without a build script.
+//!
+//! ```ignore
+//! pvi_macros::pvi_solver!("specs/my_robot.toml");          // path relative to CARGO_MANIFEST_DIR
+//! pvi_macros::pvi_solver!(MyRobot<horizon = 10, states = 6, inputs = 3> {
+//!     state_weight = diag(1, 1, 1, 1, 1, 1),
+//!     input_weight = diag(0.1, 0.1, 0.1),
+//!     state_rows = 1,
+//! });
+//! ```
+//!
+//! Both expand to `pub mod <name> { ... }`, token for token the module the
+//! build-time generator writes for the same spec. Everything but parsing
+//! lives in `pvi_codegen::front`.
+
+use proc_macro::TokenStream;
+
+/// Expands a spec (a file or inline keys) into its solver module.
+#[proc_macro]
+pub fn pvi_solver(input: TokenStream) -> TokenStream {
+    let manifest_dir = std::env::var("CARGO_MANIFEST_DIR").unwrap_or_default();
+    pvi_codegen::front::expand(input.into(), &manifest_dir).into()
+}
