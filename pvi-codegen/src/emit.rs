@@ -714,6 +714,22 @@ pub fn emit(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Emitted {
     Emitted { tokens, stats }
 }
 
+/// The type `[[f64; C]; R]` (`[[[f64; C]; R]; N]` when `per_stage`) and its zero value.
+fn matrix_field(
+    per_stage: bool,
+    rows: TokenStream,
+    cols: TokenStream,
+) -> (TokenStream, TokenStream) {
+    if per_stage {
+        (
+            quote!([[[f64; #cols]; #rows]; N]),
+            quote!([[[0.0; #cols]; #rows]; N]),
+        )
+    } else {
+        (quote!([[f64; #cols]; #rows]), quote!([[0.0; #cols]; #rows]))
+    }
+}
+
 fn matrix_tokens(m: &[Vec<f64>]) -> TokenStream {
     let rows = m.iter().map(|r| {
         let vals = r.iter().map(|&v| lit(v));
@@ -795,37 +811,10 @@ fn emit_module(
         None => (quote!(None), quote!(None)),
     };
 
-    // Params fields and their docs.
-    let phi_ty = if tv {
-        quote!([[[f64; NX]; NX]; N])
-    } else {
-        quote!([[f64; NX]; NX])
-    };
-    let gamma_ty = if tv {
-        quote!([[[f64; NU]; NX]; N])
-    } else {
-        quote!([[f64; NU]; NX])
-    };
-    let phi_zero = if tv {
-        quote!([[[0.0; NX]; NX]; N])
-    } else {
-        quote!([[0.0; NX]; NX])
-    };
-    let gamma_zero = if tv {
-        quote!([[[0.0; NU]; NX]; N])
-    } else {
-        quote!([[0.0; NU]; NX])
-    };
-    let a_ty = if ps {
-        quote!([[[f64; NX]; NC]; N])
-    } else {
-        quote!([[f64; NX]; NC])
-    };
-    let a_zero = if ps {
-        quote!([[[0.0; NX]; NC]; N])
-    } else {
-        quote!([[0.0; NX]; NC])
-    };
+    // Params fields: a matrix, or one per stage when the spec says so.
+    let (phi_ty, phi_zero) = matrix_field(tv, quote!(NX), quote!(NX));
+    let (gamma_ty, gamma_zero) = matrix_field(tv, quote!(NX), quote!(NU));
+    let (a_ty, a_zero) = matrix_field(ps, quote!(NC), quote!(NX));
     let c_field = if aff {
         quote! {
             /// Offsets: `c[j]` is c_j, j = 0..N-1.
