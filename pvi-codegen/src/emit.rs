@@ -714,6 +714,16 @@ pub fn emit(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Emitted {
     Emitted { tokens, stats }
 }
 
+/// `&self.field[k]` when the field is per stage, else `&self.field` (`&mut` when `mutable`).
+fn stage_ref(per_stage: bool, field: TokenStream, mutable: bool) -> TokenStream {
+    let m = if mutable { quote!(mut) } else { quote!() };
+    if per_stage {
+        quote!(&#m self.#field[k])
+    } else {
+        quote!(&#m self.#field)
+    }
+}
+
 /// The type `[[f64; C]; R]` (`[[[f64; C]; R]; N]` when `per_stage`) and its zero value.
 fn matrix_field(
     per_stage: bool,
@@ -845,26 +855,14 @@ fn emit_module(
     };
 
     // Accessors that hide the per-stage/shared distinction.
-    let phi_at = if tv {
-        quote!(&self.phi[k])
-    } else {
-        quote!(&self.phi)
-    };
-    let phi_at_mut = if tv {
-        quote!(&mut self.phi[k])
-    } else {
-        quote!(&mut self.phi)
-    };
-    let gamma_at = if tv {
-        quote!(&self.gamma[k])
-    } else {
-        quote!(&self.gamma)
-    };
-    let gamma_at_mut = if tv {
-        quote!(&mut self.gamma[k])
-    } else {
-        quote!(&mut self.gamma)
-    };
+    let (phi_at, phi_at_mut) = (
+        stage_ref(tv, quote!(phi), false),
+        stage_ref(tv, quote!(phi), true),
+    );
+    let (gamma_at, gamma_at_mut) = (
+        stage_ref(tv, quote!(gamma), false),
+        stage_ref(tv, quote!(gamma), true),
+    );
     let c_at = if aff {
         quote!(self.c[k])
     } else {

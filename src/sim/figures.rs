@@ -93,20 +93,26 @@ fn polyline(out: &mut String, pts: &[(f64, f64)], color: &str, dashed: bool, wid
     let _ = writeln!(out, "<polyline fill=\"none\" stroke=\"{color}\" stroke-width=\"{width}\"{dash} points=\"{d}\"/>");
 }
 
-/// Panels stacked vertically in one SVG document.
-pub fn chart(title: &str, panels: &[Panel]) -> String {
-    let (w, ph) = (760.0, 260.0);
-    let (ml, mr, mt, mb) = (70.0, 150.0, 34.0, 46.0);
-    let h = 30.0 + panels.len() as f64 * ph;
+/// The opening of a document: size, white background, title at `title_y`.
+fn svg_open(w: f64, h: f64, title: &str, title_y: f64) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">");
     let _ = writeln!(out, "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>");
     let _ = writeln!(
         out,
-        "<text x=\"{}\" y=\"20\" text-anchor=\"middle\" font-size=\"15\">{}</text>",
+        "<text x=\"{}\" y=\"{title_y}\" text-anchor=\"middle\" font-size=\"15\">{}</text>",
         w / 2.0,
         escape(title)
     );
+    out
+}
+
+/// Panels stacked vertically in one SVG document.
+pub fn chart(title: &str, panels: &[Panel]) -> String {
+    let (w, ph) = (760.0, 260.0);
+    let (ml, mr, mt, mb) = (70.0, 150.0, 34.0, 46.0);
+    let h = 30.0 + panels.len() as f64 * ph;
+    let mut out = svg_open(w, h, title, 20.0);
     for (k, panel) in panels.iter().enumerate() {
         let top = 30.0 + k as f64 * ph;
         let (x0, x1, y0, y1) = (ml, w - mr, top + mt, top + ph - mb);
@@ -224,15 +230,7 @@ pub fn path(
     let scale = (w - 2.0 * m).min(h - 2.0 * m) / span;
     let sx = |x: f64| w / 2.0 + (x - cx) * scale;
     let sy = |y: f64| h / 2.0 + 10.0 - (y - cy) * scale;
-    let mut out = String::new();
-    let _ = writeln!(out, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">");
-    let _ = writeln!(out, "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>");
-    let _ = writeln!(
-        out,
-        "<text x=\"{}\" y=\"22\" text-anchor=\"middle\" font-size=\"15\">{}</text>",
-        w / 2.0,
-        escape(title)
-    );
+    let mut out = svg_open(w, h, title, 22.0);
     for (c, r) in spheres {
         let (px, py) = project(c);
         let _ = writeln!(out, "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"{:.1}\" fill=\"#d62728\" fill-opacity=\"0.15\" stroke=\"#d62728\"/>", sx(px), sy(py), r * scale);
