@@ -5,6 +5,7 @@ fn main() {
         "specs/panda_pvi.toml",
         "specs/panda_one_step.toml",
         "specs/di2d.toml",
+        "specs/panda_pvi_soft.toml",
     ];
     if std::env::var_os("CARGO_FEATURE_TEST_SPECS").is_some() {
         specs.extend(TEST_SPECS);
@@ -21,9 +22,10 @@ fn main() {
 }
 
 /// Specs that exercise every feature of the format (equivalence tests only).
-const TEST_SPECS: [&str; 4] = [
+const TEST_SPECS: [&str; 5] = [
     "specs/tests/bounded_rows.toml",
     "specs/tests/full_weights_terminal.toml",
     "specs/tests/time_varying_affine.toml",
     "specs/tests/per_stage_bounded.toml",
+    "specs/tests/soft_rows.toml",
 ];

@@ -80,3 +80,17 @@ equivalence_test!(
     "tests/per_stage_bounded.toml",
     7000
 );
+equivalence_test!(
+    soft_rows,
+    SoftRows,
+    pvi_generated::test_specs::soft_rows,
+    "tests/soft_rows.toml",
+    8000
+);
+equivalence_test!(
+    panda_pvi_soft,
+    PandaPviSoft,
+    pvi_generated::panda_pvi_soft,
+    "panda_pvi_soft.toml",
+    9000
+);

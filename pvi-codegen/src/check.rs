@@ -5,7 +5,7 @@
 //! without it.
 
 use crate::error::{Report, SpecErrors};
-use crate::ir::{InputBounds, Matrix, OrderingChoice, Problem, Settings};
+use crate::ir::{InputBounds, Matrix, OrderingChoice, Problem, Settings, SoftRows};
 use crate::spec::{self, SpecFile};
 use std::ops::Range;
 use toml::Spanned;
@@ -97,6 +97,10 @@ fn check(spec: &SpecFile, report: &mut Report) -> Option<Problem> {
         (Some(c), Some(nu)) => check_bounds(c, nu, report),
         _ => None,
     };
+    let soft_rows = match (constraints, state_rows) {
+        (Some(c), Some(nc)) => check_soft(c, nc, report),
+        _ => None,
+    };
 
     let settings = spec
         .solver
@@ -117,6 +121,7 @@ fn check(spec: &SpecFile, report: &mut Report) -> Option<Problem> {
         affine,
         per_stage_constraints,
         input_bounds,
+        soft_rows,
         settings,
     })
 }
@@ -378,6 +383,58 @@ fn check_bounds(
     }
 }
 
+/// One positive, finite number (an integer is accepted).
+fn check_positive(v: &Spanned<toml::Value>, key: &str, report: &mut Report) -> Option<f64> {
+    match number(v.get_ref()) {
+        Some(x) if x.is_finite() && x > 0.0 => Some(x),
+        Some(x) => {
+            report.error(key, span(v), format!("must be positive and finite, found {x}"));
+            None
+        }
+        None => {
+            report.error(
+                key,
+                span(v),
+                format!("expected a number, found {}", v.get_ref().type_str()),
+            );
+            None
+        }
+    }
+}
+
+/// Soft rows need rows to soften, and positive weights: with rho_1 <= 0 the
+/// slack is free and the rows mean nothing; with rho_2 = 0 the slack block of
+/// the Hessian is singular and the once-per-solve factor meets a zero pivot.
+fn check_soft(c: &spec::ConstraintsSection, nc: usize, report: &mut Report) -> Option<SoftRows> {
+    let Some(penalty) = &c.soft_penalty else {
+        if let Some(q) = &c.soft_quadratic {
+            report.error(
+                "constraints.soft_quadratic",
+                span(q),
+                "given without `soft_penalty`: the rows are soft only when `soft_penalty` is set",
+            );
+        }
+        return None;
+    };
+    if nc == 0 {
+        report.error(
+            "constraints.soft_penalty",
+            span(penalty),
+            "there are no state rows to soften (`state_rows` is 0)",
+        );
+        return None;
+    }
+    let linear = check_positive(penalty, "constraints.soft_penalty", report);
+    let quadratic = match &c.soft_quadratic {
+        Some(q) => check_positive(q, "constraints.soft_quadratic", report),
+        None => Some(1.0),
+    };
+    Some(SoftRows {
+        linear: linear?,
+        quadratic: quadratic?,
+    })
+}
+
 /// Solver settings: a zero iteration bound never solves anything, and a
 /// tolerance outside (0, 1) is either unreachable or meaningless.
 fn check_settings(s: &spec::SolverSection, report: &mut Report) -> Settings {
@@ -485,5 +542,41 @@ mod tests {
         assert!(problems(&half)[0].contains("give both bounds or neither"));
         let missing = GOOD.replace("inputs = 1\n", "");
         assert!(problems(&missing)[0].contains("missing field `inputs`"));
+    }
+}
+
+#[cfg(test)]
+mod soft_tests {
+    use super::load_str;
+
+    const ROWS: &str = "name = \"ok\"\nhorizon = 3\nstates = 2\ninputs = 1\n[cost]\nstate = [1, 2]\ninput = [0.5]\n[constraints]\nstate_rows = 1\n";
+
+    fn first_problem(text: &str) -> String {
+        match load_str(text, "spec.toml") {
+            Ok(_) => String::new(),
+            Err(e) => e.diagnostics[0].to_string(),
+        }
+    }
+
+    #[test]
+    fn soft_rows_take_their_weights_with_a_default_quadratic() {
+        let p = load_str(&format!("{ROWS}soft_penalty = 1000\n"), "spec.toml").expect("valid");
+        let soft = p.soft_rows.as_ref().expect("soft");
+        assert_eq!((soft.linear, soft.quadratic), (1000.0, 1.0));
+        assert_eq!(p.num_primal(), 3 * 3 + 3);
+        assert_eq!(p.num_inequalities(), 3 + 3);
+        assert_eq!(p.slack_index(1, 0), 9);
+    }
+
+    #[test]
+    fn bad_soft_weights_name_their_key_and_line() {
+        let zero = first_problem(&format!("{ROWS}soft_penalty = 0\n"));
+        assert!(zero.starts_with("line 10: `constraints.soft_penalty`: must be positive"), "{zero}");
+        let text = first_problem(&format!("{ROWS}soft_penalty = 1\nsoft_quadratic = \"x\"\n"));
+        assert!(text.starts_with("line 11: `constraints.soft_quadratic`: expected a number"), "{text}");
+        let alone = first_problem(&format!("{ROWS}soft_quadratic = 2\n"));
+        assert!(alone.contains("given without `soft_penalty`"), "{alone}");
+        let no_rows = first_problem(&ROWS.replace("state_rows = 1", "soft_penalty = 5"));
+        assert!(no_rows.contains("no state rows to soften"), "{no_rows}");
     }
 }

@@ -927,6 +927,13 @@ fn emit_module(
         finite.push(quote!(all_finite(p.b.iter().flatten())));
     }
 
+    // Soft rows keep their units: the penalty prices the violation of A x <= b as written.
+    let soft = p.soft_rows.as_ref();
+    let row_inverse = if soft.is_some() {
+        quote!(1.0)
+    } else {
+        quote!(if norm > 0.0 { 1.0 / norm } else { 1.0 })
+    };
     // Row scaling of A (each row to unit infinity norm) and the constraint rhs h.
     let a_src = if ps {
         quote!(p.a[k][i])
@@ -942,7 +949,7 @@ fn emit_module(
                     for &v in row.iter() {
                         norm = norm.max(abs(v));
                     }
-                    let inv = if norm > 0.0 { 1.0 / norm } else { 1.0 };
+                    let inv = #row_inverse;
                     self.row_scale[k][i] = inv;
                     for c in 0..NX {
                         self.a_s[k][i][c] = row[c] * inv;
@@ -955,6 +962,48 @@ fn emit_module(
                     self.h[j * NC + i] = p.b[j][i] * self.row_scale[k][i];
                 }
             }
+        }
+    } else {
+        quote!()
+    };
+    let soft_const = match soft {
+        Some(w) => {
+            let (l, q) = (lit(w.linear), lit(w.quadratic));
+            quote!(Some((#l, #q)))
+        }
+        None => quote!(None),
+    };
+    let (soft_q, soft_objective, slack_field, slack_zero, slack_out) = if soft.is_some() {
+        (
+            quote! {
+                __pvi_comment!("rho_1 on every slack");
+                for i in 0..N * NC { self.q[N * (NU + NX) + i] = SOFT_LINEAR; }
+            },
+            quote! {
+                for i in 0..N * NC {
+                    let s = z[N * (NU + NX) + i];
+                    f += SOFT_LINEAR * s + SOFT_QUADRATIC * s * s;
+                }
+            },
+            quote! {
+                /// Slacks of the soft rows: A_j x_j <= b_j + `slack[j - 1]`.
+                pub slack: [[f64; NC]; N],
+            },
+            quote!(slack: [[0.0; NC]; N],),
+            quote! {
+                for j in 0..N {
+                    sol.slack[j].copy_from_slice(&self.z[N * (NU + NX) + j * NC..N * (NU + NX) + (j + 1) * NC]);
+                }
+            },
+        )
+    } else {
+        Default::default()
+    };
+    let soft_weights = if let Some(w) = soft {
+        let (l, q) = (lit(w.linear), lit(w.quadratic));
+        quote! {
+            const SOFT_LINEAR: f64 = #l;
+            const SOFT_QUADRATIC: f64 = #q;
         }
     } else {
         quote!()
@@ -1001,8 +1050,9 @@ fn emit_module(
     };
 
     let dims_doc = format!(
-        " N = {n}, NX = {nx}, NU = {nu}, NC = {nc}{}{}{}{}.",
+        " N = {n}, NX = {nx}, NU = {nu}, NC = {nc}{}{}{}{}{}.",
         if has_bounds { ", input bounds" } else { "" },
+        if soft.is_some() { ", soft state rows" } else { "" },
         if tv { ", time-varying dynamics" } else { "" },
         if aff { ", affine dynamics" } else { "" },
         if ps {
@@ -1058,6 +1108,10 @@ fn emit_module(
             pub const AFFINE: bool = #aff;
             /// One A_j per stage.
             pub const PER_STAGE_CONSTRAINTS: bool = #ps;
+            /// Exact-penalty weights (rho_1, rho_2) of soft state rows, when the
+            /// spec makes them soft: cost + rho_1 sum sigma + rho_2 sum sigma^2.
+            pub const SOFT_ROWS: Option<(f64, f64)> = #soft_const;
+            #soft_weights
 
             const NZ: usize = #nz;
             const NE: usize = #ne;
@@ -1163,7 +1217,8 @@ fn emit_module(
                 pub x: [[f64; NX]; N],
                 /// Multipliers (>= 0) of A_j x_j <= b_j, in the original row scaling.
                 pub y: [[f64; NC]; N],
-                /// The cost at (u, x), constants included.
+                #slack_field
+                /// The cost at (u, x), constants included (and the slack penalty when soft).
                 pub objective: f64,
                 pub info: Info,
             }
@@ -1288,6 +1343,7 @@ fn emit_module(
                             u: [[0.0; NU]; N],
                             x: [[0.0; NX]; N],
                             y: [[0.0; NC]; N],
+                            #slack_zero
                             objective: 0.0,
                             info: Info { status: Status::InvalidInput, iterations: 0, primal_residual: 0.0, dual_residual: 0.0, gap: 0.0 },
                         },
@@ -1347,6 +1403,7 @@ fn emit_module(
                             self.q[x0 + a] = -2.0 * acc;
                         }
                     }
+                    #soft_q
                     __pvi_comment!("d = (Phi_0 x_0, 0, ..., 0) + c");
                     self.d = [0.0; NE];
                     for r in 0..NX {
@@ -1517,6 +1574,7 @@ fn emit_module(
                         sol.x[j].copy_from_slice(&self.z[u0 + NU..u0 + NU + NX]);
                     }
                     #y_out
+                    #slack_out
                     sol.objective = r.objective;
                     sol.info = Info { status, iterations, primal_residual: r.primal, dual_residual: r.dual, gap: r.gap };
                 }
@@ -1540,6 +1598,7 @@ fn emit_module(
                         }
                     }
                 }
+                #soft_objective
                 f
             }
 

@@ -135,6 +135,8 @@ const KEYS: &[(&str, &str, &str)] = &[
     ("state_matrix", "constraints", "state_matrix"),
     ("input_lower", "constraints", "input_lower"),
     ("input_upper", "constraints", "input_upper"),
+    ("soft_penalty", "constraints", "soft_penalty"),
+    ("soft_quadratic", "constraints", "soft_quadratic"),
     ("max_iterations", "solver", "max_iterations"),
     ("tolerance", "solver", "tolerance"),
     ("refinement_steps", "solver", "refinement_steps"),

@@ -37,7 +37,27 @@ pub struct Problem {
     pub per_stage_constraints: bool,
     /// Constant input bounds (both or neither).
     pub input_bounds: Option<InputBounds>,
+    /// The state rows made soft with slacks and an exact penalty.
+    pub soft_rows: Option<SoftRows>,
     pub settings: Settings,
+}
+
+/// Soft state rows: each row i of stage j becomes
+///
+/// ```text
+/// A_j x_j - sigma_j <= b_j,   sigma_j >= 0,   cost + rho_1 sum sigma + rho_2 sum sigma^2
+/// ```
+///
+/// so the QP is feasible for any parameters. The penalty is exact: when the
+/// hard problem is feasible and rho_1 exceeds its largest multiplier y, the
+/// soft problem has sigma = 0 and the hard solution (Nocedal and Wright,
+/// Theorem 17.3). rho_2 > 0 keeps the slack block of the Hessian definite.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SoftRows {
+    /// rho_1 (> 0).
+    pub linear: f64,
+    /// rho_2 (> 0).
+    pub quadratic: f64,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -99,17 +119,30 @@ impl OrderingChoice {
 }
 
 impl Problem {
-    /// Number of primal variables: z = (u_0, x_1, u_1, x_2, ..., u_{N-1}, x_N).
+    /// Number of primal variables: z = (u_0, x_1, u_1, x_2, ..., u_{N-1}, x_N, sigma).
     pub fn num_primal(&self) -> usize {
-        self.horizon * (self.inputs + self.states)
+        self.horizon * (self.inputs + self.states) + self.num_slacks()
+    }
+    /// Slacks of soft rows: one per state row and stage (0 unless soft).
+    pub fn num_slacks(&self) -> usize {
+        if self.soft_rows.is_some() {
+            self.horizon * self.state_rows
+        } else {
+            0
+        }
+    }
+    /// Index of sigma_j[i] (j = 1..N) in z: after x_N.
+    pub fn slack_index(&self, j: usize, i: usize) -> usize {
+        self.horizon * (self.inputs + self.states) + (j - 1) * self.state_rows + i
     }
     /// Number of equality rows (dynamics).
     pub fn num_equalities(&self) -> usize {
         self.horizon * self.states
     }
-    /// Number of inequality rows: state rows first, then upper, then lower input bounds.
+    /// Number of inequality rows: state rows first, then upper, then lower
+    /// input bounds, then sigma >= 0 for soft rows.
     pub fn num_inequalities(&self) -> usize {
-        self.horizon * self.state_rows + self.num_bound_rows()
+        self.horizon * self.state_rows + self.num_bound_rows() + self.num_slacks()
     }
     /// Upper plus lower input-bound rows.
     pub fn num_bound_rows(&self) -> usize {

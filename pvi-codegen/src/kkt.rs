@@ -14,6 +14,10 @@
 //! [ G   0  -W  ] [dlam]  [ r_lam]      W = diag(s / lam)
 //! ```
 //!
+//! With soft rows (`[constraints] soft_penalty`), z ends with the slacks
+//! sigma and G has a -1 on each slack in its row and in its own row
+//! -sigma <= 0.
+//!
 //! The matrix without `-W` is `K_struct`: it holds the weights (constants of
 //! the spec) and the dynamics and constraint matrices (parameters), and does
 //! not change between iterations. Nodes are numbered z, then nu, then lam.
@@ -99,6 +103,12 @@ impl Kkt {
                 kkt.push(NodeKind::Primal, format!("x_{}[{i}]", j + 1), j + 1);
             }
         }
+        // soft rows: sigma_1, ..., sigma_N after x_N
+        for j in 1..=p.num_slacks() / nc.max(1) {
+            for i in 0..nc {
+                kkt.push(NodeKind::Primal, format!("sigma_{j}[{i}]"), j);
+            }
+        }
         for j in 0..n {
             for i in 0..nx {
                 kkt.push(NodeKind::Equality, format!("nu_{j}[{i}]"), j);
@@ -118,11 +128,25 @@ impl Kkt {
                 }
             }
         }
+        for j in 1..=p.num_slacks() / nc.max(1) {
+            for i in 0..nc {
+                kkt.push(NodeKind::Inequality, format!("lam_sigma_{j}[{i}]"), j);
+            }
+        }
 
         // P: 2R on each u_j, 2Q (2Q_N at j = N) on each x_j.
         for j in 0..n {
             kkt.block_weight(p.u_index(j), &p.input_weight);
             kkt.block_weight(p.x_index(j + 1), p.weight_of_state(j + 1));
+        }
+        // 2 rho_2 on each slack.
+        if let Some(soft) = &p.soft_rows {
+            for j in 1..=n {
+                for i in 0..nc {
+                    let at = p.slack_index(j, i);
+                    kkt.set(at, at, Coef::Const(2.0 * soft.quadratic));
+                }
+            }
         }
         // E: row block j is x_{j+1} - Phi_j x_j - Gamma_j u_j = c_j (+ Phi x_0 at j = 0).
         for j in 0..n {
@@ -171,6 +195,17 @@ impl Kkt {
                             negate: false,
                         },
                     );
+                }
+            }
+        }
+        // Soft rows: A_j x_j - sigma_j <= b_j, and -sigma_j <= 0 after the bounds.
+        if p.soft_rows.is_some() {
+            let sigma0 = lam0 + n * nc + p.num_bound_rows();
+            for j in 1..=n {
+                for i in 0..nc {
+                    let (row, slack) = ((j - 1) * nc + i, p.slack_index(j, i));
+                    kkt.set(lam0 + row, slack, Coef::Const(-1.0));
+                    kkt.set(sigma0 + row, slack, Coef::Const(-1.0));
                 }
             }
         }

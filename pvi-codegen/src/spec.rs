@@ -49,6 +49,10 @@ pub struct ConstraintsSection {
     pub state_matrix: Option<Spanned<String>>,
     pub input_lower: Option<Spanned<toml::Value>>,
     pub input_upper: Option<Spanned<toml::Value>>,
+    /// Makes the state rows soft: the exact-penalty weight rho_1 of the slacks (extension).
+    pub soft_penalty: Option<Spanned<toml::Value>>,
+    /// The quadratic slack weight rho_2 (extension, default 1).
+    pub soft_quadratic: Option<Spanned<toml::Value>>,
 }
 
 /// `[solver]`: the generator's defaults apply to every key left out.

@@ -209,7 +209,12 @@ fn stagewise(p: &Problem, kkt: &Kkt) -> Vec<usize> {
     let nz = p.num_primal();
     let lam0 = nz + p.num_equalities();
     let mut perm = Vec::with_capacity(kkt.size);
+    let sigma0 = lam0 + n * nc + p.num_bound_rows();
     for j in (1..=n).rev() {
+        if p.soft_rows.is_some() {
+            perm.extend((0..nc).map(|i| sigma0 + (j - 1) * nc + i));
+            perm.extend((0..nc).map(|i| p.slack_index(j, i)));
+        }
         perm.extend((0..nx).map(|i| p.x_index(j) + i));
         perm.extend((0..nc).map(|i| lam0 + (j - 1) * nc + i));
         perm.extend((0..nx).map(|i| nz + (j - 1) * nx + i));

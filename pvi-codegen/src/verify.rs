@@ -627,6 +627,18 @@ pub fn prepare_reference(p: &Problem, inst: &Instance) -> Option<ReferenceQp> {
             }
         }
     }
+    // Soft rows: rho_1 sigma + rho_2 sigma^2 on each slack.
+    if let Some(soft) = &p.soft_rows {
+        for j in 1..=n {
+            for i in 0..nc {
+                let at = p.slack_index(j, i);
+                q[at] = soft.linear;
+                pi.push(at);
+                pj.push(at);
+                pv.push(2.0 * soft.quadratic);
+            }
+        }
+    }
     let pm = CscMatrix::new_from_triplets(nz, nz, pi, pj, pv);
     let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
     let mut rhs = Vec::new();
@@ -665,6 +677,11 @@ pub fn prepare_reference(p: &Problem, inst: &Instance) -> Option<ReferenceQp> {
                 aj.push(p.x_index(j) + c);
                 av.push(inst.a[k][i][c]);
             }
+            if p.soft_rows.is_some() {
+                ai.push(row);
+                aj.push(p.slack_index(j, i));
+                av.push(-1.0);
+            }
             rhs.push(inst.b[j - 1][i]);
             row += 1;
         }
@@ -679,6 +696,17 @@ pub fn prepare_reference(p: &Problem, inst: &Instance) -> Option<ReferenceQp> {
                     rhs.push(sign * limit[i]);
                     row += 1;
                 }
+            }
+        }
+    }
+    if p.soft_rows.is_some() {
+        for j in 1..=n {
+            for i in 0..nc {
+                ai.push(row);
+                aj.push(p.slack_index(j, i));
+                av.push(-1.0);
+                rhs.push(0.0);
+                row += 1;
             }
         }
     }
