@@ -51,6 +51,9 @@ pub mod tiny {
     pub const AFFINE: bool = false;
     /// One A_j per stage.
     pub const PER_STAGE_CONSTRAINTS: bool = false;
+    /// Exact-penalty weights (rho_1, rho_2) of soft state rows, when the
+    /// spec makes them soft: cost + rho_1 sum sigma + rho_2 sum sigma^2.
+    pub const SOFT_ROWS: Option<(f64, f64)> = None;
     const NZ: usize = 6;
     const NE: usize = 4;
     const NI: usize = 6;
@@ -184,7 +187,7 @@ pub mod tiny {
         pub x: [[f64; NX]; N],
         /// Multipliers (>= 0) of A_j x_j <= b_j, in the original row scaling.
         pub y: [[f64; NC]; N],
-        /// The cost at (u, x), constants included.
+        /// The cost at (u, x), constants included (and the slack penalty when soft).
         pub objective: f64,
         pub info: Info,
     }
