@@ -18,7 +18,10 @@
 //! When the solver does not return Solved, the previous plan is used for as
 //! long as it covers the current time (its input at the elapsed stage), else
 //! the nominal impedance force (F_mod = 0); F_mod is always clipped to
-//! `f_mod_limit`. Such ticks are counted. `step` allocates nothing.
+//! `f_mod_limit`. Such ticks are counted. A solver wrapped in
+//! [`SoftFallback`](crate::qp::SoftFallback) answers an infeasible hard
+//! problem with the soft-row one (status `SoftSolved`), whose plan is used.
+//! Every tick reports what went wrong in [`Faults`]. `step` allocates nothing.
 
 use crate::barrier::{BarrierRow, Obstacle};
 use crate::impedance::{continuous_model, discretise, Gains};
@@ -102,6 +105,59 @@ pub struct Settings<const D: usize> {
     /// mispredicted push, the arm can enter the sphere by a fraction of a
     /// millimetre. Planning a little outside it keeps the true h >= 0.
     pub planning_margin: f64,
+    /// A force reading bit-identical for this many periods is stale (a frozen
+    /// sensor: real readings always carry noise). 0 turns the check off, as in
+    /// noise-free simulations.
+    pub stale_force_ticks: u32,
+}
+
+/// What went wrong in one control period (bit flags; empty when all is well).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Faults(u8);
+
+impl Faults {
+    /// A measurement (position, velocity, model, force) was not finite.
+    pub const NON_FINITE_INPUT: Faults = Faults(1);
+    /// The model was unusable: near a singularity, or the discretisation failed.
+    pub const MODEL: Faults = Faults(2);
+    /// The force reading has not changed for `stale_force_ticks` periods: it is
+    /// held, not extrapolated.
+    pub const STALE_FORCE: Faults = Faults(4);
+    /// The current position is inside an obstacle's safety distance (h < 0).
+    pub const INSIDE_SAFETY: Faults = Faults(8);
+    /// The hard QP was infeasible (or stalled); the soft-row QP gave the plan.
+    pub const HARD_INFEASIBLE: Faults = Faults(16);
+    /// A joint torque was clipped to its effort limit.
+    pub const TORQUE_CLIPPED: Faults = Faults(32);
+    /// Every flag with its name, in bit order.
+    pub const ALL: [(Faults, &'static str); 6] = [
+        (Faults::NON_FINITE_INPUT, "non_finite_input"),
+        (Faults::MODEL, "model"),
+        (Faults::STALE_FORCE, "stale_force"),
+        (Faults::INSIDE_SAFETY, "inside_safety"),
+        (Faults::HARD_INFEASIBLE, "hard_infeasible"),
+        (Faults::TORQUE_CLIPPED, "torque_clipped"),
+    ];
+
+    pub fn any(self) -> bool {
+        self.0 != 0
+    }
+    pub fn contains(self, f: Faults) -> bool {
+        self.0 & f.0 == f.0
+    }
+    pub fn insert(&mut self, f: Faults) {
+        self.0 |= f.0;
+    }
+    /// The raw bits (bit i is `ALL[i]`).
+    pub fn bits(self) -> u8 {
+        self.0
+    }
+}
+
+impl std::ops::BitOrAssign for Faults {
+    fn bitor_assign(&mut self, f: Faults) {
+        self.insert(f);
+    }
 }
 
 /// What one control period did.
@@ -115,8 +171,8 @@ pub struct Record<const D: usize> {
     pub solve_us: f64,
     /// The fallback (previous plan or nominal) was used.
     pub fallback: bool,
-    /// The inputs or the model were not usable (non-finite, singular).
-    pub fault: bool,
+    /// What went wrong.
+    pub faults: Faults,
 }
 
 /// The Cartesian part of the controller for D axes (NX = 2D states, K = 3D
@@ -131,8 +187,41 @@ pub struct CartesianMpc<S: MpcQp, const D: usize, const NX: usize, const K: usiz
     plan: [SVector<f64, D>; 64],
     plan_len: usize,
     plan_time: f64,
-    /// Ticks whose QP was not Solved.
+    /// Ticks whose QP was not Solved (soft solves included).
     pub non_solved: u64,
+    /// Ticks planned by the soft-row QP because the hard one was infeasible.
+    pub soft_solved: u64,
+    stale: StaleCheck<D>,
+}
+
+/// Counts periods with a bit-identical reading (a frozen sensor: real
+/// readings always carry noise).
+#[derive(Clone, Copy, Debug)]
+pub struct StaleCheck<const D: usize> {
+    last: SVector<f64, D>,
+    unchanged: u32,
+}
+
+impl<const D: usize> Default for StaleCheck<D> {
+    fn default() -> Self {
+        StaleCheck {
+            last: SVector::repeat(f64::NAN),
+            unchanged: 0,
+        }
+    }
+}
+
+impl<const D: usize> StaleCheck<D> {
+    /// Records `reading`; true once it has not changed for `limit` periods (never when limit = 0).
+    pub fn update(&mut self, reading: &SVector<f64, D>, limit: u32) -> bool {
+        if *reading == self.last {
+            self.unchanged = self.unchanged.saturating_add(1);
+        } else {
+            self.unchanged = 0;
+            self.last = *reading;
+        }
+        limit > 0 && self.unchanged >= limit
+    }
 }
 
 impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, D, NX, K> {
@@ -182,6 +271,8 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
             plan_len: 0,
             plan_time: 0.0,
             non_solved: 0,
+            soft_solved: 0,
+            stale: StaleCheck::default(),
         };
         mpc.obstacles[..obstacles.len()].copy_from_slice(obstacles);
         Ok(mpc)
@@ -189,6 +280,17 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
 
     pub fn obstacles(&self) -> &[Obstacle<D>] {
         &self.obstacles[..self.num_obstacles]
+    }
+
+    /// Replaces obstacle `index` (perception moved it); false if there is no such obstacle.
+    pub fn update_obstacle(&mut self, index: usize, obstacle: Obstacle<D>) -> bool {
+        match self.obstacles[..self.num_obstacles].get_mut(index) {
+            Some(o) => {
+                *o = obstacle;
+                true
+            }
+            None => false,
+        }
     }
 
     /// One control period: F_mod from the current position and velocity,
@@ -221,17 +323,27 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
             iterations: 0,
             solve_us: 0.0,
             fallback: true,
-            fault: !finite,
+            faults: Faults::default(),
         };
+        if h < 0.0 {
+            record.faults |= Faults::INSIDE_SAFETY;
+        }
         if !finite {
+            record.faults |= Faults::NON_FINITE_INPUT;
             record.f_mod = self.fallback(t, &SVector::zeros());
             return record;
         }
-        self.predictor.push(t, *f_ext);
+        // A frozen reading is not news: hold it instead of extrapolating its history.
+        let stale = self.stale.update(f_ext, self.settings.stale_force_ticks);
+        if stale {
+            record.faults |= Faults::STALE_FORCE;
+        } else {
+            self.predictor.push(t, *f_ext);
+        }
         let ts = self.settings.prediction_step;
         let (a, b) = continuous_model::<D, NX>(lambda_inv, xi, &self.settings.gains);
         let Some((phi, gamma)) = discretise::<NX, D, K>(&a, &b, ts) else {
-            record.fault = true;
+            record.faults |= Faults::MODEL;
             record.f_mod = self.fallback(t, f_ext);
             return record;
         };
@@ -256,7 +368,11 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
         }
         let mut xr = x;
         for j in 0..n {
-            let ur = self.predictor.predict(j as f64 * ts);
+            let ur = if stale {
+                self.predictor.latest()
+            } else {
+                self.predictor.predict(j as f64 * ts)
+            };
             for i in 0..D {
                 self.qp.set_u_ref(j, i, ur[i]);
             }
@@ -302,7 +418,12 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
         record.solve_us = start.elapsed().as_secs_f64() * 1e6;
         record.status = status;
         record.iterations = iterations;
-        if status == QpStatus::Solved {
+        if status == QpStatus::SoftSolved {
+            self.non_solved += 1;
+            self.soft_solved += 1;
+            record.faults |= Faults::HARD_INFEASIBLE;
+        }
+        if matches!(status, QpStatus::Solved | QpStatus::SoftSolved) {
             for j in 0..n {
                 for i in 0..D {
                     self.plan[j][i] = self.qp.input(j, i);

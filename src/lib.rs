@@ -12,7 +12,7 @@ pub mod cli;
 pub mod panda;
 pub mod sim;
 
-pub use pvi_generated::{di2d, panda_one_step, panda_pvi};
+pub use pvi_generated::{di2d, panda_one_step, panda_pvi, panda_pvi_soft};
 pub mod barrier;
 pub mod controller;
 pub mod impedance;

@@ -132,6 +132,11 @@ impl<const D: usize> ForcePredictor<D> {
     }
 
     /// F_hat(t_k + lead) with t_k the latest measurement.
+    /// The latest recorded force.
+    pub fn latest(&self) -> SVector<f64, D> {
+        self.latest
+    }
+
     pub fn predict(&self, lead: f64) -> SVector<f64, D> {
         match self.kind {
             Predictor::Zero => SVector::zeros(),

@@ -10,12 +10,16 @@ pub enum QpStatus {
     MaxIterations,
     Infeasible,
     InvalidInput,
+    /// The hard problem was infeasible or stalled; its soft-row twin was
+    /// solved (see [`SoftFallback`]).
+    SoftSolved,
 }
 
 impl QpStatus {
     pub fn name(self) -> &'static str {
         match self {
             QpStatus::Solved => "solved",
+            QpStatus::SoftSolved => "soft_solved",
             QpStatus::MaxIterations => "max_iterations",
             QpStatus::Infeasible => "infeasible",
             QpStatus::InvalidInput => "invalid_input",
@@ -115,6 +119,120 @@ macro_rules! impl_mpc_qp {
     };
 }
 
+/// A hard QP with its soft-row twin (same family, `soft_penalty` in the
+/// spec): every setter writes both, `solve` solves the hard one and, when it
+/// is infeasible or stalls at the iteration bound, the soft one, whose
+/// answer is then the plan (status [`QpStatus::SoftSolved`]). The soft QP is
+/// feasible for any parameters, so a finite input always gives a plan; its
+/// exact penalty makes it the hard solution whenever that exists.
+pub struct SoftFallback<H: MpcQp, S: MpcQp> {
+    pub hard: H,
+    pub soft: S,
+    soft_in_use: bool,
+}
+
+impl<H: MpcQp, S: MpcQp> SoftFallback<H, S> {
+    /// Fails when the two solvers' dimensions differ.
+    pub fn new(hard: H, soft: S) -> Result<Self, String> {
+        if hard.dims() != soft.dims() {
+            return Err(format!(
+                "hard solver has (N, NX, NU, NC) = {:?}, soft solver {:?}",
+                hard.dims(),
+                soft.dims()
+            ));
+        }
+        Ok(SoftFallback {
+            hard,
+            soft,
+            soft_in_use: false,
+        })
+    }
+}
+
+impl<H: MpcQp + Default, S: MpcQp + Default> Default for SoftFallback<H, S> {
+    /// Panics if the two default solvers' dimensions differ (a type error in disguise).
+    fn default() -> Self {
+        SoftFallback::new(H::default(), S::default()).expect("matching hard and soft solvers")
+    }
+}
+
+impl<H: MpcQp, S: MpcQp> MpcQp for SoftFallback<H, S> {
+    fn dims(&self) -> (usize, usize, usize, usize) {
+        self.hard.dims()
+    }
+    fn set_phi(&mut self, r: usize, c: usize, v: f64) {
+        self.hard.set_phi(r, c, v);
+        self.soft.set_phi(r, c, v);
+    }
+    fn set_gamma(&mut self, r: usize, c: usize, v: f64) {
+        self.hard.set_gamma(r, c, v);
+        self.soft.set_gamma(r, c, v);
+    }
+    fn set_x0(&mut self, i: usize, v: f64) {
+        self.hard.set_x0(i, v);
+        self.soft.set_x0(i, v);
+    }
+    fn set_x_ref(&mut self, j: usize, i: usize, v: f64) {
+        self.hard.set_x_ref(j, i, v);
+        self.soft.set_x_ref(j, i, v);
+    }
+    fn set_u_ref(&mut self, j: usize, i: usize, v: f64) {
+        self.hard.set_u_ref(j, i, v);
+        self.soft.set_u_ref(j, i, v);
+    }
+    fn set_row(&mut self, row: usize, k: usize, v: f64) {
+        self.hard.set_row(row, k, v);
+        self.soft.set_row(row, k, v);
+    }
+    fn set_rhs(&mut self, j: usize, row: usize, v: f64) {
+        self.hard.set_rhs(j, row, v);
+        self.soft.set_rhs(j, row, v);
+    }
+    fn solve(&mut self) -> (QpStatus, u32) {
+        let (status, iterations) = self.hard.solve();
+        self.soft_in_use = false;
+        if matches!(status, QpStatus::Infeasible | QpStatus::MaxIterations) {
+            let (soft_status, soft_iterations) = self.soft.solve();
+            if soft_status == QpStatus::Solved {
+                self.soft_in_use = true;
+                return (QpStatus::SoftSolved, iterations + soft_iterations);
+            }
+        }
+        (status, iterations)
+    }
+    fn input(&self, j: usize, i: usize) -> f64 {
+        if self.soft_in_use {
+            self.soft.input(j, i)
+        } else {
+            self.hard.input(j, i)
+        }
+    }
+    fn state(&self, j: usize, i: usize) -> f64 {
+        if self.soft_in_use {
+            self.soft.state(j, i)
+        } else {
+            self.hard.state(j, i)
+        }
+    }
+}
+
 impl_mpc_qp!(PandaPviQp, pvi_generated::panda_pvi);
+impl_mpc_qp!(PandaPviSoftQp, pvi_generated::panda_pvi_soft);
+
+impl PandaPviSoftQp {
+    /// The soft solver's last solution (with its slacks).
+    pub fn solution(&self) -> &pvi_generated::panda_pvi_soft::Solution {
+        self.solver.solution()
+    }
+}
+
+impl PandaPviSafeQp {
+    /// The soft-row solver's last solution (meaningful after `SoftSolved`).
+    pub fn soft_solution(&self) -> &pvi_generated::panda_pvi_soft::Solution {
+        self.soft.solution()
+    }
+}
+/// The PVI QP with the soft-row fallback: what the Panda scenarios run.
+pub type PandaPviSafeQp = SoftFallback<PandaPviQp, PandaPviSoftQp>;
 impl_mpc_qp!(PandaOneStepQp, pvi_generated::panda_one_step);
 impl_mpc_qp!(Di2dQp, pvi_generated::di2d);

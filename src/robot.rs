@@ -7,11 +7,15 @@
 //!
 //! (pvi-math.md sections 1 and 5; the robot compensates gravity itself, so
 //! G(q) is added here and the plant sees it). Rotation keeps its nominal
-//! impedance about the orientation held at start-up.
+//! impedance about the orientation held at start-up. Torques are clipped to
+//! the joints' effort limits (`Faults::TORQUE_CLIPPED`). While the force
+//! sensor is stale (`stale_force_ticks` identical readings) the controller
+//! uses the momentum observer's model-based estimate instead
+//! (`Faults::STALE_FORCE`).
 
-use crate::controller::{CartesianMpc, Record};
+use crate::controller::{CartesianMpc, Faults, Record, StaleCheck};
 use crate::panda::operational::lambda_inv_translational;
-use crate::panda::{OperationalSpace, Panda};
+use crate::panda::{MomentumObserver, OperationalSpace, Panda};
 use crate::qp::MpcQp;
 use nalgebra::{Matrix3, Rotation3, SVector, Vector3, Vector6};
 
@@ -41,7 +45,15 @@ pub struct PandaController<S: MpcQp> {
     pub orientation: Matrix3<f64>,
     /// Ticks whose operational-space model was unavailable (near a singularity).
     pub model_faults: u64,
+    /// The model-based external-force estimate, used while the force sensor is stale.
+    pub observer: MomentumObserver,
+    stale: StaleCheck<3>,
+    last_tau: SVector<f64, 6>,
+    last_t: Option<f64>,
 }
+
+/// K_O of the momentum observer (1/s): a 20 ms lag.
+pub const OBSERVER_GAIN: f64 = 50.0;
 
 impl<S: MpcQp> PandaController<S> {
     pub fn new(
@@ -56,6 +68,10 @@ impl<S: MpcQp> PandaController<S> {
             rotational,
             orientation,
             model_faults: 0,
+            observer: MomentumObserver::new(OBSERVER_GAIN),
+            stale: StaleCheck::default(),
+            last_tau: SVector::zeros(),
+            last_t: None,
         }
     }
 
@@ -84,8 +100,26 @@ impl<S: MpcQp> PandaController<S> {
         if fault {
             self.model_faults += 1;
         }
-        let mut record = self.mpc.step(t, &p, &v, &lambda_inv, &xi, f_ext);
-        record.fault |= fault;
+        // The observer runs every tick; a stale sensor reading is replaced by its estimate.
+        let dt = self.last_t.map_or(0.0, |last| t - last);
+        self.last_t = Some(t);
+        self.observer.update(&s, qd, &self.last_tau, dt);
+        let stale = self
+            .stale
+            .update(f_ext, self.mpc.settings.stale_force_ticks);
+        let estimate = if stale {
+            self.observer.flange_force(&s)
+        } else {
+            None
+        };
+        let f_used = estimate.unwrap_or(*f_ext);
+        let mut record = self.mpc.step(t, &p, &v, &lambda_inv, &xi, &f_used);
+        if stale {
+            record.faults |= Faults::STALE_FORCE;
+        }
+        if fault {
+            record.faults |= Faults::MODEL;
+        }
         let force = self.mpc.impedance_force(t, &p, &v) + record.f_mod;
         let theta = Rotation3::from_matrix_unchecked(self.orientation * s.rotation.transpose())
             .scaled_axis();
@@ -93,9 +127,17 @@ impl<S: MpcQp> PandaController<S> {
         let wrench = Vector6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z);
         let mut tau = s.jacobian.transpose() * wrench + s.gravity;
         if !tau.iter().all(|x| x.is_finite()) {
-            record.fault = true;
+            record.faults |= Faults::NON_FINITE_INPUT;
             tau = s.gravity;
         }
+        // The drives cannot give more than their effort limits: say so instead of asking.
+        for (i, joint) in self.model.params.joints.iter().take(6).enumerate() {
+            if tau[i].abs() > joint.effort {
+                tau[i] = tau[i].clamp(-joint.effort, joint.effort);
+                record.faults |= Faults::TORQUE_CLIPPED;
+            }
+        }
+        self.last_tau = tau;
         PandaTick {
             tau,
             record,

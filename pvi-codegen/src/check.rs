@@ -388,7 +388,11 @@ fn check_positive(v: &Spanned<toml::Value>, key: &str, report: &mut Report) -> O
     match number(v.get_ref()) {
         Some(x) if x.is_finite() && x > 0.0 => Some(x),
         Some(x) => {
-            report.error(key, span(v), format!("must be positive and finite, found {x}"));
+            report.error(
+                key,
+                span(v),
+                format!("must be positive and finite, found {x}"),
+            );
             None
         }
         None => {
@@ -571,9 +575,15 @@ mod soft_tests {
     #[test]
     fn bad_soft_weights_name_their_key_and_line() {
         let zero = first_problem(&format!("{ROWS}soft_penalty = 0\n"));
-        assert!(zero.starts_with("line 10: `constraints.soft_penalty`: must be positive"), "{zero}");
+        assert!(
+            zero.starts_with("line 10: `constraints.soft_penalty`: must be positive"),
+            "{zero}"
+        );
         let text = first_problem(&format!("{ROWS}soft_penalty = 1\nsoft_quadratic = \"x\"\n"));
-        assert!(text.starts_with("line 11: `constraints.soft_quadratic`: expected a number"), "{text}");
+        assert!(
+            text.starts_with("line 11: `constraints.soft_quadratic`: expected a number"),
+            "{text}"
+        );
         let alone = first_problem(&format!("{ROWS}soft_quadratic = 2\n"));
         assert!(alone.contains("given without `soft_penalty`"), "{alone}");
         let no_rows = first_problem(&ROWS.replace("state_rows = 1", "soft_penalty = 5"));

@@ -1052,7 +1052,11 @@ fn emit_module(
     let dims_doc = format!(
         " N = {n}, NX = {nx}, NU = {nu}, NC = {nc}{}{}{}{}{}.",
         if has_bounds { ", input bounds" } else { "" },
-        if soft.is_some() { ", soft state rows" } else { "" },
+        if soft.is_some() {
+            ", soft state rows"
+        } else {
+            ""
+        },
         if tv { ", time-varying dynamics" } else { "" },
         if aff { ", affine dynamics" } else { "" },
         if ps {

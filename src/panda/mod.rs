@@ -3,10 +3,12 @@
 
 pub mod ik;
 pub mod model;
+pub mod observer;
 pub mod operational;
 pub mod params;
 pub mod spatial;
 
 pub use model::{ModelState, Panda};
+pub use observer::MomentumObserver;
 pub use operational::{OperationalSpace, SingularityError};
 pub use params::{InertialSet, PandaParams};

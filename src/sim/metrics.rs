@@ -8,10 +8,14 @@
 //! - `deviation_s`: time during which |p - p_nominal| > `DEVIATION_THRESHOLD` (s);
 //! - `mae_position`: mean |p - p_nominal| against the nominal, unperturbed run (m);
 //! - `min_h`, `violations` (samples closer than D_s - 1 mm), timing statistics,
-//!   `iterations_max`, `non_solved`, `faults`.
+//!   `iterations_max`, `non_solved`, `soft_solved`, `faults` (ticks with any
+//!   fault) and `fault_ticks` per kind, `tau_max` (largest commanded joint
+//!   torque, N m) and `non_finite_outputs`.
 
-use super::run::Sample;
+use super::run::{RunResult, Sample};
+use crate::controller::Faults;
 use serde::Serialize;
+use std::collections::BTreeMap;
 
 /// |F_mod| above this counts towards t_dur (N; m/s^2 for the double integrator).
 pub const T_DUR_THRESHOLD: f64 = 0.5;
@@ -55,7 +59,11 @@ pub struct Metrics {
     pub tick_us: Stats,
     pub iterations_max: u32,
     pub non_solved: u64,
+    pub soft_solved: u64,
     pub faults: usize,
+    pub fault_ticks: BTreeMap<&'static str, usize>,
+    pub tau_max: f64,
+    pub non_finite_outputs: usize,
     pub samples: usize,
 }
 
@@ -63,14 +71,16 @@ fn norm3(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 
-/// Metrics of `samples`; `radius` is the (smallest) safety distance D_s.
-pub fn compute(
-    id: &str,
-    samples: &[Sample],
-    dt: f64,
-    radius: Option<f64>,
-    non_solved: u64,
-) -> Metrics {
+/// Metrics of a run; `radius` is the (smallest) safety distance D_s.
+pub fn compute(id: &str, run: &RunResult, dt: f64, radius: Option<f64>) -> Metrics {
+    let samples = &run.samples[..];
+    let mut fault_ticks = BTreeMap::new();
+    for (flag, name) in Faults::ALL {
+        let count = samples.iter().filter(|s| s.faults.contains(flag)).count();
+        if count > 0 {
+            fault_ticks.insert(name, count);
+        }
+    }
     let last = samples.last().cloned().unwrap_or_default();
     let d_min = samples
         .iter()
@@ -110,8 +120,12 @@ pub fn compute(
         solve_us: Stats::of(&mut solve),
         tick_us: Stats::of(&mut tick),
         iterations_max: samples.iter().map(|s| s.iterations).max().unwrap_or(0),
-        non_solved,
-        faults: samples.iter().filter(|s| s.fault).count(),
+        non_solved: run.non_solved,
+        soft_solved: run.soft_solved,
+        faults: samples.iter().filter(|s| s.faults.any()).count(),
+        fault_ticks,
+        tau_max: samples.iter().map(|s| s.tau_max).fold(0.0, f64::max),
+        non_finite_outputs: samples.iter().filter(|s| !s.output_finite).count(),
         samples: samples.len(),
     }
 }

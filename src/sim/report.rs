@@ -9,9 +9,19 @@ use std::path::Path;
 
 const AXES: [&str; 3] = ["x", "y", "z"];
 
+/// Fault names joined by `|` (empty when none).
+fn fault_names(f: crate::controller::Faults) -> String {
+    crate::controller::Faults::ALL
+        .iter()
+        .filter(|(flag, _)| f.contains(*flag))
+        .map(|(_, name)| *name)
+        .collect::<Vec<_>>()
+        .join("|")
+}
+
 /// The CSV log, one row per control period.
 pub fn csv(samples: &[Sample]) -> String {
-    let mut out = String::from("time,x,y,z,x_ref,y_ref,z_ref,x_nominal,y_nominal,z_nominal,fx_cmd,fy_cmd,fz_cmd,fx_mod,fy_mod,fz_mod,fx_ext,fy_ext,fz_ext,h,distance,status,iterations,solve_us,tick_us\n");
+    let mut out = String::from("time,x,y,z,x_ref,y_ref,z_ref,x_nominal,y_nominal,z_nominal,fx_cmd,fy_cmd,fz_cmd,fx_mod,fy_mod,fz_mod,fx_ext,fy_ext,fz_ext,h,distance,status,iterations,solve_us,tick_us,faults,tau_max\n");
     for s in samples {
         let _ = write!(out, "{:.4}", s.t);
         for v in s
@@ -27,8 +37,15 @@ pub fn csv(samples: &[Sample]) -> String {
         }
         let _ = writeln!(
             out,
-            ",{:.6e},{:.6e},{},{},{:.2},{:.2}",
-            s.h, s.distance, s.status, s.iterations, s.solve_us, s.tick_us
+            ",{:.6e},{:.6e},{},{},{:.2},{:.2},{},{:.3}",
+            s.h,
+            s.distance,
+            s.status,
+            s.iterations,
+            s.solve_us,
+            s.tick_us,
+            fault_names(s.faults),
+            s.tau_max
         );
     }
     out
@@ -159,7 +176,7 @@ pub fn figures(s: &Scenario, r: &RunResult) -> Vec<(String, String)> {
 /// Metrics of a run of `s`.
 pub fn metrics(s: &Scenario, r: &RunResult) -> Metrics {
     let radius = s.obstacles.iter().map(|o| o.radius).reduce(f64::min);
-    compute(&s.id, &r.samples, s.control_period, radius, r.non_solved)
+    compute(&s.id, r, s.control_period, radius)
 }
 
 /// Writes log.csv, metrics.json and the figures into `dir`.

@@ -3,10 +3,10 @@
 
 use super::scenario::{ControllerKind, Robot, Scenario};
 use crate::barrier::Obstacle;
-use crate::controller::{CartesianMpc, Settings, Trajectory};
+use crate::controller::{CartesianMpc, Faults, Settings, Trajectory};
 use crate::impedance::{continuous_model, discretise, Gains};
 use crate::panda::{ik, Panda, PandaParams};
-use crate::qp::{Di2dQp, MpcQp, PandaOneStepQp, PandaPviQp};
+use crate::qp::{Di2dQp, MpcQp, PandaOneStepQp, PandaPviSafeQp};
 use crate::robot::{PandaController, RotationalGains};
 use crate::sim::Plant;
 use nalgebra::{Matrix2, SVector, Vector3, Vector6};
@@ -30,13 +30,19 @@ pub struct Sample {
     pub iterations: u32,
     pub solve_us: f64,
     pub tick_us: f64,
-    pub fault: bool,
+    pub faults: Faults,
+    /// Largest commanded joint torque magnitude (N m; 0 for the double integrator).
+    pub tau_max: f64,
+    /// Every commanded value was finite.
+    pub output_finite: bool,
 }
 
 /// The controlled and nominal runs of a scenario.
 pub struct RunResult {
     pub samples: Vec<Sample>,
     pub non_solved: u64,
+    /// Ticks planned by the soft-row QP.
+    pub soft_solved: u64,
 }
 
 fn pad<const D: usize>(v: &SVector<f64, D>) -> [f64; 3] {
@@ -83,6 +89,7 @@ fn settings<const D: usize>(s: &Scenario) -> Settings<D> {
         predictor: s.predictor,
         f_mod_limit: s.f_mod_limit,
         planning_margin: s.planning_margin,
+        stale_force_ticks: s.faults.stale_force_ticks,
     }
 }
 
@@ -109,6 +116,27 @@ fn push_force<const D: usize>(s: &Scenario, t: f64) -> SVector<f64, D> {
         Some(p) => vec_of::<D>(&p.direction) * p.magnitude(t),
         None => SVector::zeros(),
     }
+}
+
+/// Obstacles whose jump time falls in [t, t + dt): (index, obstacle after the jump).
+fn jumps_at<const D: usize>(s: &Scenario, t: f64, dt: f64) -> Vec<(usize, Obstacle<D>)> {
+    s.obstacles
+        .iter()
+        .enumerate()
+        .filter_map(|(i, o)| {
+            let j = o.jump.as_ref()?;
+            (j.time >= t && j.time < t + dt).then(|| {
+                (
+                    i,
+                    Obstacle {
+                        centre: vec_of(&j.centre),
+                        velocity: o.velocity.as_ref().map_or(SVector::zeros(), |v| vec_of(v)),
+                        radius: o.radius,
+                    },
+                )
+            })
+        })
+        .collect()
 }
 
 fn simulate_panda<S: MpcQp + Default>(
@@ -151,13 +179,29 @@ fn simulate_panda<S: MpcQp + Default>(
     let mut noise = Noise(s.seed);
     let steps = (s.duration / s.control_period).round() as usize;
     let mut samples = Vec::with_capacity(steps);
+    let faults = &s.faults;
+    let mut held_force = None;
     for k in 0..steps {
         let t = k as f64 * s.control_period;
+        if with_obstacles {
+            for (i, o) in jumps_at::<3>(s, t, s.control_period) {
+                controller.mpc.update_obstacle(i, o);
+            }
+        }
         let f_true = push_force::<3>(s, t);
-        let f_meas =
+        let mut f_meas =
             f_true + Vector3::new(noise.normal(), noise.normal(), noise.normal()) * s.force_noise;
+        // A dropout freezes the reading at its value when it starts.
+        match faults.force_dropout {
+            Some([a, b]) if t >= a && t < b => f_meas = *held_force.get_or_insert(f_meas),
+            _ => held_force = None,
+        }
+        let q_meas =
+            plant.q + SVector::<f64, 6>::from_fn(|_, _| noise.normal()) * faults.joint_noise;
+        let qd_meas = plant.qd
+            + SVector::<f64, 6>::from_fn(|_, _| noise.normal()) * faults.joint_velocity_noise;
         let start = Instant::now();
-        let tick = controller.step(t, &plant.q, &plant.qd, &f_meas);
+        let tick = controller.step(t, &q_meas, &qd_meas, &f_meas);
         let tick_us = start.elapsed().as_secs_f64() * 1e6;
         let (p_d, _) = controller.mpc.reference.at(t);
         let distance = controller
@@ -181,7 +225,9 @@ fn simulate_panda<S: MpcQp + Default>(
             iterations: tick.record.iterations,
             solve_us: tick.record.solve_us,
             tick_us,
-            fault: tick.record.fault,
+            faults: tick.record.faults,
+            tau_max: tick.tau.amax(),
+            output_finite: tick.tau.iter().all(|v| v.is_finite()),
         });
         let wrench = Vector6::new(f_true.x, f_true.y, f_true.z, 0.0, 0.0, 0.0);
         let report = plant.step(&tick.tau, &wrench, s.control_period);
@@ -192,6 +238,7 @@ fn simulate_panda<S: MpcQp + Default>(
     Ok(RunResult {
         samples,
         non_solved: controller.mpc.non_solved,
+        soft_solved: controller.mpc.soft_solved,
     })
 }
 
@@ -218,6 +265,11 @@ fn simulate_di2d(s: &Scenario, with_obstacles: bool) -> Result<RunResult, String
     let mut samples = Vec::with_capacity(steps);
     for k in 0..steps {
         let t = k as f64 * s.control_period;
+        if with_obstacles {
+            for (i, o) in jumps_at::<2>(s, t, s.control_period) {
+                mpc.update_obstacle(i, o);
+            }
+        }
         let (p_d, v_d) = mpc.reference.at(t);
         let p = p_d - SVector::<f64, 2>::new(x[0], x[1]);
         let v = v_d - SVector::<f64, 2>::new(x[2], x[3]);
@@ -246,7 +298,9 @@ fn simulate_di2d(s: &Scenario, with_obstacles: bool) -> Result<RunResult, String
             iterations: r.iterations,
             solve_us: r.solve_us,
             tick_us,
-            fault: r.fault,
+            faults: r.faults,
+            tau_max: 0.0,
+            output_finite: r.f_mod.iter().all(|v| v.is_finite()),
         });
         // The reference moves at constant velocity within a segment, so the
         // error dynamics are exactly x+ = Phi x + Gamma u.
@@ -255,13 +309,14 @@ fn simulate_di2d(s: &Scenario, with_obstacles: bool) -> Result<RunResult, String
     Ok(RunResult {
         samples,
         non_solved: mpc.non_solved,
+        soft_solved: mpc.soft_solved,
     })
 }
 
 fn simulate(s: &Scenario, with_obstacles: bool) -> Result<RunResult, String> {
     match (s.robot, s.controller) {
         (Robot::DoubleIntegrator, _) => simulate_di2d(s, with_obstacles),
-        (Robot::Panda, ControllerKind::Pvi) => simulate_panda::<PandaPviQp>(s, with_obstacles),
+        (Robot::Panda, ControllerKind::Pvi) => simulate_panda::<PandaPviSafeQp>(s, with_obstacles),
         (Robot::Panda, ControllerKind::OneStep) => {
             simulate_panda::<PandaOneStepQp>(s, with_obstacles)
         }

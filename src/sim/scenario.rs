@@ -66,6 +66,35 @@ pub struct ObstacleSpec {
     pub radius: f64,
     #[serde(default)]
     pub velocity: Option<Vec<f64>>,
+    /// The obstacle jumps (perception re-detects it elsewhere) at this time.
+    #[serde(default)]
+    pub jump: Option<Jump>,
+}
+
+/// A sudden move of an obstacle: at `time` its centre becomes `centre`.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Jump {
+    pub time: f64,
+    pub centre: Vec<f64>,
+}
+
+/// Sensor faults injected into what the controller reads (`[faults]`).
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultSpec {
+    /// Standard deviation of Gaussian noise on each joint angle reading (rad).
+    #[serde(default)]
+    pub joint_noise: f64,
+    /// Standard deviation of noise on each joint velocity reading (rad/s).
+    #[serde(default)]
+    pub joint_velocity_noise: f64,
+    /// [start, end): the force reading freezes at its value at `start`.
+    #[serde(default)]
+    pub force_dropout: Option<[f64; 2]>,
+    /// The controller's stale-force check (periods; 0 = off).
+    #[serde(default)]
+    pub stale_force_ticks: u32,
 }
 
 #[derive(Clone, Debug, PartialEq, Deserialize)]
@@ -99,6 +128,7 @@ struct File {
     #[serde(default)]
     obstacles: Vec<ObstacleSpec>,
     push: Option<Push>,
+    faults: Option<FaultSpec>,
     paper: Option<toml::Table>,
 }
 
@@ -126,6 +156,7 @@ pub struct Scenario {
     pub reference: ReferenceSpec,
     pub obstacles: Vec<ObstacleSpec>,
     pub push: Option<Push>,
+    pub faults: FaultSpec,
     /// The paper's reported values, for the summary table.
     pub paper: toml::Table,
 }
@@ -235,9 +266,18 @@ impl Scenario {
         }
         for (i, o) in f.obstacles.iter().enumerate() {
             let bad_velocity = o.velocity.as_ref().is_some_and(|v| v.len() != dim);
-            if o.centre.len() != dim || bad_velocity || o.radius.is_nan() || o.radius <= 0.0 {
+            let bad_jump = o
+                .jump
+                .as_ref()
+                .is_some_and(|j| j.centre.len() != dim || !j.time.is_finite());
+            if o.centre.len() != dim
+                || bad_velocity
+                || bad_jump
+                || o.radius.is_nan()
+                || o.radius <= 0.0
+            {
                 return Err(err(format!(
-                    "obstacles[{i}]: centre (and velocity) need {dim} numbers and radius > 0"
+                    "obstacles[{i}]: centre (and velocity, jump.centre) need {dim} numbers and radius > 0"
                 )));
             }
         }
@@ -245,6 +285,20 @@ impl Scenario {
             if p.direction.len() != dim || !["half_sine", "ramp_hold"].contains(&p.profile.as_str())
             {
                 return Err(err(format!("push: direction needs {dim} numbers; profile is \"half_sine\" or \"ramp_hold\"")));
+            }
+        }
+        let faults = f.faults.unwrap_or_default();
+        let noise_ok = |v: f64| v.is_finite() && v >= 0.0;
+        if !noise_ok(faults.joint_noise) || !noise_ok(faults.joint_velocity_noise) {
+            return Err(err(
+                "faults: joint_noise and joint_velocity_noise must be finite and >= 0".into(),
+            ));
+        }
+        if let Some([a, b]) = faults.force_dropout {
+            if !(a.is_finite() && b.is_finite() && a < b) {
+                return Err(err(format!(
+                    "faults.force_dropout: expected [start, end] with start < end, found [{a}, {b}]"
+                )));
             }
         }
         let inertials = match f.inertials.as_deref() {
@@ -277,6 +331,7 @@ impl Scenario {
             reference: f.reference,
             obstacles: f.obstacles,
             push: f.push,
+            faults,
             paper: f.paper.unwrap_or_default(),
         })
     }
