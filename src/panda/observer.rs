@@ -58,7 +58,7 @@ impl MomentumObserver {
             .chain(beta.iter())
             .chain(tau.iter())
             .all(|v| v.is_finite());
-        if !finite || !(dt.is_finite() && dt >= 0.0) {
+        if !(finite && dt.is_finite() && dt >= 0.0) {
             self.started = false;
             self.residual = SVector::zeros();
             return self.residual;
