@@ -11,7 +11,9 @@
 //! the joints' effort limits (`Faults::TORQUE_CLIPPED`). While the force
 //! sensor is stale (`stale_force_ticks` identical readings) the controller
 //! uses the momentum observer's model-based estimate instead
-//! (`Faults::STALE_FORCE`).
+//! (`Faults::STALE_FORCE`). Otherwise it adds to the reading the low-passed
+//! difference d between the observer and the sensor: the force its own model
+//! gets wrong (offset-free MPC; it absorbs an inertial mismatch of the plant).
 
 use crate::controller::{CartesianMpc, Faults, Record, StaleCheck};
 use crate::panda::operational::lambda_inv_translational;
@@ -50,7 +52,19 @@ pub struct PandaController<S: MpcQp> {
     stale: StaleCheck<3>,
     last_tau: SVector<f64, 6>,
     last_t: Option<f64>,
+    /// Time constant (s) of the model-error estimate d; 0 turns it off.
+    pub disturbance_time_constant: f64,
+    /// d: low-passed (observer - sensor), the force the model gets wrong
+    /// (an inertial mismatch shows up here first, through gravity).
+    pub disturbance: Vector3<f64>,
+    /// The sensor reading through the observer's own first-order lag, so
+    /// that a real push cancels in (observer - sensor) and only model error is left.
+    sensor_lagged: Vector3<f64>,
 }
+
+/// Default time constant of the model-error estimate (s): slow against the
+/// observer's 20 ms lag, so a push's transient does not leak into it.
+pub const DISTURBANCE_TIME_CONSTANT: f64 = 1.0;
 
 /// K_O of the momentum observer (1/s): a 20 ms lag.
 pub const OBSERVER_GAIN: f64 = 50.0;
@@ -72,6 +86,9 @@ impl<S: MpcQp> PandaController<S> {
             stale: StaleCheck::default(),
             last_tau: SVector::zeros(),
             last_t: None,
+            disturbance_time_constant: DISTURBANCE_TIME_CONSTANT,
+            disturbance: Vector3::zeros(),
+            sensor_lagged: Vector3::zeros(),
         }
     }
 
@@ -107,12 +124,21 @@ impl<S: MpcQp> PandaController<S> {
         let stale = self
             .stale
             .update(f_ext, self.mpc.settings.stale_force_ticks);
-        let estimate = if stale {
-            self.observer.flange_force(&s)
-        } else {
-            None
+        let estimate = self.observer.flange_force(&s).filter(|_| !fault);
+        // Offset-free correction: the sensor plus the slowly varying model error.
+        if let (Some(f_obs), false) = (estimate, stale) {
+            let tc = self.disturbance_time_constant;
+            if tc > 0.0 && f_ext.iter().all(|v| v.is_finite()) {
+                self.sensor_lagged +=
+                    (f_ext - self.sensor_lagged) * (self.observer.gain * dt).min(1.0);
+                let rate = (dt / tc).min(1.0);
+                self.disturbance += (f_obs - self.sensor_lagged - self.disturbance) * rate;
+            }
+        }
+        let f_used = match (stale, estimate) {
+            (true, Some(f_obs)) => f_obs,
+            _ => f_ext + self.disturbance,
         };
-        let f_used = estimate.unwrap_or(*f_ext);
         let mut record = self.mpc.step(t, &p, &v, &lambda_inv, &xi, &f_used);
         if stale {
             record.faults |= Faults::STALE_FORCE;

@@ -1,8 +1,12 @@
-//! `pvi simulate SCENARIO [--out DIR]` and `pvi simulate --all --out DIR`.
+//! `pvi simulate SCENARIO [--out DIR]` and `pvi simulate --all --out DIR`;
+//! `--plant-inertials alternative` simulates the plant with the other
+//! inertial set of panda.toml while the controller keeps the primary one
+//! (model mismatch).
 
+use crate::panda::InertialSet;
 use crate::prediction::{ForcePredictor, Predictor};
 use crate::sim::metrics::Metrics;
-use crate::sim::scenario::BUILT_IN;
+use crate::sim::scenario::{Robot, BUILT_IN};
 use crate::sim::{report, run, RunResult, Scenario};
 use nalgebra::Vector3;
 use serde_json::json;
@@ -76,8 +80,8 @@ fn run_one(s: &Scenario, dir: &Path) -> Result<(Metrics, Option<serde_json::Valu
 
 fn print_metrics(m: &Metrics) -> String {
     format!(
-        "{}: d_min {:.4} m, final_error {:.4} m, t_dur {:.2} s, deviation {:.2} s, mae_position {:.4} m, min_h {:.3e}, violations {}, solve_us median {:.1} p99 {:.1} max {:.1}, tick_us median {:.1} p99 {:.1} max {:.1}, iterations_max {}, non_solved {}, faults {}",
-        m.id, m.d_min, m.final_error, m.t_dur, m.deviation_s, m.mae_position, m.min_h, m.violations, m.solve_us.median, m.solve_us.p99, m.solve_us.max, m.tick_us.median, m.tick_us.p99, m.tick_us.max, m.iterations_max, m.non_solved, m.faults
+        "{}: d_min {:.4} m, final_error {:.4} m, t_dur {:.2} s, deviation {:.2} s, mae_position {:.4} m, min_h {:.3e}, violations {}, solve_us median {:.1} p99 {:.1} max {:.1}, tick_us median {:.1} p99 {:.1} max {:.1}, iterations_max {}, non_solved {} (soft {}), faults {} {:?}",
+        m.id, m.d_min, m.final_error, m.t_dur, m.deviation_s, m.mae_position, m.min_h, m.violations, m.solve_us.median, m.solve_us.p99, m.solve_us.max, m.tick_us.median, m.tick_us.p99, m.tick_us.max, m.iterations_max, m.non_solved, m.soft_solved, m.faults, m.fault_ticks
     )
 }
 
@@ -116,17 +120,37 @@ fn summary(rows: &[(Scenario, Metrics)]) -> String {
     out
 }
 
+/// The scenario with its plant's inertial set overridden (Panda only).
+fn with_plant(mut s: Scenario, plant: Option<InertialSet>) -> Scenario {
+    if let (Some(set), Robot::Panda) = (plant, s.robot) {
+        s.inertials = set;
+    }
+    s
+}
+
 /// Runs the command; text to print on success, a one-line message on error.
 pub fn run_command(args: &[String]) -> Result<String, String> {
-    let (mut scenario, mut out, mut all) = (None, None, false);
+    let (mut scenario, mut out, mut all, mut plant) = (None, None, false, None);
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
             "--out" => out = Some(PathBuf::from(it.next().ok_or("--out needs a directory")?)),
             "--all" => all = true,
+            "--plant-inertials" => {
+                plant = Some(match it.next().map(String::as_str) {
+                    Some("primary") => InertialSet::Primary,
+                    Some("alternative") => InertialSet::Alternative,
+                    other => {
+                        return Err(format!(
+                            "--plant-inertials: expected `primary` or `alternative`, found `{}`",
+                            other.unwrap_or("")
+                        ))
+                    }
+                })
+            }
             flag if flag.starts_with("--") => {
                 return Err(format!(
-                    "unknown argument `{flag}` (expected SCENARIO, --out DIR, --all)"
+                    "unknown argument `{flag}` (expected SCENARIO, --out DIR, --all, --plant-inertials SET)"
                 ))
             }
             name if scenario.is_none() => scenario = Some(name.to_owned()),
@@ -141,7 +165,7 @@ pub fn run_command(args: &[String]) -> Result<String, String> {
         let mut rows = Vec::new();
         let mut text = String::new();
         for (id, _) in BUILT_IN {
-            let s = Scenario::load(id)?;
+            let s = with_plant(Scenario::load(id)?, plant);
             let (m, _) = run_one(&s, &dir.join(id))?;
             let _ = writeln!(text, "{}", print_metrics(&m));
             rows.push((s, m));
@@ -157,7 +181,7 @@ pub fn run_command(args: &[String]) -> Result<String, String> {
         return Ok(text);
     }
     let name = scenario.ok_or("simulate needs a SCENARIO (a built-in id or a file) or --all")?;
-    let s = Scenario::load(&name)?;
+    let s = with_plant(Scenario::load(&name)?, plant);
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&s.id));
     let (m, extra) = run_one(&s, &dir)?;
     let mut text = print_metrics(&m);
