@@ -1,0 +1,103 @@
+//! Real-time determinism report for the generated Panda solver: solve time
+//! median, p99, p99.9 and max over many seeded instances (each timed on its
+//! own), the iteration histogram, and the worst instances timed again, so
+//! that an operating-system interruption is told apart from a slow solve.
+//!
+//! `cargo run --release --example determinism [SOLVES]` (default 100000)
+
+use pvi_codegen::verify;
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+pvi_codegen::adapt_solver!(PandaPvi, pvi_generated::panda_pvi);
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
+}
+
+fn main() {
+    let count: usize = match std::env::args().nth(1).map(|a| a.parse()) {
+        None => 100_000,
+        Some(Ok(n)) if n > 0 => n,
+        Some(_) => {
+            eprintln!("error: SOLVES must be a positive integer");
+            std::process::exit(2);
+        }
+    };
+    let path = format!(
+        "{}/generated/specs/panda_pvi.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let problem = pvi_codegen::load(&path).expect("valid spec");
+    let mut adapter = PandaPvi::new();
+    let mut times = Vec::with_capacity(count);
+    let mut histogram = BTreeMap::new();
+    let mut statuses = BTreeMap::new();
+    let mut params = Vec::with_capacity(count);
+    for i in 0..count {
+        let activity = match i % 3 {
+            0 => verify::Activity::None,
+            1 => verify::Activity::Some,
+            _ => verify::Activity::All,
+        };
+        let inst = verify::random_instance(&problem, 1_000_000 + i as u64, activity);
+        params.push(adapter.params(&inst).clone());
+    }
+    let solver = adapter.solver();
+    for p in &params {
+        let start = Instant::now();
+        let info = std::hint::black_box(solver.solve(std::hint::black_box(p))).info;
+        times.push(start.elapsed().as_secs_f64() * 1e6);
+        *histogram.entry(info.iterations).or_insert(0usize) += 1;
+        *statuses.entry(format!("{:?}", info.status)).or_insert(0usize) += 1;
+    }
+    let mut sorted = times.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = quantile(&sorted, 0.5);
+    let max = sorted[sorted.len() - 1];
+    println!("panda_pvi: {count} solves, one timing each (0 / some / all stages active)");
+    println!(
+        "solve time: median {median:.2} us, p99 {:.2} us, p99.9 {:.2} us, max {max:.2} us; max / median {:.2}",
+        quantile(&sorted, 0.99),
+        quantile(&sorted, 0.999),
+        max / median
+    );
+    println!("statuses: {statuses:?}");
+    println!("iterations (count): {histogram:?}");
+    // The ten slowest solves and the ten with the most iterations, re-timed
+    // 200 times each: their median is the solve's own cost, the first figure
+    // includes whatever interrupted it.
+    let mut order: Vec<usize> = (0..count).collect();
+    order.sort_by(|&a, &b| times[b].total_cmp(&times[a]));
+    let mut suspects: Vec<usize> = order.iter().copied().take(10).collect();
+    let mut by_iterations: Vec<(u32, usize)> = params
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (solver.solve(p).info.iterations, i))
+        .collect();
+    by_iterations.sort_by(|a, b| b.cmp(a));
+    suspects.extend(by_iterations.iter().take(10).map(|&(_, i)| i));
+    let mut worst_own = 0.0f64;
+    for &i in &suspects {
+        let mut again: Vec<f64> = (0..200)
+            .map(|_| {
+                let start = Instant::now();
+                std::hint::black_box(solver.solve(std::hint::black_box(&params[i])));
+                start.elapsed().as_secs_f64() * 1e6
+            })
+            .collect();
+        again.sort_by(f64::total_cmp);
+        let own = quantile(&again, 0.5);
+        worst_own = worst_own.max(own);
+        println!(
+            "  solve #{i}: first {:.2} us, re-timed median {own:.2} us, {} iterations",
+            times[i],
+            solver.solution().info.iterations
+        );
+    }
+    println!(
+        "worst re-timed solve / median: {:.2} (the algorithmic worst case; the iteration bound {} caps it)",
+        worst_own / median,
+        pvi_generated::panda_pvi::MAX_ITERATIONS
+    );
+}
