@@ -49,7 +49,9 @@ fn main() {
         let info = std::hint::black_box(solver.solve(std::hint::black_box(p))).info;
         times.push(start.elapsed().as_secs_f64() * 1e6);
         *histogram.entry(info.iterations).or_insert(0usize) += 1;
-        *statuses.entry(format!("{:?}", info.status)).or_insert(0usize) += 1;
+        *statuses
+            .entry(format!("{:?}", info.status))
+            .or_insert(0usize) += 1;
     }
     let mut sorted = times.clone();
     sorted.sort_by(f64::total_cmp);

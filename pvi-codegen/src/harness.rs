@@ -33,34 +33,57 @@ pub struct Built {
 /// Writes the crate for `module` (a generated source whose module is `name`)
 /// and builds it with `cargo build --release`.
 pub fn build(name: &str, source: &str, mode: Mode) -> Result<Built, String> {
+    let suffix = if mode == Mode::Verify {
+        "verify"
+    } else {
+        "timing"
+    };
+    build_many(&format!("{name}-{suffix}"), &[(name, source)], mode)
+}
+
+/// One crate (directory `crate_dir` under [`harness_dir`]) holding several
+/// generated modules `(name, source)`. With more than one, the binary's first
+/// argument is the index of the module to run; the rest go to the entry point.
+pub fn build_many(crate_dir: &str, modules: &[(&str, &str)], mode: Mode) -> Result<Built, String> {
     let root = harness_dir();
-    let krate = root.join(format!(
-        "{name}-{}",
-        if mode == Mode::Verify {
-            "verify"
-        } else {
-            "timing"
-        }
-    ));
+    let krate = root.join(crate_dir);
     std::fs::create_dir_all(krate.join("src")).map_err(|e| format!("{}: {e}", krate.display()))?;
     let codegen = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let package = format!("pvi-harness-{}", name.replace('_', "-"));
+    let package = format!("pvi-harness-{}", crate_dir.replace('_', "-"));
     let manifest = format!(
         "[package]\nname = \"{package}\"\nversion = \"0.0.0\"\nedition = \"2021\"\npublish = false\n\n[dependencies]\npvi-codegen = {{ path = {:?}, features = [\"verify\"] }}\n\n[workspace]\n",
         codegen.display().to_string()
     );
     let entry = match mode {
-        Mode::Verify => "pvi_codegen::verify::harness_main(&mut Adapter::new(), &args).map(|all| if !all { std::process::exit(1) })",
-        Mode::Timing => "pvi_codegen::verify::timing_main(&mut Adapter::new(), &args)",
+        Mode::Verify => "pvi_codegen::verify::harness_main(solver, &args).map(|all| if !all { std::process::exit(1) })",
+        Mode::Timing => "pvi_codegen::verify::timing_main(solver, &args)",
     };
-    let main = format!(
-        "//! @generated harness for the `{name}` solver.\nmod solver {{\n    include!(\"solver.rs\");\n}}\npvi_codegen::adapt_solver!(Adapter, solver::{name});\n\nfn main() {{\n    let args: Vec<String> = std::env::args().skip(1).collect();\n    if let Err(e) = {entry} {{\n        eprintln!(\"error: {{e}}\");\n        std::process::exit(2);\n    }}\n}}\n"
-    );
+    let mut main = format!("//! @generated harness for {} solver(s).\n", modules.len());
+    let mut arms = String::new();
+    for (i, (name, _)) in modules.iter().enumerate() {
+        main.push_str(&format!(
+            "mod solver_{i} {{\n    include!(\"solver_{i}.rs\");\n}}\npvi_codegen::adapt_solver!(Adapter{i}, solver_{i}::{name});\n"
+        ));
+        arms.push_str(&format!(
+            "        {i} => &mut Adapter{i}::new() as &mut dyn pvi_codegen::verify::GeneratedSolver,\n"
+        ));
+    }
+    let pick = if modules.len() > 1 {
+        "args.remove(0).parse::<usize>().unwrap_or(usize::MAX)"
+    } else {
+        "0"
+    };
+    main.push_str(&format!(
+        "\nfn main() {{\n    let mut args: Vec<String> = std::env::args().skip(1).collect();\n    if args.is_empty() && {multi} {{\n        eprintln!(\"error: harness: expected INDEX first\");\n        std::process::exit(2);\n    }}\n    let index = {pick};\n    let solver = match index {{\n{arms}        _ => {{\n            eprintln!(\"error: harness: no module {{index}}\");\n            std::process::exit(2);\n        }}\n    }};\n    if let Err(e) = {entry} {{\n        eprintln!(\"error: {{e}}\");\n        std::process::exit(2);\n    }}\n}}\n",
+        multi = modules.len() > 1,
+    ));
     let write =
         |path: PathBuf, text: &str| crate::write_if_changed(&path, text).map_err(|e| e.to_string());
     write(krate.join("Cargo.toml"), &manifest)?;
     write(krate.join("src/main.rs"), &main)?;
-    write(krate.join("src/solver.rs"), source)?;
+    for (i, (_, source)) in modules.iter().enumerate() {
+        write(krate.join(format!("src/solver_{i}.rs")), source)?;
+    }
     let target = root.join("target");
     let start = Instant::now();
     let status = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))

@@ -1,0 +1,309 @@
+//! Spec fuzzing (issue 7): arbitrary bytes and mutated valid specs go through
+//! the parser, the checks and the generator: an error or a solver, never a
+//! panic. And a property test over random valid specs: every one generates,
+//! compiles (all in one release harness crate) and agrees with Clarabel.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::process::Command;
+
+/// SplitMix64: small, seeded, good enough to pick mutations.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+    fn chance(&mut self, percent: u64) -> bool {
+        self.next() % 100 < percent
+    }
+    fn pick<'a, T>(&mut self, items: &'a [T]) -> &'a T {
+        &items[self.below(items.len())]
+    }
+}
+
+/// Parse, check and (when valid) generate; true when a solver came out.
+/// A panic anywhere fails the test with the input that caused it.
+fn must_not_panic(text: &str) -> bool {
+    match catch_unwind(AssertUnwindSafe(|| {
+        pvi_codegen::parse_spec(text, "fuzz.toml")
+            .ok()
+            .map(|p| pvi_codegen::generate(&p))
+            .is_some()
+    })) {
+        Ok(generated) => generated,
+        Err(_) => panic!("the spec pipeline panicked on:\n{text}"),
+    }
+}
+
+const SEEDS: [&str; 4] = [
+    include_str!("specs/tiny.toml"),
+    include_str!("../../generated/specs/panda_pvi.toml"),
+    include_str!("../../generated/specs/tests/per_stage_bounded.toml"),
+    include_str!("../../generated/specs/tests/soft_rows.toml"),
+];
+
+/// Values a mutation may put where a value was.
+const VALUES: [&str; 24] = [
+    "0",
+    "-1",
+    "1",
+    "2",
+    "1e308",
+    "-1e308",
+    "1e-320",
+    "nan",
+    "inf",
+    "-inf",
+    "99999999999999999999",
+    "\"x\"",
+    "\"\"",
+    "[]",
+    "[1]",
+    "[[1, 2], [3]]",
+    "[nan]",
+    "true",
+    "{}",
+    "1.5",
+    "[1, 2, 3, 4, 5, 6]",
+    "\"per_stage\"",
+    "\"schur\"",
+    "[[]]",
+];
+
+fn mutate(text: &str, rng: &mut Rng) -> String {
+    let mut lines: Vec<String> = text.lines().map(str::to_owned).collect();
+    for _ in 0..1 + rng.below(3) {
+        if lines.is_empty() {
+            break;
+        }
+        let i = rng.below(lines.len());
+        match rng.below(7) {
+            0 => {
+                lines.remove(i);
+            }
+            1 => {
+                let line = lines[i].clone();
+                lines.insert(rng.below(lines.len() + 1), line);
+            }
+            2 => {
+                // a new value for a key
+                if let Some((key, _)) = lines[i].clone().split_once('=') {
+                    lines[i] = format!("{key}= {}", rng.pick(&VALUES));
+                }
+            }
+            3 => {
+                let j = rng.below(lines.len());
+                lines.swap(i, j);
+            }
+            4 => {
+                let cut = rng.below(lines[i].len() + 1);
+                lines[i].truncate(cut);
+            }
+            5 => {
+                let junk = *rng.pick(&[
+                    "[", "]", "=", "\"", "#", "{", ",", "\u{0}", "é", "[[x]]", "a.b = 1",
+                ]);
+                let at = rng.below(lines[i].len() + 1);
+                if lines[i].is_char_boundary(at) {
+                    lines[i].insert_str(at, junk);
+                }
+            }
+            _ => {
+                let key = *rng.pick(&[
+                    "horizon",
+                    "states",
+                    "inputs",
+                    "state_rows",
+                    "soft_penalty",
+                    "soft_quadratic",
+                    "input_lower",
+                    "input_upper",
+                    "ordering",
+                    "max_iterations",
+                    "tolerance",
+                    "terminal",
+                    "time_varying",
+                    "unknown_key",
+                ]);
+                lines.insert(i, format!("{key} = {}", rng.pick(&VALUES)));
+            }
+        }
+    }
+    lines.join("\n")
+}
+
+#[test]
+fn arbitrary_bytes_and_mutated_specs_never_panic() {
+    let mut rng = Rng(0x5bec);
+    let mut generated = 0;
+    let cases_bytes = 3000;
+    for _ in 0..cases_bytes {
+        let len = rng.below(300);
+        let bytes: Vec<u8> = (0..len).map(|_| rng.next() as u8).collect();
+        must_not_panic(&String::from_utf8_lossy(&bytes));
+    }
+    let cases_mutated = 3000;
+    for k in 0..cases_mutated {
+        let text = mutate(SEEDS[k % SEEDS.len()], &mut rng);
+        if must_not_panic(&text) {
+            generated += 1;
+        }
+    }
+    println!(
+        "{cases_bytes} byte strings and {cases_mutated} mutated specs: no panic; {generated} mutants were valid and generated"
+    );
+    // Some mutations keep the spec valid (a swapped line, a duplicate of an
+    // equal value...): those must generate, and do.
+    assert!(generated > 100, "only {generated} valid mutants");
+}
+
+fn random_matrix_spd(rng: &mut Rng, n: usize) -> String {
+    if rng.chance(50) {
+        let diag: Vec<String> = (0..n)
+            .map(|_| format!("{}", 0.1 + rng.below(100) as f64 / 10.0))
+            .collect();
+        return format!("[{}]", diag.join(", "));
+    }
+    // L L' + I with small integer-tenths entries: symmetric positive definite.
+    let l: Vec<Vec<f64>> = (0..n)
+        .map(|r| {
+            (0..n)
+                .map(|c| {
+                    if c <= r {
+                        rng.below(20) as f64 / 10.0 - 1.0
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let rows: Vec<String> = (0..n)
+        .map(|r| {
+            let row: Vec<String> = (0..n)
+                .map(|c| {
+                    let v: f64 = (0..n).map(|k| l[r][k] * l[c][k]).sum::<f64>()
+                        + if r == c { 1.0 } else { 0.0 };
+                    format!("{v:?}")
+                })
+                .collect();
+            format!("[{}]", row.join(", "))
+        })
+        .collect();
+    format!("[{}]", rows.join(", "))
+}
+
+fn random_valid_spec(rng: &mut Rng, k: usize) -> String {
+    let (n, nx, nu, nc) = (
+        1 + rng.below(5),
+        1 + rng.below(4),
+        1 + rng.below(3),
+        rng.below(4),
+    );
+    let mut s =
+        format!("name = \"fuzz_{k}\"\nhorizon = {n}\nstates = {nx}\ninputs = {nu}\n\n[cost]\n");
+    s += &format!(
+        "state = {}\ninput = {}\n",
+        random_matrix_spd(rng, nx),
+        random_matrix_spd(rng, nu)
+    );
+    if rng.chance(30) {
+        s += &format!("terminal = {}\n", random_matrix_spd(rng, nx));
+    }
+    s += &format!(
+        "\n[dynamics]\ntime_varying = {}\naffine = {}\n\n[constraints]\nstate_rows = {nc}\n",
+        rng.chance(30),
+        rng.chance(30)
+    );
+    if nc > 0 && rng.chance(40) {
+        s += "state_matrix = \"per_stage\"\n";
+    }
+    if rng.chance(50) {
+        let lo: Vec<String> = (0..nu)
+            .map(|_| format!("-{}", 10 + rng.below(40)))
+            .collect();
+        let hi: Vec<String> = (0..nu).map(|_| format!("{}", 10 + rng.below(40))).collect();
+        s += &format!(
+            "input_lower = [{}]\ninput_upper = [{}]\n",
+            lo.join(", "),
+            hi.join(", ")
+        );
+    }
+    if nc > 0 && rng.chance(30) {
+        s += &format!(
+            "soft_penalty = {}\nsoft_quadratic = {}\n",
+            100 * (1 + rng.below(100)),
+            1 + rng.below(10)
+        );
+    }
+    let ordering = rng.pick(&["auto", "min_degree", "stagewise", "schur"]);
+    s += &format!("\n[solver]\nmax_iterations = 60\ntolerance = 1e-9\nordering = \"{ordering}\"\n");
+    s
+}
+
+#[test]
+fn random_valid_specs_generate_compile_and_agree_with_clarabel() {
+    const SPECS: usize = 8;
+    const INSTANCES: &str = "30";
+    let mut rng = Rng(0xface);
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("spec-fuzz");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut modules = Vec::new();
+    let mut paths = Vec::new();
+    for k in 0..SPECS {
+        let text = random_valid_spec(&mut rng, k);
+        let problem = pvi_codegen::parse_spec(&text, "random.toml")
+            .unwrap_or_else(|e| panic!("a random valid spec was refused: {e}\n{text}"));
+        let path = dir.join(format!("fuzz_{k}.toml"));
+        std::fs::write(&path, &text).unwrap();
+        paths.push(path);
+        modules.push((problem.name.clone(), pvi_codegen::generate(&problem).source));
+    }
+    std::env::set_var(
+        "PVI_HARNESS_DIR",
+        concat!(env!("CARGO_TARGET_TMPDIR"), "/pvi-harness"),
+    );
+    let refs: Vec<(&str, &str)> = modules
+        .iter()
+        .map(|(n, s)| (n.as_str(), s.as_str()))
+        .collect();
+    let built =
+        pvi_codegen::harness::build_many("spec-fuzz", &refs, pvi_codegen::harness::Mode::Verify)
+            .expect("every generated solver compiles");
+    println!(
+        "{SPECS} random specs compiled in {:.0} s",
+        built.build_seconds
+    );
+    for (k, path) in paths.iter().enumerate() {
+        let out = Command::new(&built.binary)
+            .arg(k.to_string())
+            .arg(path)
+            .args([INSTANCES, "17"])
+            .output()
+            .expect("harness runs");
+        let report = String::from_utf8_lossy(&out.stdout);
+        let spec = std::fs::read_to_string(path).unwrap();
+        println!("fuzz_{k}: {}", report.lines().next().unwrap_or(""));
+        // Strict bars (objective 1e-7, solution 1e-5, multipliers 1e-4): at
+        // most one instance of the 30 outside them, and none stalled twice.
+        let agreed: usize = report
+            .split("instances agreed: ")
+            .nth(1)
+            .and_then(|s| s.split(" /").next())
+            .and_then(|s| s.trim().parse().ok())
+            .unwrap_or(0);
+        let total: usize = INSTANCES.parse().unwrap();
+        assert!(
+            agreed + 1 >= total,
+            "fuzz_{k}: {agreed} / {total} agree\n{report}\n{}\n{spec}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+}
