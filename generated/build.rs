@@ -22,10 +22,11 @@ fn main() {
 }
 
 /// Specs that exercise every feature of the format (equivalence tests only).
-const TEST_SPECS: [&str; 5] = [
+const TEST_SPECS: [&str; 6] = [
     "specs/tests/bounded_rows.toml",
     "specs/tests/full_weights_terminal.toml",
     "specs/tests/time_varying_affine.toml",
     "specs/tests/per_stage_bounded.toml",
     "specs/tests/soft_rows.toml",
+    "specs/tests/extreme_weights.toml",
 ];

@@ -20,4 +20,5 @@ pub mod test_specs {
     include!(concat!(env!("OUT_DIR"), "/time_varying_affine.rs"));
     include!(concat!(env!("OUT_DIR"), "/per_stage_bounded.rs"));
     include!(concat!(env!("OUT_DIR"), "/soft_rows.rs"));
+    include!(concat!(env!("OUT_DIR"), "/extreme_weights.rs"));
 }

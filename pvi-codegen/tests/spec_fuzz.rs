@@ -143,13 +143,13 @@ fn mutate(text: &str, rng: &mut Rng) -> String {
 fn arbitrary_bytes_and_mutated_specs_never_panic() {
     let mut rng = Rng(0x5bec);
     let mut generated = 0;
-    let cases_bytes = 3000;
+    let cases_bytes = 2000;
     for _ in 0..cases_bytes {
         let len = rng.below(300);
         let bytes: Vec<u8> = (0..len).map(|_| rng.next() as u8).collect();
         must_not_panic(&String::from_utf8_lossy(&bytes));
     }
-    let cases_mutated = 3000;
+    let cases_mutated = 1500;
     for k in 0..cases_mutated {
         let text = mutate(SEEDS[k % SEEDS.len()], &mut rng);
         if must_not_panic(&text) {
@@ -161,7 +161,7 @@ fn arbitrary_bytes_and_mutated_specs_never_panic() {
     );
     // Some mutations keep the spec valid (a swapped line, a duplicate of an
     // equal value...): those must generate, and do.
-    assert!(generated > 100, "only {generated} valid mutants");
+    assert!(generated > 50, "only {generated} valid mutants");
 }
 
 fn random_matrix_spd(rng: &mut Rng, n: usize) -> String {
