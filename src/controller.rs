@@ -109,6 +109,10 @@ pub struct Settings<const D: usize> {
     /// sensor: real readings always carry noise). 0 turns the check off, as in
     /// noise-free simulations.
     pub stale_force_ticks: u32,
+    /// Damping on the absolute velocity, the paper's F_t = K_t dp - D_t pdot,
+    /// instead of on the velocity error dpd (the default). The difference,
+    /// -D v_d, enters the MPC as a known force on the model.
+    pub absolute_damping: bool,
 }
 
 /// What went wrong in one control period (bit flags; empty when all is well).
@@ -372,7 +376,7 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
                 self.predictor.latest()
             } else {
                 self.predictor.predict(j as f64 * ts)
-            };
+            } + self.damping_offset(t + j as f64 * ts);
             for i in 0..D {
                 self.qp.set_u_ref(j, i, ur[i]);
             }
@@ -432,7 +436,10 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
             self.plan_len = n;
             self.plan_time = t;
             let u0 = self.plan[0];
-            record.f_mod = clip(u0 - f_ext, self.settings.f_mod_limit);
+            record.f_mod = clip(
+                u0 - f_ext - self.damping_offset(t),
+                self.settings.f_mod_limit,
+            );
             record.fallback = false;
         } else {
             self.non_solved += 1;
@@ -445,7 +452,10 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
     fn fallback(&self, t: f64, f_ext: &SVector<f64, D>) -> SVector<f64, D> {
         let stage = ((t - self.plan_time) / self.settings.prediction_step).floor();
         if self.plan_len > 0 && stage >= 0.0 && (stage as usize) < self.plan_len {
-            clip(self.plan[stage as usize] - f_ext, self.settings.f_mod_limit)
+            clip(
+                self.plan[stage as usize] - f_ext - self.damping_offset(t),
+                self.settings.f_mod_limit,
+            )
         } else {
             SVector::zeros()
         }
@@ -460,7 +470,22 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
     ) -> SVector<f64, D> {
         let (p_d, v_d) = self.reference.at(t);
         let g = &self.settings.gains;
-        (p_d - p).component_mul(&g.stiffness) + (v_d - pdot).component_mul(&g.damping)
+        (p_d - p).component_mul(&g.stiffness)
+            + (v_d - pdot).component_mul(&g.damping)
+            + self.damping_offset(t)
+    }
+
+    /// -D v_d(t) with absolute damping (K dp + D dpd - D v_d = K dp - D pdot), else 0.
+    pub fn damping_offset(&self, t: f64) -> SVector<f64, D> {
+        if self.settings.absolute_damping {
+            -self
+                .reference
+                .at(t)
+                .1
+                .component_mul(&self.settings.gains.damping)
+        } else {
+            SVector::zeros()
+        }
     }
 }
 
@@ -470,5 +495,50 @@ fn clip<const D: usize>(f: SVector<f64, D>, limit: f64) -> SVector<f64, D> {
         f * (limit / n)
     } else {
         f
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::qp::Di2dQp;
+    use nalgebra::{Matrix2, Vector2};
+
+    fn mpc(absolute_damping: bool) -> CartesianMpc<Di2dQp, 2, 4, 6> {
+        let settings = Settings {
+            gains: Gains::critically_damped(4.0),
+            gamma: 1.5,
+            prediction_step: 0.1,
+            predictor: Predictor::Zero,
+            f_mod_limit: 100.0,
+            planning_margin: 0.0,
+            stale_force_ticks: 0,
+            absolute_damping,
+        };
+        let reference = Trajectory::line(Vector2::zeros(), Vector2::new(4.0, 2.0), 0.0, 10.0);
+        CartesianMpc::new(Di2dQp::default(), settings, reference, &[]).unwrap()
+    }
+
+    #[test]
+    fn absolute_damping_is_the_papers_law_and_leaves_the_free_plan_nominal() {
+        let (p, pdot) = (Vector2::new(0.5, 0.1), Vector2::new(0.3, 0.2));
+        let t = 1.0;
+        let (p_d, _) = mpc(false).reference.at(t);
+        let paper = (p_d - p) * 4.0 - pdot * 4.0; // K dp - D pdot, D = 2 sqrt(4)
+        let mut absolute = mpc(true);
+        assert!((absolute.impedance_force(t, &p, &pdot) - paper).norm() < 1e-12);
+        // Without obstacles the MPC keeps the nominal behaviour: F_mod = 0 either way.
+        for m in [&mut absolute, &mut mpc(false)] {
+            let r = m.step(
+                t,
+                &p,
+                &pdot,
+                &Matrix2::identity(),
+                &Matrix2::zeros(),
+                &Vector2::zeros(),
+            );
+            assert_eq!(r.status, QpStatus::Solved);
+            assert!(r.f_mod.norm() < 1e-6, "F_mod {:?}", r.f_mod);
+        }
     }
 }

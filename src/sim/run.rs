@@ -90,6 +90,7 @@ fn settings<const D: usize>(s: &Scenario) -> Settings<D> {
         f_mod_limit: s.f_mod_limit,
         planning_margin: s.planning_margin,
         stale_force_ticks: s.faults.stale_force_ticks,
+        absolute_damping: s.absolute_damping,
     }
 }
 
@@ -282,7 +283,7 @@ fn simulate_di2d(s: &Scenario, with_obstacles: bool) -> Result<RunResult, String
             .iter()
             .map(|o| o.distance(&p, t))
             .fold(f64::INFINITY, f64::min);
-        let u = r.f_mod + f_ext;
+        let u = r.f_mod + f_ext + mpc.damping_offset(t);
         samples.push(Sample {
             t,
             position: pad(&p),

@@ -124,6 +124,8 @@ struct File {
     inertials: Option<String>,
     f_mod_limit: Option<f64>,
     planning_margin: Option<f64>,
+    /// "velocity_error" (default: D acts on v_d - pdot) or "velocity" (the paper's -D pdot).
+    damping_law: Option<String>,
     reference: ReferenceSpec,
     #[serde(default)]
     obstacles: Vec<ObstacleSpec>,
@@ -153,6 +155,8 @@ pub struct Scenario {
     pub f_mod_limit: f64,
     /// Margin added to D_s in the controller's rows (m, default 0.002).
     pub planning_margin: f64,
+    /// Damping on pdot (the paper's law) instead of on the velocity error.
+    pub absolute_damping: bool,
     pub reference: ReferenceSpec,
     pub obstacles: Vec<ObstacleSpec>,
     pub push: Option<Push>,
@@ -287,6 +291,15 @@ impl Scenario {
                 return Err(err(format!("push: direction needs {dim} numbers; profile is \"half_sine\" or \"ramp_hold\"")));
             }
         }
+        let absolute_damping = match f.damping_law.as_deref() {
+            None | Some("velocity_error") => false,
+            Some("velocity") => true,
+            Some(other) => {
+                return Err(err(format!(
+                    "damping_law: expected \"velocity_error\" or \"velocity\", found \"{other}\""
+                )))
+            }
+        };
         let faults = f.faults.unwrap_or_default();
         let noise_ok = |v: f64| v.is_finite() && v >= 0.0;
         if !noise_ok(faults.joint_noise) || !noise_ok(faults.joint_velocity_noise) {
@@ -328,6 +341,7 @@ impl Scenario {
             inertials,
             f_mod_limit: f.f_mod_limit.unwrap_or(100.0),
             planning_margin: f.planning_margin.unwrap_or(0.002),
+            absolute_damping,
             reference: f.reference,
             obstacles: f.obstacles,
             push: f.push,
