@@ -417,24 +417,36 @@ fn emit_solve(kkt: &Kkt, sym: &Symbolic, f: &Factor) -> (TokenStream, usize) {
 }
 
 /// Straight-line product out = K_struct v (both triangles, no -W, no regularisation).
-fn emit_product(p: &Problem, kkt: &Kkt) -> (TokenStream, usize) {
-    let mut rows: Vec<Vec<(usize, Coef)>> = vec![Vec::new(); kkt.size];
+/// out = K_struct[rows, cols] v, straight-line: out indexed from `rows.start`,
+/// v from `cols.start`. The KKT product, the Hessian product and the G, G'
+/// products of the dual path are all blocks of the same matrix.
+fn emit_block_product(
+    p: &Problem,
+    kkt: &Kkt,
+    rows: std::ops::Range<usize>,
+    cols: std::ops::Range<usize>,
+) -> (TokenStream, usize) {
+    let mut entries: Vec<Vec<(usize, Coef)>> = vec![Vec::new(); rows.len()];
+    let mut add = |r: usize, c: usize, v: Coef| {
+        if rows.contains(&r) && cols.contains(&c) {
+            entries[r - rows.start].push((c - cols.start, v));
+        }
+    };
     for (i, &c) in kkt.diag.iter().enumerate() {
         if c != Coef::Const(0.0) {
-            rows[i].push((i, c));
+            add(i, i, c);
         }
     }
     for (&(r, c), &v) in &kkt.lower {
-        rows[r].push((c, v));
-        rows[c].push((r, v));
+        add(r, c, v);
+        add(c, r, v);
     }
     let mut body = TokenStream::new();
     let mut flops = 0;
-    body.extend(comment("rows: z (P, E', G'), then nu (E), then lam (G)"));
-    for (r, entries) in rows.iter_mut().enumerate() {
-        entries.sort_by_key(|e| e.0);
+    for (r, row) in entries.iter_mut().enumerate() {
+        row.sort_by_key(|e| e.0);
         let mut s = Sum::default();
-        for &(c, v) in entries.iter() {
+        for &(c, v) in row.iter() {
             let c = ix(c);
             s.add(coef_mono(p, v).mul(&Mono::atom(1.0, quote!(v[#c]))));
         }
@@ -446,6 +458,13 @@ fn emit_product(p: &Problem, kkt: &Kkt) -> (TokenStream, usize) {
     (body, flops)
 }
 
+fn emit_product(p: &Problem, kkt: &Kkt) -> (TokenStream, usize) {
+    let mut body = comment("rows: z (P, E', G'), then nu (E), then lam (G)");
+    let (rows, flops) = emit_block_product(p, kkt, 0..kkt.size, 0..kkt.size);
+    body.extend(rows);
+    (body, flops)
+}
+
 /// The dual kernels, when the inequality rows come last (Schur order):
 /// x = H^-1 b on the leading block, x = (-W - M)^-1 b on the trailing one,
 /// and out = M v with M = G H^-1 G' from the once-per-solve partial sums.
@@ -453,11 +472,14 @@ struct DualKernels {
     h_solve: TokenStream,
     lam_solve: TokenStream,
     m_mul: TokenStream,
+    /// G z and G' lam: the blocks of K_struct between z and lam.
+    g_mul: TokenStream,
+    gt_mul: TokenStream,
     /// Flops of one dual iteration's kernels (two trailing solves, one M product).
     flops: usize,
 }
 
-fn emit_dual_kernels(kkt: &Kkt, sym: &Symbolic, f: &Factor) -> DualKernels {
+fn emit_dual_kernels(p: &Problem, kkt: &Kkt, sym: &Symbolic, f: &Factor) -> DualKernels {
     let (n, split) = (kkt.size, sym.static_columns);
     let lam0 = kkt.num_primal + kkt.num_equalities;
     // H^-1 b on the leading block; (-W - M)^-1 b on the trailing one, indexed by inequality row.
@@ -489,10 +511,15 @@ fn emit_dual_kernels(kkt: &Kkt, sym: &Symbolic, f: &Factor) -> DualKernels {
         let (e, a) = (s.to_tokens(), ix(a));
         m_mul.extend(quote!(out[#a] = #e;));
     }
+    let nz = kkt.num_primal;
+    let (g_mul, _) = emit_block_product(p, kkt, lam0..n, 0..nz);
+    let (gt_mul, _) = emit_block_product(p, kkt, 0..nz, lam0..n);
     DualKernels {
         h_solve,
         lam_solve,
         m_mul,
+        g_mul,
+        gt_mul,
         flops,
     }
 }
@@ -500,36 +527,13 @@ fn emit_dual_kernels(kkt: &Kkt, sym: &Symbolic, f: &Factor) -> DualKernels {
 /// Straight-line product out = P v on the primal variables (the weights, constants).
 fn emit_hessian_product(p: &Problem, kkt: &Kkt) -> TokenStream {
     let nz = kkt.num_primal;
-    let mut rows: Vec<Vec<(usize, Coef)>> = vec![Vec::new(); nz];
-    for (i, &c) in kkt.diag.iter().enumerate().take(nz) {
-        if c != Coef::Const(0.0) {
-            rows[i].push((i, c));
-        }
-    }
-    for (&(r, c), &v) in &kkt.lower {
-        if r < nz && c < nz {
-            rows[r].push((c, v));
-            rows[c].push((r, v));
-        }
-    }
-    let mut body = TokenStream::new();
-    for (r, entries) in rows.iter_mut().enumerate() {
-        entries.sort_by_key(|e| e.0);
-        let mut s = Sum::default();
-        for &(c, v) in entries.iter() {
-            let c = ix(c);
-            s.add(coef_mono(p, v).mul(&Mono::atom(1.0, quote!(v[#c]))));
-        }
-        let e = s.to_tokens();
-        let r = ix(r);
-        body.extend(quote!(out[#r] = #e;));
-    }
-    body
+    emit_block_product(p, kkt, 0..nz, 0..nz).0
 }
 
 /// The solver methods of the dual path (only emitted with the Schur order).
 fn dual_solver_code(k: &DualKernels) -> TokenStream {
     let (h_solve, lam_solve, m_mul) = (&k.h_solve, &k.lam_solve, &k.m_mul);
+    let (g_mul, gt_mul) = (&k.g_mul, &k.gt_mul);
     quote! {
         /// x = H^-1 b on the cost-and-dynamics block (b, x in KKT order; lam part ignored).
         fn h_solve(l: &[f64; NL], dinv: &[f64; NK], b: &[f64; NK], x: &mut [f64; NK]) {
@@ -539,6 +543,16 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
         /// x = (-W - M)^-1 b, M = G H^-1 G', with the per-iteration factor.
         fn lam_solve(l: &[f64; NL], dinv: &[f64; NK], b: &[f64; NI], x: &mut [f64; NI]) {
             #lam_solve
+        }
+
+        /// out = G v: the (row-scaled) inequality rows on z.
+        fn g_mul(p: &Params, a_s: &[[[f64; NX]; NC]; NA], v: &[f64; NZ], out: &mut [f64; NI]) {
+            #g_mul
+        }
+
+        /// out = G' v: the inequality rows' transpose on the multipliers.
+        fn gt_mul(p: &Params, a_s: &[[[f64; NX]; NC]; NA], v: &[f64; NI], out: &mut [f64; NZ]) {
+            #gt_mul
         }
 
         /// out = M v, M = G H^-1 G' (from the once-per-solve factorisation).
@@ -562,10 +576,9 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
 
         /// [z; nu] = H^-1 [-q - G' lam; d]: the minimiser of the Lagrangian at lam.
         fn recover(&mut self, p: &Params, refine: bool) {
-            self.tmp = [0.0; NK];
-            self.tmp[NZ + NE..].copy_from_slice(&self.lam);
-            kkt_mul(p, &self.a_s, &self.tmp, &mut self.kres);
-            for i in 0..NZ { self.rhs[i] = -self.q[i] - self.kres[i]; }
+            let mut g_lam = [0.0; NZ];
+            Self::gt_mul(p, &self.a_s, &self.lam, &mut g_lam);
+            for i in 0..NZ { self.rhs[i] = -self.q[i] - g_lam[i]; }
             for i in 0..NE { self.rhs[NZ + i] = self.d[i]; }
             for i in 0..NI { self.rhs[NZ + NE + i] = 0.0; }
             self.h_solve_refined(p, refine);
@@ -603,8 +616,9 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             let mut z_unc = [0.0; NZ];
             z_unc.copy_from_slice(&self.step[..NZ]);
             let f_unc = objective(p, &z_unc);
-            kkt_mul(p, &self.a_s, &self.step, &mut self.kres);
-            for i in 0..NI { self.c_dual[i] = self.h[i] - self.kres[NZ + NE + i]; }
+            let mut g_z = [0.0; NI];
+            Self::g_mul(p, &self.a_s, &z_unc, &mut g_z);
+            for i in 0..NI { self.c_dual[i] = self.h[i] - g_z[i]; }
             __pvi_comment!("start: (M + I) lam = -c, then shift s = -lam and lam into the orthant");
             self.w = [1.0; NI];
             self.factor_dynamic();
@@ -690,7 +704,7 @@ pub fn emit(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Emitted {
     let hessian_body = emit_hessian_product(p, kkt);
     let dual = (sym.static_columns == kkt.num_primal + kkt.num_equalities
         && kkt.num_inequalities > 0)
-        .then(|| emit_dual_kernels(kkt, sym, &factor));
+        .then(|| emit_dual_kernels(p, kkt, sym, &factor));
     let dual_iteration_flops = dual.as_ref().map(|k| k.flops);
     let stats = KernelStats {
         dual_iteration_flops,
