@@ -4,6 +4,10 @@
 //! Clarabel (setup + solve), then the worst case of the Panda solver over
 //! 10,000 instances with its iteration histogram, then criterion's own
 //! measurements of the three on the Panda family.
+//!
+//! With `--features osqp` (OSQP 0.6, the C library built by cmake)
+//! a second table times OSQP on the same instances, solve only and setup +
+//! solve, cold-started, and says how far its objective is from Clarabel's.
 
 use criterion::{black_box, Criterion};
 use pvi_codegen::verify::{self, Activity, GeneratedSolver, Instance};
@@ -51,6 +55,110 @@ fn time_us(mut f: impl FnMut()) -> f64 {
             start.elapsed().as_secs_f64() * 1e6
         })
         .fold(f64::INFINITY, f64::min)
+}
+
+/// OSQP on one instance's QP: equality rows as l = u, inequality rows with l = -inf.
+#[cfg(feature = "osqp")]
+mod osqp_reference {
+    use osqp::{CscMatrix, Problem, Settings, Status};
+    use std::borrow::Cow;
+
+    fn csc(m: &pvi_codegen::verify::CscMatrix<f64>) -> CscMatrix<'static> {
+        CscMatrix {
+            nrows: m.m,
+            ncols: m.n,
+            indptr: Cow::Owned(m.colptr.clone()),
+            indices: Cow::Owned(m.rowval.clone()),
+            data: Cow::Owned(m.nzval.clone()),
+        }
+    }
+
+    pub struct Osqp {
+        problem: Problem,
+        constant: f64,
+    }
+
+    impl Osqp {
+        /// Set up with tolerance `eps` (absolute and relative), polishing on,
+        /// warm start off (every solve starts cold, as the others do).
+        pub fn new(data: &pvi_codegen::verify::QpData, eps: f64) -> Option<Osqp> {
+            let lower: Vec<f64> = (0..data.b.len())
+                .map(|i| if i < data.equalities { data.b[i] } else { -f64::INFINITY })
+                .collect();
+            let settings = Settings::default()
+                .verbose(false)
+                .eps_abs(eps)
+                .eps_rel(eps)
+                .polish(true)
+                .warm_start(false)
+                .max_iter(20_000);
+            let problem = Problem::new(csc(&data.p), &data.q, csc(&data.a), &lower, &data.b, &settings).ok()?;
+            Some(Osqp {
+                problem,
+                constant: data.constant,
+            })
+        }
+
+        /// The objective (constant included) if OSQP says solved.
+        pub fn solve(&mut self) -> Option<f64> {
+            match self.problem.solve() {
+                Status::Solved(s) => Some(s.obj_val() + self.constant),
+                _ => None,
+            }
+        }
+    }
+}
+
+/// OSQP beside the generated solver on one family: medians, p99 and how
+/// close its objective comes to Clarabel's.
+#[cfg(feature = "osqp")]
+fn osqp_family(name: &str, solver: &mut dyn GeneratedSolver, count: usize, eps: f64) {
+    let p = spec(name);
+    let insts = instances(&p, count, 77_000);
+    let (mut ours, mut solve_only, mut setup_solve, mut errors) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut failed = 0;
+    let mut compared = 0;
+    for inst in &insts {
+        let reference = verify::reference_solve(&p, inst);
+        // Only instances Clarabel solves: the families mix in infeasible and non-finite ones.
+        if reference.status != Some(verify::Status::Solved) {
+            continue;
+        }
+        compared += 1;
+        let data = verify::qp_data(&p, inst);
+        let Some(mut qp) = osqp_reference::Osqp::new(&data, eps) else {
+            failed += 1;
+            continue;
+        };
+        let Some(objective) = qp.solve() else {
+            failed += 1;
+            continue;
+        };
+        errors.push((objective - reference.objective).abs() / reference.objective.abs().max(1.0));
+        solve_only.push(time_us(|| {
+            black_box(qp.solve());
+        }));
+        setup_solve.push(time_us(|| {
+            let mut q = osqp_reference::Osqp::new(&data, eps).unwrap();
+            black_box(q.solve());
+        }));
+        ours.push(
+            (0..3)
+                .map(|_| solver.solve_timed(inst).1)
+                .fold(f64::INFINITY, f64::min),
+        );
+    }
+    let (o, r, s, e) = (
+        stats(&mut ours),
+        stats(&mut solve_only),
+        stats(&mut setup_solve),
+        stats(&mut errors),
+    );
+    println!(
+        "| {name} | {eps:.0e} | {:.1} / {:.1} | {:.1} / {:.1} | {:.1}x | {:.1e} / {:.1e} | {failed} / {compared} |",
+        r.0, r.1, s.0, s.1, r.0 / o.0, e.0, e.2
+    );
 }
 
 fn family(name: &str, solver: &mut dyn GeneratedSolver, count: usize) {
@@ -106,6 +214,15 @@ fn main() {
         300,
     );
     family("tests/per_stage_bounded.toml", &mut PerStage::new(), 300);
+    #[cfg(feature = "osqp")]
+    {
+        println!("\n| family | OSQP eps | OSQP solve median / p99 [us] | OSQP setup+solve median / p99 [us] | OSQP solve / generated | objective error vs Clarabel median / max | not solved (of those Clarabel solves) |");
+        println!("|---|---|---|---|---|---|---|");
+        for eps in [1e-5, 1e-7] {
+            osqp_family("panda_pvi.toml", &mut PandaPvi::new(), 300, eps);
+            osqp_family("tests/bounded_rows.toml", &mut BoundedRows::new(), 200, eps);
+        }
+    }
 
     // Determinism of the Panda solver over 10,000 instances.
     let p = spec("panda_pvi.toml");

@@ -7,7 +7,7 @@
 //! in the contract's layout, with dense `Vec`s.
 
 use crate::ir::{Matrix, Problem};
-use clarabel::algebra::CscMatrix;
+pub use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
     SupportedConeT, ZeroConeT,
@@ -598,9 +598,21 @@ fn poison(inst: &mut Instance, rng: &mut Rng) {
 // ---------------------------------------------------------------------------
 // Reference solve.
 
-/// The dense QP in Clarabel's form: min ½ z'Pz + q'z, [E; G] z + s = [d; h],
-/// s in {0}^NE x R+^NI, with the constant of the cost kept apart.
-pub fn prepare_reference(p: &Problem, inst: &Instance) -> Option<ReferenceQp> {
+/// One instance as a sparse QP: min ½ z'Pz + q'z + constant subject to
+/// rows 0..equalities of A z = b and the rest A z <= b (P upper triangular).
+/// Built from the problem's definition, independently of the generator, for
+/// Clarabel here and for other reference solvers in the benches.
+pub struct QpData {
+    pub p: CscMatrix<f64>,
+    pub q: Vec<f64>,
+    pub a: CscMatrix<f64>,
+    pub b: Vec<f64>,
+    pub equalities: usize,
+    pub constant: f64,
+}
+
+/// The QP of one instance (see [`QpData`]).
+pub fn qp_data(p: &Problem, inst: &Instance) -> QpData {
     let (n, nx, nu, nc) = (p.horizon, p.states, p.inputs, p.state_rows);
     let nz = p.num_primal();
     let mut q = vec![0.0; nz];
@@ -710,8 +722,28 @@ pub fn prepare_reference(p: &Problem, inst: &Instance) -> Option<ReferenceQp> {
             }
         }
     }
-    let ni = row - ne;
-    let am = CscMatrix::new_from_triplets(row, nz, ai, aj, av);
+    QpData {
+        p: pm,
+        q,
+        a: CscMatrix::new_from_triplets(row, nz, ai, aj, av),
+        b: rhs,
+        equalities: ne,
+        constant,
+    }
+}
+
+/// The QP in Clarabel's form: [E; G] z + s = [d; h], s in {0}^NE x R+^NI.
+pub fn prepare_reference(p: &Problem, inst: &Instance) -> Option<ReferenceQp> {
+    let (n, nx, nu, nc) = (p.horizon, p.states, p.inputs, p.state_rows);
+    let QpData {
+        p: pm,
+        q,
+        a: am,
+        b: rhs,
+        equalities: ne,
+        constant,
+    } = qp_data(p, inst);
+    let ni = rhs.len() - ne;
     let mut cones: Vec<SupportedConeT<f64>> = vec![ZeroConeT(ne)];
     if ni > 0 {
         cones.push(NonnegativeConeT(ni));
