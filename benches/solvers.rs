@@ -83,7 +83,13 @@ mod osqp_reference {
         /// warm start off (every solve starts cold, as the others do).
         pub fn new(data: &pvi_codegen::verify::QpData, eps: f64) -> Option<Osqp> {
             let lower: Vec<f64> = (0..data.b.len())
-                .map(|i| if i < data.equalities { data.b[i] } else { -f64::INFINITY })
+                .map(|i| {
+                    if i < data.equalities {
+                        data.b[i]
+                    } else {
+                        -f64::INFINITY
+                    }
+                })
                 .collect();
             let settings = Settings::default()
                 .verbose(false)
@@ -92,7 +98,15 @@ mod osqp_reference {
                 .polish(true)
                 .warm_start(false)
                 .max_iter(20_000);
-            let problem = Problem::new(csc(&data.p), &data.q, csc(&data.a), &lower, &data.b, &settings).ok()?;
+            let problem = Problem::new(
+                csc(&data.p),
+                &data.q,
+                csc(&data.a),
+                &lower,
+                &data.b,
+                &settings,
+            )
+            .ok()?;
             Some(Osqp {
                 problem,
                 constant: data.constant,
