@@ -131,12 +131,12 @@ impl<const D: usize> ForcePredictor<D> {
         }
     }
 
-    /// F_hat(t_k + lead) with t_k the latest measurement.
     /// The latest recorded force.
     pub fn latest(&self) -> SVector<f64, D> {
         self.latest
     }
 
+    /// F_hat(t_k + lead) with t_k the latest measurement.
     pub fn predict(&self, lead: f64) -> SVector<f64, D> {
         match self.kind {
             Predictor::Zero => SVector::zeros(),

@@ -81,3 +81,31 @@ fn double_integrator_detours_and_rejoins() {
         );
     }
 }
+
+#[test]
+fn force_pred_linear_beats_constant_beats_zero_except_the_last_steps() {
+    // Fig. 9 of the paper: force-prediction MAE per horizon step.
+    let s = Scenario::load("force-pred").unwrap();
+    let r = run(&s).unwrap();
+    let e = pvi::cli::simulate::prediction_errors(&s, &r, 10);
+    let mae = |kind: &str| -> Vec<f64> {
+        e["prediction_mae_per_step"][kind]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    let (zero, constant, linear) = (mae("zero"), mae("constant"), mae("linear"));
+    println!("zero {zero:.2?}\nconstant {constant:.2?}\nlinear {linear:.2?}");
+    for j in 0..8 {
+        assert!(
+            linear[j] < constant[j] && constant[j] < zero[j],
+            "step {}: linear {} constant {} zero {}",
+            j + 1,
+            linear[j],
+            constant[j],
+            zero[j]
+        );
+    }
+}

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 /// Force-prediction error per horizon step for the three predictors (Fig. 9):
 /// mean |F_hat(t_k + j Ts) - F_true(t_k + j Ts)| over the run, fed with the
 /// measured (noisy) force the controller saw.
-fn prediction_errors(s: &Scenario, r: &RunResult, horizon: usize) -> serde_json::Value {
+pub fn prediction_errors(s: &Scenario, r: &RunResult, horizon: usize) -> serde_json::Value {
     let dt = s.control_period;
     let lead = (s.prediction_step / dt).round() as usize;
     let mut out = serde_json::Map::new();

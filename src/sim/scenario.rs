@@ -27,7 +27,8 @@ pub enum ControllerKind {
 #[serde(deny_unknown_fields)]
 pub struct Push {
     /// "half_sine": f(t) = amplitude sin(pi (t - start) / duration) on [start, start + duration];
-    /// "ramp_hold": linear from 0 to amplitude over `ramp`, held for `duration - ramp`.
+    /// "ramp_hold": linear from 0 to amplitude over `ramp`, held, and back to 0
+    /// over the last `release` seconds (0: let go at once).
     pub profile: String,
     pub amplitude: f64,
     /// Unit direction of the force.
@@ -36,6 +37,8 @@ pub struct Push {
     pub duration: f64,
     #[serde(default)]
     pub ramp: f64,
+    #[serde(default)]
+    pub release: f64,
 }
 
 impl Push {
@@ -48,12 +51,17 @@ impl Push {
         match self.profile.as_str() {
             "half_sine" => self.amplitude * (std::f64::consts::PI * s / self.duration).sin(),
             _ => {
-                self.amplitude
-                    * if self.ramp > 0.0 {
-                        (s / self.ramp).min(1.0)
-                    } else {
-                        1.0
-                    }
+                let up = if self.ramp > 0.0 {
+                    (s / self.ramp).min(1.0)
+                } else {
+                    1.0
+                };
+                let down = if self.release > 0.0 {
+                    ((self.duration - s) / self.release).min(1.0)
+                } else {
+                    1.0
+                };
+                self.amplitude * up.min(down)
             }
         }
     }
