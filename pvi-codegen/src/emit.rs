@@ -619,6 +619,17 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             let mut g_z = [0.0; NI];
             Self::g_mul(p, &self.a_s, &z_unc, &mut g_z);
             for i in 0..NI { self.c_dual[i] = self.h[i] - g_z[i]; }
+            if self.c_dual.iter().all(|&c| c >= 0.0) {
+                __pvi_comment!("the unconstrained optimum satisfies every row: with lam = 0 it is the solution, if the full test agrees");
+                self.lam = [0.0; NI];
+                self.recover(p, true);
+                Self::g_mul(p, &self.a_s, &self.z, &mut g_z);
+                for i in 0..NI { self.s[i] = self.h[i] - g_z[i]; }
+                let r = self.residuals(p);
+                if self.s.iter().all(|&v| v >= 0.0) && self.converged(&r) {
+                    return (Status::Solved, 0);
+                }
+            }
             __pvi_comment!("start: (M + I) lam = -c, then shift s = -lam and lam into the orthant");
             self.w = [1.0; NI];
             self.factor_dynamic();
