@@ -566,7 +566,12 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
         fn h_solve_refined(&mut self, p: &Params, refine: bool) {
             Self::h_solve(&self.l, &self.dinv, &self.rhs, &mut self.step);
             for i in 0..NI { self.step[NZ + NE + i] = 0.0; }
-            if !refine { return; }
+            if refine { self.h_refine(p); }
+        }
+
+        /// One refinement pass of `step` as the solution of H step = rhs,
+        /// against the unregularised matrix.
+        fn h_refine(&mut self, p: &Params) {
             kkt_mul(p, &self.a_s, &self.step, &mut self.kres);
             for i in 0..NZ + NE { self.kres[i] = self.rhs[i] - self.kres[i]; }
             for i in 0..NI { self.kres[NZ + NE + i] = 0.0; }
@@ -606,7 +611,7 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
         /// step solves (M + W) dlam = r - r_c / lam: an NI x NI system, whose
         /// factor is the trailing block of the KKT factor. Stationarity and
         /// the dynamics hold by construction; z is recovered at the end.
-        fn solve_dual(&mut self, p: &Params) -> (Status, u32) {
+        fn solve_dual(&mut self, p: &Params) -> (Status, u32, Residuals) {
             self.factor_static(p);
             __pvi_comment!("unconstrained optimum: H [z; nu] = [-q; d]");
             for i in 0..NZ { self.rhs[i] = -self.q[i]; }
@@ -622,12 +627,14 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             if self.c_dual.iter().all(|&c| c >= 0.0) {
                 __pvi_comment!("the unconstrained optimum satisfies every row: with lam = 0 it is the solution, if the full test agrees");
                 self.lam = [0.0; NI];
-                self.recover(p, true);
+                self.h_refine(p);
+                self.z.copy_from_slice(&self.step[..NZ]);
+                self.nu.copy_from_slice(&self.step[NZ..NZ + NE]);
                 Self::g_mul(p, &self.a_s, &self.z, &mut g_z);
                 for i in 0..NI { self.s[i] = self.h[i] - g_z[i]; }
                 let r = self.residuals(p);
                 if self.s.iter().all(|&v| v >= 0.0) && self.converged(&r) {
-                    return (Status::Solved, 0);
+                    return (Status::Solved, 0, r);
                 }
             }
             __pvi_comment!("start: (M + I) lam = -c, then shift s = -lam and lam into the orthant");
@@ -695,7 +702,8 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
                 iterations += 1;
             }
             self.recover(p, true);
-            (status, iterations)
+            let r = self.residuals(p);
+            (status, iterations, r)
         }
     }
 }
@@ -793,8 +801,7 @@ fn emit_module(
     let dual_dispatch = if is_dual {
         quote! {
             if DUAL {
-                let (status, mut iterations) = self.solve_dual(p);
-                let mut r = self.residuals(p);
+                let (status, mut iterations, mut r) = self.solve_dual(p);
                 let mut status = status;
                 // Polish on the full KKT system: the dual iterates rest on
                 // M = G H^-1 G' as factorised; the full residuals are exact.
