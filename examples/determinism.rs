@@ -32,6 +32,7 @@ fn main() {
     let mut adapter = PandaPvi::new();
     let mut times = Vec::with_capacity(count);
     let mut histogram = BTreeMap::new();
+    let (mut inactive, mut active) = (Vec::new(), Vec::new());
     let mut statuses = BTreeMap::new();
     let mut params = Vec::with_capacity(count);
     for i in 0..count {
@@ -47,7 +48,13 @@ fn main() {
     for p in &params {
         let start = Instant::now();
         let info = std::hint::black_box(solver.solve(std::hint::black_box(p))).info;
-        times.push(start.elapsed().as_secs_f64() * 1e6);
+        let us = start.elapsed().as_secs_f64() * 1e6;
+        times.push(us);
+        if info.iterations == 0 {
+            inactive.push(us);
+        } else {
+            active.push(us);
+        }
         *histogram.entry(info.iterations).or_insert(0usize) += 1;
         *statuses
             .entry(format!("{:?}", info.status))
@@ -65,6 +72,20 @@ fn main() {
         max / median
     );
     println!("statuses: {statuses:?}");
+    for (name, v) in [
+        ("no row active at the unconstrained optimum", &mut inactive),
+        ("some row active", &mut active),
+    ] {
+        if !v.is_empty() {
+            v.sort_by(f64::total_cmp);
+            println!(
+                "  {name}: {} solves, median {:.2} us, p99 {:.2} us",
+                v.len(),
+                quantile(v, 0.5),
+                quantile(v, 0.99)
+            );
+        }
+    }
     println!("iterations (count): {histogram:?}");
     // The ten slowest solves and the ten with the most iterations, re-timed
     // 200 times each: their median is the solve's own cost, the first figure
