@@ -113,6 +113,10 @@ pub struct Settings<const D: usize> {
     /// instead of on the velocity error dpd (the default). The difference,
     /// -D v_d, enters the MPC as a known force on the model.
     pub absolute_damping: bool,
+    /// The QP's input is the Cartesian acceleration Lambda_inv F instead of
+    /// the force F, so R weighs changes of acceleration (a minimal change of
+    /// motion rather than of force).
+    pub acceleration_metric: bool,
 }
 
 /// What went wrong in one control period (bit flags; empty when all is well).
@@ -352,12 +356,20 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
             return record;
         };
         let (n, _, _, nc) = self.qp.dims();
+        // u_qp = to_qp F, F = to_force u_qp (identities unless the acceleration metric is on).
+        let identity = SMatrix::<f64, D, D>::identity();
+        let (to_qp, to_force) = match (self.settings.acceleration_metric, lambda_inv.try_inverse())
+        {
+            (true, Some(lambda)) => (*lambda_inv, lambda),
+            _ => (identity, identity),
+        };
+        let gamma_qp = gamma * to_force;
         for r in 0..NX {
             for c in 0..NX {
                 self.qp.set_phi(r, c, phi[(r, c)]);
             }
             for c in 0..D {
-                self.qp.set_gamma(r, c, gamma[(r, c)]);
+                self.qp.set_gamma(r, c, gamma_qp[(r, c)]);
             }
         }
         // x_k = [p_d - p; v_d - pdot]; references xr_{j+1} = Phi xr_j + Gamma ur_j.
@@ -377,8 +389,9 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
             } else {
                 self.predictor.predict(j as f64 * ts)
             } + self.damping_offset(t + j as f64 * ts);
+            let ur_qp = to_qp * ur;
             for i in 0..D {
-                self.qp.set_u_ref(j, i, ur[i]);
+                self.qp.set_u_ref(j, i, ur_qp[i]);
             }
             xr = phi * xr + gamma * ur;
             for i in 0..NX {
@@ -429,9 +442,8 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
         }
         if matches!(status, QpStatus::Solved | QpStatus::SoftSolved) {
             for j in 0..n {
-                for i in 0..D {
-                    self.plan[j][i] = self.qp.input(j, i);
-                }
+                let u_qp = SVector::<f64, D>::from_fn(|i, _| self.qp.input(j, i));
+                self.plan[j] = to_force * u_qp;
             }
             self.plan_len = n;
             self.plan_time = t;
@@ -504,7 +516,10 @@ mod tests {
     use crate::qp::Di2dQp;
     use nalgebra::{Matrix2, Vector2};
 
-    fn mpc(absolute_damping: bool) -> CartesianMpc<Di2dQp, 2, 4, 6> {
+    fn mpc_with(
+        absolute_damping: bool,
+        acceleration_metric: bool,
+    ) -> CartesianMpc<Di2dQp, 2, 4, 6> {
         let settings = Settings {
             gains: Gains::critically_damped(4.0),
             gamma: 1.5,
@@ -514,9 +529,28 @@ mod tests {
             planning_margin: 0.0,
             stale_force_ticks: 0,
             absolute_damping,
+            acceleration_metric,
         };
         let reference = Trajectory::line(Vector2::zeros(), Vector2::new(4.0, 2.0), 0.0, 10.0);
         CartesianMpc::new(Di2dQp::default(), settings, reference, &[]).unwrap()
+    }
+
+    fn mpc(absolute_damping: bool) -> CartesianMpc<Di2dQp, 2, 4, 6> {
+        mpc_with(absolute_damping, false)
+    }
+
+    #[test]
+    fn the_acceleration_metric_changes_the_weighting_not_the_free_plan() {
+        let (p, pdot) = (Vector2::new(0.5, 0.1), Vector2::new(0.3, 0.2));
+        let lambda_inv = Matrix2::new(2.0, 0.3, 0.3, 0.5);
+        let f_ext = Vector2::new(1.0, -2.0);
+        let mut m = mpc_with(false, true);
+        // u_ref = F_ext: the transforms to and from the acceleration input must cancel.
+        m.predictor = ForcePredictor::new(Predictor::Constant);
+        let r = m.step(1.0, &p, &pdot, &lambda_inv, &Matrix2::zeros(), &f_ext);
+        assert_eq!(r.status, QpStatus::Solved);
+        // Without obstacles u = u_ref in either metric, so F_mod = u_0 - F_ext = 0.
+        assert!(r.f_mod.norm() < 1e-6, "F_mod {:?}", r.f_mod);
     }
 
     #[test]

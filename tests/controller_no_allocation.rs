@@ -25,6 +25,7 @@ fn controller_step_does_not_allocate() {
         planning_margin: 0.002,
         stale_force_ticks: 20,
         absolute_damping: false,
+        acceleration_metric: false,
     };
     let reference = Trajectory::line(
         Vector3::new(0.358, -0.2, 0.395),

@@ -91,6 +91,7 @@ fn settings<const D: usize>(s: &Scenario) -> Settings<D> {
         planning_margin: s.planning_margin,
         stale_force_ticks: s.faults.stale_force_ticks,
         absolute_damping: s.absolute_damping,
+        acceleration_metric: s.acceleration_metric,
     }
 }
 

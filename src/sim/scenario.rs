@@ -134,6 +134,8 @@ struct File {
     planning_margin: Option<f64>,
     /// "velocity_error" (default: D acts on v_d - pdot) or "velocity" (the paper's -D pdot).
     damping_law: Option<String>,
+    /// "force" (default) or "acceleration": what the QP's R weighs.
+    input_metric: Option<String>,
     reference: ReferenceSpec,
     #[serde(default)]
     obstacles: Vec<ObstacleSpec>,
@@ -165,6 +167,8 @@ pub struct Scenario {
     pub planning_margin: f64,
     /// Damping on pdot (the paper's law) instead of on the velocity error.
     pub absolute_damping: bool,
+    /// The QP weighs changes of Cartesian acceleration, not force.
+    pub acceleration_metric: bool,
     pub reference: ReferenceSpec,
     pub obstacles: Vec<ObstacleSpec>,
     pub push: Option<Push>,
@@ -308,6 +312,15 @@ impl Scenario {
                 )))
             }
         };
+        let acceleration_metric = match f.input_metric.as_deref() {
+            None | Some("force") => false,
+            Some("acceleration") => true,
+            Some(other) => {
+                return Err(err(format!(
+                    "input_metric: expected \"force\" or \"acceleration\", found \"{other}\""
+                )))
+            }
+        };
         let faults = f.faults.unwrap_or_default();
         let noise_ok = |v: f64| v.is_finite() && v >= 0.0;
         if !noise_ok(faults.joint_noise) || !noise_ok(faults.joint_velocity_noise) {
@@ -350,6 +363,7 @@ impl Scenario {
             f_mod_limit: f.f_mod_limit.unwrap_or(100.0),
             planning_margin: f.planning_margin.unwrap_or(0.002),
             absolute_damping,
+            acceleration_metric,
             reference: f.reference,
             obstacles: f.obstacles,
             push: f.push,
