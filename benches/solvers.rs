@@ -10,7 +10,7 @@
 //! solve, cold-started, and says how far its objective is from Clarabel's.
 
 use criterion::{black_box, Criterion};
-use pvi_codegen::verify::{self, Activity, GeneratedSolver, Instance};
+use pvi_codegen::verify::{self, GeneratedSolver, Instance};
 use std::time::Instant;
 
 pvi_codegen::adapt_solver!(PandaPvi, pvi_generated::panda_pvi);
@@ -34,7 +34,7 @@ fn spec(name: &str) -> pvi_codegen::Problem {
 fn instances(p: &pvi_codegen::Problem, count: usize, seed: u64) -> Vec<Instance> {
     (0..count)
         .map(|i| {
-            let a = [Activity::None, Activity::Some, Activity::All][i % 3];
+            let a = verify::feasible_activity(i);
             verify::random_instance(p, seed + i as u64, a)
         })
         .collect()

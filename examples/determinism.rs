@@ -6,6 +6,8 @@
 //! `cargo run --release --example determinism [SOLVES]` (default 100000)
 
 use pvi_codegen::verify;
+
+mod common;
 use std::collections::BTreeMap;
 use std::time::Instant;
 
@@ -16,19 +18,8 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 }
 
 fn main() {
-    let count: usize = match std::env::args().nth(1).map(|a| a.parse()) {
-        None => 100_000,
-        Some(Ok(n)) if n > 0 => n,
-        Some(_) => {
-            eprintln!("error: SOLVES must be a positive integer");
-            std::process::exit(2);
-        }
-    };
-    let path = format!(
-        "{}/generated/specs/panda_pvi.toml",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let problem = pvi_codegen::load(&path).expect("valid spec");
+    let count = common::count_argument("SOLVES", 100_000);
+    let problem = common::panda_problem();
     let mut adapter = PandaPvi::new();
     let mut times = Vec::with_capacity(count);
     let mut histogram = BTreeMap::new();
@@ -36,11 +27,7 @@ fn main() {
     let mut statuses = BTreeMap::new();
     let mut params = Vec::with_capacity(count);
     for i in 0..count {
-        let activity = match i % 3 {
-            0 => verify::Activity::None,
-            1 => verify::Activity::Some,
-            _ => verify::Activity::All,
-        };
+        let activity = verify::feasible_activity(i);
         let inst = verify::random_instance(&problem, 1_000_000 + i as u64, activity);
         params.push(adapter.params(&inst).clone());
     }

@@ -5,6 +5,8 @@
 //! `cargo run --release --example solve_times [INSTANCES]`
 
 use pvi_codegen::verify;
+
+mod common;
 use std::time::Instant;
 
 pvi_codegen::adapt_solver!(PandaPvi, pvi_generated::panda_pvi);
@@ -15,27 +17,12 @@ fn percentile(v: &mut [f64], q: f64) -> f64 {
 }
 
 fn main() {
-    let count: usize = match std::env::args().nth(1).map(|a| a.parse()) {
-        None => 1000,
-        Some(Ok(n)) if n > 0 => n,
-        Some(_) => {
-            eprintln!("error: INSTANCES must be a positive integer");
-            std::process::exit(2);
-        }
-    };
-    let path = format!(
-        "{}/generated/specs/panda_pvi.toml",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let problem = pvi_codegen::load(&path).expect("valid spec");
+    let count = common::count_argument("INSTANCES", 1000);
+    let problem = common::panda_problem();
     let mut adapter = PandaPvi::new();
     let (mut ours, mut reference, mut iterations) = (Vec::new(), Vec::new(), Vec::new());
     for i in 0..count {
-        let activity = match i % 3 {
-            0 => verify::Activity::None,
-            1 => verify::Activity::Some,
-            _ => verify::Activity::All,
-        };
+        let activity = verify::feasible_activity(i);
         let inst = verify::random_instance(&problem, 10_000 + i as u64, activity);
         let params = adapter.params(&inst).clone();
         let solver = adapter.solver();

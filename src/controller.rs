@@ -358,10 +358,14 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
         let (n, _, _, nc) = self.qp.dims();
         // u_qp = to_qp F, F = to_force u_qp (identities unless the acceleration metric is on).
         let identity = SMatrix::<f64, D, D>::identity();
-        let (to_qp, to_force) = match (self.settings.acceleration_metric, lambda_inv.try_inverse())
-        {
-            (true, Some(lambda)) => (*lambda_inv, lambda),
-            _ => (identity, identity),
+        let lambda = if self.settings.acceleration_metric {
+            lambda_inv.try_inverse()
+        } else {
+            None
+        };
+        let (to_qp, to_force) = match lambda {
+            Some(lambda) => (*lambda_inv, lambda),
+            None => (identity, identity),
         };
         let gamma_qp = gamma * to_force;
         for r in 0..NX {

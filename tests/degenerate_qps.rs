@@ -185,7 +185,7 @@ fn ill_conditioned_cartesian_inertia() {
 fn weights_from_1e_minus_6_to_1e6() {
     let p = load("tests/extreme_weights.toml");
     let instances = (0..CASES).map(|i| {
-        let a = [Activity::None, Activity::Some, Activity::All][i % 3];
+        let a = verify::feasible_activity(i);
         verify::random_instance(&p, 80_000 + i as u64, a)
     });
     let agreed = family(

@@ -367,6 +367,11 @@ pub enum Activity {
 /// The instance mix of the equivalence suite: mostly feasible with 0, some and
 /// all stages active, plus infeasible (when the family has input bounds) and
 /// non-finite ones.
+/// None, Some, All, None, ...: the finite, feasible mix the timing runs use.
+pub fn feasible_activity(index: usize) -> Activity {
+    [Activity::None, Activity::Some, Activity::All][index % 3]
+}
+
 pub fn activity_for(p: &Problem, index: usize) -> Activity {
     let infeasible_possible = p.input_bounds.is_some() && p.state_rows > 0;
     match index % 10 {
@@ -1330,7 +1335,7 @@ pub fn timing_main(solver: &mut dyn GeneratedSolver, args: &[String]) -> Result<
         .map_err(|_| "timing: COUNT must be a number")?;
     let (mut times, mut iterations) = (Vec::with_capacity(count), Vec::with_capacity(count));
     for i in 0..count {
-        let activity = [Activity::None, Activity::Some, Activity::All][i % 3];
+        let activity = feasible_activity(i);
         let inst = random_instance(&p, 50_000 + i as u64, activity);
         let mut best = f64::INFINITY;
         let mut it = 0;

@@ -121,24 +121,24 @@ fn push_force<const D: usize>(s: &Scenario, t: f64) -> SVector<f64, D> {
 }
 
 /// Obstacles whose jump time falls in [t, t + dt): (index, obstacle after the jump).
-fn jumps_at<const D: usize>(s: &Scenario, t: f64, dt: f64) -> Vec<(usize, Obstacle<D>)> {
-    s.obstacles
-        .iter()
-        .enumerate()
-        .filter_map(|(i, o)| {
-            let j = o.jump.as_ref()?;
-            (j.time >= t && j.time < t + dt).then(|| {
-                (
-                    i,
-                    Obstacle {
-                        centre: vec_of(&j.centre),
-                        velocity: o.velocity.as_ref().map_or(SVector::zeros(), |v| vec_of(v)),
-                        radius: o.radius,
-                    },
-                )
-            })
+fn jumps_at<const D: usize>(
+    s: &Scenario,
+    t: f64,
+    dt: f64,
+) -> impl Iterator<Item = (usize, Obstacle<D>)> + '_ {
+    s.obstacles.iter().enumerate().filter_map(move |(i, o)| {
+        let j = o.jump.as_ref()?;
+        (j.time >= t && j.time < t + dt).then(|| {
+            (
+                i,
+                Obstacle {
+                    centre: vec_of(&j.centre),
+                    velocity: o.velocity.as_ref().map_or(SVector::zeros(), |v| vec_of(v)),
+                    radius: o.radius,
+                },
+            )
         })
-        .collect()
+    })
 }
 
 fn simulate_panda<S: MpcQp + Default>(

@@ -302,6 +302,16 @@ impl Scenario {
             {
                 return Err(err(format!("push: direction needs {dim} numbers; profile is \"half_sine\" or \"ramp_hold\"")));
             }
+            let finite = [p.amplitude, p.start, p.duration, p.ramp, p.release]
+                .iter()
+                .chain(&p.direction)
+                .all(|v| v.is_finite());
+            if !finite || p.duration <= 0.0 || p.ramp < 0.0 || p.release < 0.0 {
+                return Err(err(format!(
+                    "push: numbers must be finite, duration > 0, ramp and release >= 0 (duration {}, ramp {}, release {})",
+                    p.duration, p.ramp, p.release
+                )));
+            }
         }
         let absolute_damping = match f.damping_law.as_deref() {
             None | Some("velocity_error") => false,
