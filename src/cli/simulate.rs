@@ -120,10 +120,13 @@ fn summary(rows: &[(Scenario, Metrics)]) -> String {
     out
 }
 
-/// The scenario with its plant's inertial set overridden (Panda only).
-fn with_plant(mut s: Scenario, plant: Option<InertialSet>) -> Scenario {
+/// The scenario with its plant's inertial set and friction overridden (Panda only).
+fn with_plant(mut s: Scenario, plant: Option<InertialSet>, friction: bool) -> Scenario {
     if let (Some(set), Robot::Panda) = (plant, s.robot) {
         s.inertials = set;
+    }
+    if friction && s.robot == Robot::Panda {
+        s.plant_friction = true;
     }
     s
 }
@@ -131,11 +134,13 @@ fn with_plant(mut s: Scenario, plant: Option<InertialSet>) -> Scenario {
 /// Runs the command; text to print on success, a one-line message on error.
 pub fn run_command(args: &[String]) -> Result<String, String> {
     let (mut scenario, mut out, mut all, mut plant) = (None, None, false, None);
+    let mut friction = false;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
             "--out" => out = Some(PathBuf::from(it.next().ok_or("--out needs a directory")?)),
             "--all" => all = true,
+            "--plant-friction" => friction = true,
             "--plant-inertials" => {
                 plant = Some(match it.next().map(String::as_str) {
                     Some("primary") => InertialSet::Primary,
@@ -150,7 +155,7 @@ pub fn run_command(args: &[String]) -> Result<String, String> {
             }
             flag if flag.starts_with("--") => {
                 return Err(format!(
-                    "unknown argument `{flag}` (expected SCENARIO, --out DIR, --all, --plant-inertials SET)"
+                    "unknown argument `{flag}` (expected SCENARIO, --out DIR, --all, --plant-inertials SET, --plant-friction)"
                 ))
             }
             name if scenario.is_none() => scenario = Some(name.to_owned()),
@@ -165,7 +170,7 @@ pub fn run_command(args: &[String]) -> Result<String, String> {
         let mut rows = Vec::new();
         let mut text = String::new();
         for (id, _) in BUILT_IN {
-            let s = with_plant(Scenario::load(id)?, plant);
+            let s = with_plant(Scenario::load(id)?, plant, friction);
             let (m, _) = run_one(&s, &dir.join(id))?;
             let _ = writeln!(text, "{}", print_metrics(&m));
             rows.push((s, m));
@@ -181,7 +186,7 @@ pub fn run_command(args: &[String]) -> Result<String, String> {
         return Ok(text);
     }
     let name = scenario.ok_or("simulate needs a SCENARIO (a built-in id or a file) or --all")?;
-    let s = with_plant(Scenario::load(&name)?, plant);
+    let s = with_plant(Scenario::load(&name)?, plant, friction);
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&s.id));
     let (m, extra) = run_one(&s, &dir)?;
     let mut text = print_metrics(&m);

@@ -2,6 +2,7 @@
 //! scenarios, their metrics, logs and figures.
 
 pub mod figures;
+pub mod friction;
 pub mod metrics;
 pub mod plant;
 pub mod report;

@@ -1,14 +1,15 @@
 //! The plant simulator: forward dynamics
 //!
 //! ```text
-//! qdd = M(q)^-1 (tau + J(q)' F_ext - C(q, qd) qd - G(q))
+//! qdd = M(q)^-1 (tau + J(q)' F_ext - C(q, qd) qd - G(q) - tau_f(qd))
 //! ```
 //!
 //! integrated with classical RK4 (fourth order; over 2 s at 1 kHz the energy
 //! of the free, fast-moving arm drifts by 4e-5 J of 86 J, see the tests), the
 //! torque held constant over the step (zero-order hold, as a real 1 kHz
 //! torque interface does). Torque limits from panda.toml are enforced
-//! (saturation); position and velocity limits are reported.
+//! (saturation); position and velocity limits are reported. Joint friction
+//! tau_f (`friction.rs`) is off unless `friction` is set.
 
 use crate::panda::Panda;
 use nalgebra::{Cholesky, SVector, Vector6};
@@ -49,6 +50,8 @@ pub struct Plant<const N: usize> {
     pub qd: SVector<f64, N>,
     pub time: f64,
     pub limits: PlantLimits,
+    /// Joint friction of the real arm (Gaz et al. 2019), unknown to the controller.
+    pub friction: bool,
 }
 
 impl<const N: usize> Plant<N> {
@@ -59,6 +62,7 @@ impl<const N: usize> Plant<N> {
             qd: SVector::zeros(),
             time: 0.0,
             limits: PlantLimits::default(),
+            friction: false,
         }
     }
 
@@ -71,7 +75,10 @@ impl<const N: usize> Plant<N> {
         f_ext: &Vector6<f64>,
     ) -> Option<SVector<f64, N>> {
         let s = self.model.evaluate(q, qd);
-        let rhs = tau + s.jacobian.transpose() * f_ext - s.coriolis_matrix * qd - s.gravity;
+        let mut rhs = tau + s.jacobian.transpose() * f_ext - s.coriolis_matrix * qd - s.gravity;
+        if self.friction {
+            rhs -= super::friction::joint_friction(qd);
+        }
         let qdd = Cholesky::new(s.mass_matrix)?.solve(&rhs);
         qdd.iter().all(|v| v.is_finite()).then_some(qdd)
     }

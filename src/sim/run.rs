@@ -173,6 +173,7 @@ fn simulate_panda<S: MpcQp + Default>(
         Panda::<6>::with_params(plant_params, controller_model.locked_angle),
         q0,
     );
+    plant.friction = s.plant_friction;
     let rotational = RotationalGains {
         stiffness: s.rotational_stiffness,
         damping: 2.0 * s.rotational_stiffness.sqrt(),

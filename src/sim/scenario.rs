@@ -130,6 +130,8 @@ struct File {
     force_noise: Option<f64>,
     seed: Option<u64>,
     inertials: Option<String>,
+    /// Joint friction in the plant (Panda only; the controller does not model it).
+    plant_friction: Option<bool>,
     f_mod_limit: Option<f64>,
     planning_margin: Option<f64>,
     /// "velocity_error" (default: D acts on v_d - pdot) or "velocity" (the paper's -D pdot).
@@ -162,6 +164,8 @@ pub struct Scenario {
     pub force_noise: f64,
     pub seed: u64,
     pub inertials: InertialSet,
+    /// The plant has the real arm's joint friction (`sim::friction`).
+    pub plant_friction: bool,
     pub f_mod_limit: f64,
     /// Margin added to D_s in the controller's rows (m, default 0.002).
     pub planning_margin: f64,
@@ -370,6 +374,7 @@ impl Scenario {
             force_noise: f.force_noise.unwrap_or(0.0),
             seed: f.seed.unwrap_or(1),
             inertials,
+            plant_friction: f.plant_friction.unwrap_or(false),
             f_mod_limit: f.f_mod_limit.unwrap_or(100.0),
             planning_margin: f.planning_margin.unwrap_or(0.002),
             absolute_damping,

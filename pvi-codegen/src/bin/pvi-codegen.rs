@@ -5,7 +5,7 @@ use pvi_codegen::harness::{self, Mode};
 use std::process::{Command, ExitCode};
 use std::time::Instant;
 
-const USAGE: &str = "usage: pvi-codegen generate SPEC -o FILE | pvi-codegen check SPEC | pvi-codegen verify SPEC [--instances N] [--seed S] [--params FILE] [--out REPORT] | pvi-codegen scaling [--horizons 5,10,20,40] [--instances N]";
+const USAGE: &str = "usage: pvi-codegen generate SPEC -o FILE | pvi-codegen check SPEC | pvi-codegen verify SPEC [--instances N] [--seed S] [--params FILE] [--out REPORT] | pvi-codegen scaling [--horizons 5,10,20,40] [--instances N] [--ordering auto|min_degree|stagewise|schur]";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -147,6 +147,7 @@ fn verify(args: &[String]) -> Result<ExitCode, String> {
 /// compile time and solve time, as a table.
 fn scaling(args: &[String]) -> Result<ExitCode, String> {
     let (mut horizons, mut count) = (vec![5usize, 10, 20, 40], 300usize);
+    let mut ordering = "auto".to_owned();
     let mut i = 0;
     while i < args.len() {
         match args[i].as_str() {
@@ -165,6 +166,14 @@ fn scaling(args: &[String]) -> Result<ExitCode, String> {
                     .parse()
                     .map_err(|_| "--instances: expected a positive integer")?
             }
+            "--ordering" => {
+                ordering = flag_value(args, &mut i, "--ordering")?.to_owned();
+                if pvi_codegen::ir::OrderingChoice::parse(&ordering).is_none() {
+                    return Err(format!(
+                        "--ordering: `{ordering}` is not one of auto, min_degree, stagewise, schur"
+                    ));
+                }
+            }
             other => return Err(format!("unknown argument `{other}`; {USAGE}")),
         }
         i += 1;
@@ -176,7 +185,7 @@ fn scaling(args: &[String]) -> Result<ExitCode, String> {
     let mut base = None;
     for n in horizons {
         let name = format!("panda_scaling_{n}");
-        let text = format!("name = \"{name}\"\nhorizon = {n}\nstates = 6\ninputs = 3\n\n[cost]\nstate = [1, 1, 1, 1, 1, 1]\ninput = [0.1, 0.1, 0.1]\n\n[constraints]\nstate_rows = 1\n");
+        let text = format!("name = \"{name}\"\nhorizon = {n}\nstates = 6\ninputs = 3\n\n[cost]\nstate = [1, 1, 1, 1, 1, 1]\ninput = [0.1, 0.1, 0.1]\n\n[constraints]\nstate_rows = 1\n\n[solver]\nordering = \"{ordering}\"\n");
         let spec = dir.join(format!("{name}.toml"));
         std::fs::write(&spec, &text).map_err(|e| format!("{}: {e}", spec.display()))?;
         let problem = pvi_codegen::parse_spec(&text, &spec.display().to_string())
