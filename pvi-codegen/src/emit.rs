@@ -51,6 +51,44 @@ impl KernelStats {
     }
 }
 
+/// `e' W e` with the spec's weights folded in: one term per nonzero entry of
+/// the upper triangle (off-diagonal entries doubled), so a diagonal weight
+/// costs one product per component instead of a full double loop.
+fn quadratic_form(w: &[Vec<f64>], e: &Ident) -> TokenStream {
+    let mut sum = Sum::default();
+    for a in 0..w.len() {
+        for b in a..w.len() {
+            let coef = if a == b { w[a][a] } else { w[a][b] + w[b][a] };
+            if coef != 0.0 {
+                let (ia, ib) = (ix(a), ix(b));
+                sum.add(Mono {
+                    coef,
+                    factors: vec![quote!(#e[#ia]), quote!(#e[#ib])],
+                });
+            }
+        }
+    }
+    sum.to_tokens()
+}
+
+/// `out[base + a] = -2 (W v)_a` for every component, nonzero weights only:
+/// the linear cost of the tracking term (v - ref)' W (v - ref).
+fn linear_cost(w: &[Vec<f64>], reference: &TokenStream, base: &Ident) -> TokenStream {
+    let mut out = TokenStream::new();
+    for (a, row) in w.iter().enumerate() {
+        let mut sum = Sum::default();
+        for (b, &coef) in row.iter().enumerate() {
+            if coef != 0.0 {
+                let ib = ix(b);
+                sum.add(Mono::atom(-2.0 * coef, quote!(#reference[#ib])));
+            }
+        }
+        let (ia, e) = (ix(a), sum.to_tokens());
+        out.extend(quote!(self.q[#base + #ia] = #e;));
+    }
+    out
+}
+
 /// A layout comment: a marker statement that `lib.rs` turns into `// text`
 /// after formatting (token streams carry no comments).
 pub const COMMENT_MARKER: &str = "__pvi_comment";
@@ -617,26 +655,47 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             for i in 0..NZ { self.rhs[i] = -self.q[i]; }
             for i in 0..NE { self.rhs[NZ + i] = self.d[i]; }
             for i in 0..NI { self.rhs[NZ + NE + i] = 0.0; }
-            self.h_solve_refined(p, false);
+            __pvi_comment!("first guess: the references with nu = 0, the optimum itself when they follow the dynamics (as the controller builds them)");
             let mut z_unc = [0.0; NZ];
-            z_unc.copy_from_slice(&self.step[..NZ]);
-            let f_unc = objective(p, &z_unc);
+            for j in 0..N {
+                let u0 = j * (NU + NX);
+                z_unc[u0..u0 + NU].copy_from_slice(&p.u_ref[j]);
+                z_unc[u0 + NU..u0 + NU + NX].copy_from_slice(&p.x_ref[j]);
+            }
             let mut g_z = [0.0; NI];
+            Self::g_mul(p, &self.a_s, &z_unc, &mut g_z);
+            let warm = (0..NI).all(|i| self.h[i] - g_z[i] >= 0.0);
+            if warm {
+                __pvi_comment!("the guess satisfies every row: one refinement step from it (a product and one H-solve)");
+                self.step[..NZ].copy_from_slice(&z_unc);
+                for i in NZ..NK { self.step[i] = 0.0; }
+                self.h_refine(p);
+            } else {
+                self.h_solve_refined(p, false);
+            }
+            z_unc.copy_from_slice(&self.step[..NZ]);
             Self::g_mul(p, &self.a_s, &z_unc, &mut g_z);
             for i in 0..NI { self.c_dual[i] = self.h[i] - g_z[i]; }
             if self.c_dual.iter().all(|&c| c >= 0.0) {
                 __pvi_comment!("the unconstrained optimum satisfies every row: with lam = 0 it is the solution, if the full test agrees");
                 self.lam = [0.0; NI];
-                self.h_refine(p);
-                self.z.copy_from_slice(&self.step[..NZ]);
-                self.nu.copy_from_slice(&self.step[NZ..NZ + NE]);
-                Self::g_mul(p, &self.a_s, &self.z, &mut g_z);
-                for i in 0..NI { self.s[i] = self.h[i] - g_z[i]; }
-                let r = self.residuals(p);
-                if self.s.iter().all(|&v| v >= 0.0) && self.converged(&r) {
-                    return (Status::Solved, 0, r);
+                __pvi_comment!("refined once from the guess, or solved then refined once; one more pass if the full test asks for it");
+                let passes = if warm { 2 } else { 1 };
+                for pass in 0..passes {
+                    if pass > 0 || !warm {
+                        self.h_refine(p);
+                    }
+                    self.z.copy_from_slice(&self.step[..NZ]);
+                    self.nu.copy_from_slice(&self.step[NZ..NZ + NE]);
+                    Self::g_mul(p, &self.a_s, &self.z, &mut g_z);
+                    for i in 0..NI { self.s[i] = self.h[i] - g_z[i]; }
+                    let r = self.residuals(p);
+                    if self.s.iter().all(|&v| v >= 0.0) && self.converged(&r) {
+                        return (Status::Solved, 0, r);
+                    }
                 }
             }
+            let f_unc = objective(p, &z_unc);
             __pvi_comment!("start: (M + I) lam = -c, then shift s = -lam and lam into the orthant");
             self.w = [1.0; NI];
             self.factor_dynamic();
@@ -839,6 +898,18 @@ fn emit_module(
     let tol = lit(p.settings.tolerance);
     let refine = p.settings.refinement_steps;
     let delta = lit(DYNAMIC_REGULARISATION);
+    let (eu, ex, u0, x0) = (
+        format_ident!("eu"),
+        format_ident!("ex"),
+        format_ident!("u0"),
+        format_ident!("x0"),
+    );
+    let input_form = quadratic_form(&p.input_weight, &eu);
+    let state_form = quadratic_form(&p.state_weight, &ex);
+    let terminal_form = quadratic_form(&p.terminal_weight, &ex);
+    let q_input = linear_cost(&p.input_weight, &quote!(p.u_ref[j]), &u0);
+    let q_state = linear_cost(&p.state_weight, &quote!(p.x_ref[j]), &x0);
+    let q_terminal = linear_cost(&p.terminal_weight, &quote!(p.x_ref[j]), &x0);
     let q_w = matrix_tokens(&p.state_weight);
     let r_w = matrix_tokens(&p.input_weight);
     let qn_w = matrix_tokens(&p.terminal_weight);
@@ -1316,12 +1387,12 @@ fn emit_module(
             }
 
             /// Largest alpha in (0, 1] with v + alpha dv >= 0.
+            /// Branch-free (a select and a min per entry): the signs of dv change
+            /// from one iteration to the next and would defeat branch prediction.
             fn max_step(v: &[f64], dv: &[f64], mut alpha: f64) -> f64 {
                 for i in 0..v.len() {
-                    if dv[i] < 0.0 {
-                        let a = -v[i] / dv[i];
-                        if a < alpha { alpha = a; }
-                    }
+                    let a = if dv[i] < 0.0 { -v[i] / dv[i] } else { alpha };
+                    alpha = alpha.min(a);
                 }
                 alpha
             }
@@ -1426,17 +1497,12 @@ fn emit_module(
                     __pvi_comment!("q = -2 R ur_j on u_j and -2 Q_j xr_j on x_j");
                     for j in 0..N {
                         let u0 = j * (NU + NX);
-                        for a in 0..NU {
-                            let mut acc = 0.0;
-                            for b in 0..NU { acc += INPUT_WEIGHT[a][b] * p.u_ref[j][b]; }
-                            self.q[u0 + a] = -2.0 * acc;
-                        }
                         let x0 = u0 + NU;
-                        let w = if j + 1 == N { &TERMINAL_WEIGHT } else { &STATE_WEIGHT };
-                        for a in 0..NX {
-                            let mut acc = 0.0;
-                            for b in 0..NX { acc += w[a][b] * p.x_ref[j][b]; }
-                            self.q[x0 + a] = -2.0 * acc;
+                        #q_input
+                        if j + 1 < N {
+                            #q_state
+                        } else {
+                            #q_terminal
                         }
                     }
                     #soft_q
@@ -1622,17 +1688,10 @@ fn emit_module(
                 for j in 0..N {
                     let u0 = j * (NU + NX);
                     let x0 = u0 + NU;
-                    let w = if j + 1 == N { &TERMINAL_WEIGHT } else { &STATE_WEIGHT };
-                    for a in 0..NU {
-                        for b in 0..NU {
-                            f += (z[u0 + a] - p.u_ref[j][a]) * INPUT_WEIGHT[a][b] * (z[u0 + b] - p.u_ref[j][b]);
-                        }
-                    }
-                    for a in 0..NX {
-                        for b in 0..NX {
-                            f += (z[x0 + a] - p.x_ref[j][a]) * w[a][b] * (z[x0 + b] - p.x_ref[j][b]);
-                        }
-                    }
+                    let eu: [f64; NU] = core::array::from_fn(|a| z[u0 + a] - p.u_ref[j][a]);
+                    let ex: [f64; NX] = core::array::from_fn(|a| z[x0 + a] - p.x_ref[j][a]);
+                    f += #input_form;
+                    f += if j + 1 < N { #state_form } else { #terminal_form };
                 }
                 #soft_objective
                 f
