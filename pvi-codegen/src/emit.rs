@@ -762,6 +762,19 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             }
             self.recover(p, true);
             let r = self.residuals(p);
+            if status == Status::Solved && !self.converged(&r) {
+                __pvi_comment!("the iterate's s differs from h - G z(lam) by the recovery's rounding: try the recovered z's own slack, clipped at 0, before the full-KKT polish (which keeps s)");
+                let iterate_s = self.s;
+                let mut g_z = [0.0; NI];
+                Self::g_mul(p, &self.a_s, &self.z, &mut g_z);
+                for i in 0..NI { self.s[i] = (self.h[i] - g_z[i]).max(0.0); }
+                let consistent = self.residuals(p);
+                if self.converged(&consistent) {
+                    return (status, iterations, consistent);
+                }
+                self.s = iterate_s;
+                return (status, iterations, self.residuals(p));
+            }
             (status, iterations, r)
         }
     }
