@@ -879,10 +879,15 @@ fn emit_module(
                 // M = G H^-1 G' as factorised; the full residuals are exact.
                 if status == Status::Solved {
                     status = Status::MaxIterations;
+                    // The first polish step is the affine (predictor) direction alone: at a
+                    // point this close to the optimum it is the Newton step, and it costs one
+                    // refined solve instead of two.
+                    let mut polish = 0;
                     loop {
                         if self.converged(&r) { status = Status::Solved; break; }
                         if iterations >= MAX_ITERATIONS { break; }
-                        self.newton_step(p, &r);
+                        self.newton_step(p, &r, polish > 0);
+                        polish += 1;
                         iterations += 1;
                         r = self.residuals(p);
                     }
@@ -1495,7 +1500,7 @@ fn emit_module(
                         if self.converged(&r) { status = Status::Solved; break; }
                         if iterations > 0 && self.infeasible() { status = Status::Infeasible; break; }
                         if iterations >= MAX_ITERATIONS { break; }
-                        self.newton_step(p, &r);
+                        self.newton_step(p, &r, true);
                         iterations += 1;
                         r = self.residuals(p);
                     }
@@ -1635,8 +1640,9 @@ fn emit_module(
                     certificate > 0.0 && norm_inf(&self.kres[..NZ]) * z_norm <= INFEASIBILITY_TOLERANCE * certificate
                 }
 
-                /// One Mehrotra predictor-corrector step.
-                fn newton_step(&mut self, p: &Params, r: &Residuals) {
+                /// One Mehrotra predictor-corrector step; without `corrector`, the
+                /// predictor (affine-scaling) step alone.
+                fn newton_step(&mut self, p: &Params, r: &Residuals, corrector: bool) {
                     for i in 0..NI { self.w[i] = self.s[i] / self.lam[i]; }
                     self.factor_dynamic();
                     let mu = if NI > 0 { r.gap / NI as f64 } else { 0.0 };
@@ -1647,6 +1653,17 @@ fn emit_module(
                     for i in 0..NI {
                         self.dlam_aff[i] = self.step[NZ + NE + i];
                         self.ds_aff[i] = -self.s[i] - self.w[i] * self.dlam_aff[i];
+                    }
+                    if !corrector {
+                        let alpha_max = max_step(&self.lam, &self.dlam_aff, max_step(&self.s, &self.ds_aff, 1.0 / STEP_FRACTION));
+                        let alpha = (STEP_FRACTION * alpha_max).min(1.0);
+                        for i in 0..NZ { self.z[i] += alpha * self.step[i]; }
+                        for i in 0..NE { self.nu[i] += alpha * self.step[NZ + i]; }
+                        for i in 0..NI {
+                            self.s[i] += alpha * self.ds_aff[i];
+                            self.lam[i] += alpha * self.dlam_aff[i];
+                        }
+                        return;
                     }
                     let alpha_aff = max_step(&self.lam, &self.dlam_aff, max_step(&self.s, &self.ds_aff, 1.0));
                     let mut mu_aff = 0.0;
