@@ -22,11 +22,13 @@ fn main() {
 }
 
 /// Specs that exercise every feature of the format (equivalence tests only).
-const TEST_SPECS: [&str; 6] = [
+const TEST_SPECS: [&str; 8] = [
     "specs/tests/bounded_rows.toml",
     "specs/tests/full_weights_terminal.toml",
     "specs/tests/time_varying_affine.toml",
     "specs/tests/per_stage_bounded.toml",
     "specs/tests/soft_rows.toml",
     "specs/tests/extreme_weights.toml",
+    "specs/tests/looped_stagewise.toml",
+    "specs/tests/unrolled_stagewise.toml",
 ];

@@ -88,6 +88,13 @@ equivalence_test!(
     8000
 );
 equivalence_test!(
+    looped_stagewise,
+    LoopedStagewise,
+    pvi_generated::test_specs::looped_stagewise,
+    "tests/looped_stagewise.toml",
+    10000
+);
+equivalence_test!(
     panda_pvi_soft,
     PandaPviSoft,
     pvi_generated::panda_pvi_soft,

@@ -21,4 +21,6 @@ pub mod test_specs {
     include!(concat!(env!("OUT_DIR"), "/per_stage_bounded.rs"));
     include!(concat!(env!("OUT_DIR"), "/soft_rows.rs"));
     include!(concat!(env!("OUT_DIR"), "/extreme_weights.rs"));
+    include!(concat!(env!("OUT_DIR"), "/looped_stagewise.rs"));
+    include!(concat!(env!("OUT_DIR"), "/unrolled_stagewise.rs"));
 }

@@ -5,7 +5,7 @@
 //! without it.
 
 use crate::error::{Report, SpecErrors};
-use crate::ir::{InputBounds, Matrix, OrderingChoice, Problem, Settings, SoftRows};
+use crate::ir::{CodeChoice, InputBounds, Matrix, OrderingChoice, Problem, Settings, SoftRows};
 use crate::spec::{self, SpecFile};
 use std::ops::Range;
 use toml::Spanned;
@@ -485,6 +485,19 @@ fn check_settings(s: &spec::SolverSection, report: &mut Report) -> Settings {
                 span(v),
                 format!("must be a number in (0, 0.01), found {e}"),
             );
+        }
+    }
+    if let Some(v) = &s.code {
+        match CodeChoice::parse(v.get_ref()) {
+            Some(c) => settings.code = c,
+            None => report.error(
+                "solver.code",
+                span(v),
+                format!(
+                    "expected \"auto\", \"unrolled\" or \"looped\", found \"{}\"",
+                    v.get_ref()
+                ),
+            ),
         }
     }
     if let Some(v) = &s.ordering {

@@ -185,6 +185,32 @@ fn settle(sum: &Sum, body: &mut TokenStream, stored: &mut usize, flops: &mut usi
     }
 }
 
+/// Emitted statements grouped into one chunk per run of the same stage key,
+/// concatenated or rolled into loops over the stages (`roll.rs`).
+#[derive(Default)]
+struct StageChunks {
+    chunks: Vec<TokenStream>,
+    key: Option<usize>,
+}
+
+impl StageChunks {
+    fn push(&mut self, key: usize, code: TokenStream) {
+        if self.key != Some(key) || self.chunks.is_empty() {
+            self.chunks.push(TokenStream::new());
+            self.key = Some(key);
+        }
+        self.chunks.last_mut().expect("pushed").extend(code);
+    }
+
+    fn finish(self, looped: bool) -> TokenStream {
+        if looped {
+            crate::roll::roll(&self.chunks).0
+        } else {
+            self.chunks.into_iter().collect()
+        }
+    }
+}
+
 /// Straight-line LDL' of the regularised KKT matrix in the chosen order.
 ///
 /// Column j (left-looking): t_k = L_jk D_k; D_j = K_jj + reg_j - sum_k L_jk t_k,
@@ -194,8 +220,9 @@ fn settle(sum: &Sum, body: &mut TokenStream, stored: &mut usize, flops: &mut usi
 /// Columns before `sym.static_columns` do not depend on W = diag(s / lam):
 /// they, and the sums over them that later columns need, are computed once
 /// per solve (`partial[..]`); each iteration finishes the remaining columns.
-fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Factor {
+fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Factor {
     let n = kkt.size;
+    let (mut static_chunks, mut dynamic_chunks) = (StageChunks::default(), StageChunks::default());
     let split = sym.static_columns;
     let eps = p.settings.regularisation;
     let mut l: HashMap<(usize, usize), Slot> = HashMap::new();
@@ -220,7 +247,8 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Factor {
             let m = match prod.value() {
                 Some(v) => Mono::constant(v),
                 None => {
-                    let name = format_ident!("t{}", k);
+                    // named by distance from the pivot, so that stages match for rolling
+                    let name = format_ident!("t{}", j - k);
                     let e = prod.to_tokens();
                     if k < split {
                         flops_static += prod.flops();
@@ -379,15 +407,20 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Factor {
             "column {j}: pivot {label}, {} entries below",
             sym.columns[j].len()
         );
+        let stage = kkt.stage[node];
         if !s_col.is_empty() {
-            static_body.extend(comment(&note));
-            static_body.extend(quote!({ #s_col }));
+            let mut code = comment(&note);
+            code.extend(quote!({ #s_col }));
+            static_chunks.push(stage, code);
         }
         if !d_col.is_empty() {
-            dynamic_body.extend(comment(&note));
-            dynamic_body.extend(quote!({ #d_col }));
+            let mut code = comment(&note);
+            code.extend(quote!({ #d_col }));
+            dynamic_chunks.push(stage, code);
         }
     }
+    static_body.extend(static_chunks.finish(looped));
+    dynamic_body.extend(dynamic_chunks.finish(looped));
     Factor {
         static_body,
         dynamic_body,
@@ -406,52 +439,85 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Factor {
 /// of L outside the block left out. `offset` is subtracted from node indices
 /// to index `b` and `x` (0 for KKT-ordered vectors).
 fn emit_triangular(
+    kkt: &Kkt,
     sym: &Symbolic,
     f: &Factor,
     range: std::ops::Range<usize>,
     offset: usize,
+    looped: bool,
 ) -> (TokenStream, usize) {
     let l_arr = quote!(l);
     let inside = |i: &usize| range.contains(i);
-    let mut body = comment("forward: y_k = b_{perm k} - sum_j L_kj y_j");
+    // Unrolled, the intermediate values are locals (y3, x3), which the
+    // compiler keeps in registers; looped, they live in two arrays so that
+    // a stage's body can be indexed.
+    let value = |name: &str, k: usize| -> TokenStream {
+        if looped {
+            let (arr, i) = (format_ident!("{}s", name), ix(k - range.start));
+            quote!(#arr[#i])
+        } else {
+            let id = format_ident!("{}{}", name, k);
+            quote!(#id)
+        }
+    };
+    let define = |target: TokenStream, e: TokenStream| -> TokenStream {
+        if looped {
+            quote!(#target = #e;)
+        } else {
+            quote!(let #target = #e;)
+        }
+    };
+    let mut body = if looped {
+        let len = ix(range.len());
+        quote!(let mut ys = [0.0f64; #len]; let mut xs = [0.0f64; #len];)
+    } else {
+        TokenStream::new()
+    };
+    body.extend(comment("forward: y_k = b_{perm k} - sum_j L_kj y_j"));
     let mut flops = 0;
+    let mut forward = StageChunks::default();
     for k in range.clone() {
         let src = ix(sym.perm[k] - offset);
         let mut s = Sum::from(Mono::atom(1.0, quote!(b[#src])));
         for &j in sym.rows[k].iter().filter(|j| inside(j)) {
-            let yj = format_ident!("y{}", j);
-            s.sub(f.l[&(k, j)].mono(&l_arr).mul(&Mono::atom(1.0, quote!(#yj))));
+            s.sub(
+                f.l[&(k, j)]
+                    .mono(&l_arr)
+                    .mul(&Mono::atom(1.0, value("y", j))),
+            );
         }
         flops += s.flops();
-        let (e, yk) = (s.to_tokens(), format_ident!("y{}", k));
-        body.extend(quote!(let #yk = #e;));
+        forward.push(kkt.stage[sym.perm[k]], define(value("y", k), s.to_tokens()));
     }
+    body.extend(forward.finish(looped));
     body.extend(comment("backward: x_k = y_k / D_k - sum_i L_ik x_i"));
+    let mut backward = StageChunks::default();
     for k in range.clone().rev() {
-        let yk = format_ident!("y{}", k);
         let mut s = Sum::from(
             f.dinv[k]
                 .mono(&quote!(dinv))
-                .mul(&Mono::atom(1.0, quote!(#yk))),
+                .mul(&Mono::atom(1.0, value("y", k))),
         );
         for &i in sym.columns[k].iter().filter(|i| inside(i)) {
-            let xi = format_ident!("x{}", i);
-            s.sub(f.l[&(i, k)].mono(&l_arr).mul(&Mono::atom(1.0, quote!(#xi))));
+            s.sub(
+                f.l[&(i, k)]
+                    .mono(&l_arr)
+                    .mul(&Mono::atom(1.0, value("x", i))),
+            );
         }
         flops += s.flops();
-        let (e, xk, dst) = (
-            s.to_tokens(),
-            format_ident!("x{}", k),
-            ix(sym.perm[k] - offset),
-        );
-        body.extend(quote!(let #xk = #e; x[#dst] = #xk;));
+        let (xk, dst) = (value("x", k), ix(sym.perm[k] - offset));
+        let mut code = define(xk.clone(), s.to_tokens());
+        code.extend(quote!(x[#dst] = #xk;));
+        backward.push(kkt.stage[sym.perm[k]], code);
     }
+    body.extend(backward.finish(looped));
     (body, flops)
 }
 
 /// The full solve with the factor.
-fn emit_solve(kkt: &Kkt, sym: &Symbolic, f: &Factor) -> (TokenStream, usize) {
-    emit_triangular(sym, f, 0..kkt.size, 0)
+fn emit_solve(kkt: &Kkt, sym: &Symbolic, f: &Factor, looped: bool) -> (TokenStream, usize) {
+    emit_triangular(kkt, sym, f, 0..kkt.size, 0, looped)
 }
 
 /// Straight-line product out = K_struct v (both triangles, no -W, no regularisation).
@@ -463,7 +529,9 @@ fn emit_block_product(
     kkt: &Kkt,
     rows: std::ops::Range<usize>,
     cols: std::ops::Range<usize>,
+    looped: bool,
 ) -> (TokenStream, usize) {
+    let row0 = rows.start;
     let mut entries: Vec<Vec<(usize, Coef)>> = vec![Vec::new(); rows.len()];
     let mut add = |r: usize, c: usize, v: Coef| {
         if rows.contains(&r) && cols.contains(&c) {
@@ -479,7 +547,7 @@ fn emit_block_product(
         add(r, c, v);
         add(c, r, v);
     }
-    let mut body = TokenStream::new();
+    let mut chunks = StageChunks::default();
     let mut flops = 0;
     for (r, row) in entries.iter_mut().enumerate() {
         row.sort_by_key(|e| e.0);
@@ -490,15 +558,18 @@ fn emit_block_product(
         }
         flops += s.flops();
         let e = s.to_tokens();
+        let node = r + row0;
+        // key: the row's kind and stage, so that a chunk never spans two blocks
+        let key = 3 * kkt.stage[node] + kkt.kinds[node] as usize;
         let r = ix(r);
-        body.extend(quote!(out[#r] = #e;));
+        chunks.push(key, quote!(out[#r] = #e;));
     }
-    (body, flops)
+    (chunks.finish(looped), flops)
 }
 
-fn emit_product(p: &Problem, kkt: &Kkt) -> (TokenStream, usize) {
+fn emit_product(p: &Problem, kkt: &Kkt, looped: bool) -> (TokenStream, usize) {
     let mut body = comment("rows: z (P, E', G'), then nu (E), then lam (G)");
-    let (rows, flops) = emit_block_product(p, kkt, 0..kkt.size, 0..kkt.size);
+    let (rows, flops) = emit_block_product(p, kkt, 0..kkt.size, 0..kkt.size, looped);
     body.extend(rows);
     (body, flops)
 }
@@ -517,12 +588,18 @@ struct DualKernels {
     flops: usize,
 }
 
-fn emit_dual_kernels(p: &Problem, kkt: &Kkt, sym: &Symbolic, f: &Factor) -> DualKernels {
+fn emit_dual_kernels(
+    p: &Problem,
+    kkt: &Kkt,
+    sym: &Symbolic,
+    f: &Factor,
+    looped: bool,
+) -> DualKernels {
     let (n, split) = (kkt.size, sym.static_columns);
     let lam0 = kkt.num_primal + kkt.num_equalities;
     // H^-1 b on the leading block; (-W - M)^-1 b on the trailing one, indexed by inequality row.
-    let (h_solve, _) = emit_triangular(sym, f, 0..split, 0);
-    let (lam_solve, mut flops) = emit_triangular(sym, f, split..n, lam0);
+    let (h_solve, _) = emit_triangular(kkt, sym, f, 0..split, 0, looped);
+    let (lam_solve, mut flops) = emit_triangular(kkt, sym, f, split..n, lam0, looped);
     // out = M v, M_ab = -(partial sum of the pair), symmetric.
     let ni = n - split;
     let mut rows: Vec<Vec<(usize, Mono)>> = vec![Vec::new(); ni];
@@ -550,8 +627,8 @@ fn emit_dual_kernels(p: &Problem, kkt: &Kkt, sym: &Symbolic, f: &Factor) -> Dual
         m_mul.extend(quote!(out[#a] = #e;));
     }
     let nz = kkt.num_primal;
-    let (g_mul, _) = emit_block_product(p, kkt, lam0..n, 0..nz);
-    let (gt_mul, _) = emit_block_product(p, kkt, 0..nz, lam0..n);
+    let (g_mul, _) = emit_block_product(p, kkt, lam0..n, 0..nz, looped);
+    let (gt_mul, _) = emit_block_product(p, kkt, 0..nz, lam0..n, looped);
     DualKernels {
         h_solve,
         lam_solve,
@@ -563,9 +640,9 @@ fn emit_dual_kernels(p: &Problem, kkt: &Kkt, sym: &Symbolic, f: &Factor) -> Dual
 }
 
 /// Straight-line product out = P v on the primal variables (the weights, constants).
-fn emit_hessian_product(p: &Problem, kkt: &Kkt) -> TokenStream {
+fn emit_hessian_product(p: &Problem, kkt: &Kkt, looped: bool) -> TokenStream {
     let nz = kkt.num_primal;
-    emit_block_product(p, kkt, 0..nz, 0..nz).0
+    emit_block_product(p, kkt, 0..nz, 0..nz, looped).0
 }
 
 /// The solver methods of the dual path (only emitted with the Schur order).
@@ -787,15 +864,16 @@ pub struct Emitted {
     pub stats: KernelStats,
 }
 
-/// Emits the whole module for `p`.
-pub fn emit(p: &Problem, kkt: &Kkt, sym: &Symbolic) -> Emitted {
-    let factor = emit_factor(p, kkt, sym);
-    let (solve_body, solve_flops) = emit_solve(kkt, sym, &factor);
-    let (product_body, product_flops) = emit_product(p, kkt);
-    let hessian_body = emit_hessian_product(p, kkt);
+/// Emits the whole module for `p`, with runs of identical stages rolled
+/// into loops when `looped`.
+pub fn emit(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Emitted {
+    let factor = emit_factor(p, kkt, sym, looped);
+    let (solve_body, solve_flops) = emit_solve(kkt, sym, &factor, looped);
+    let (product_body, product_flops) = emit_product(p, kkt, looped);
+    let hessian_body = emit_hessian_product(p, kkt, looped);
     let dual = (sym.static_columns == kkt.num_primal + kkt.num_equalities
         && kkt.num_inequalities > 0)
-        .then(|| emit_dual_kernels(p, kkt, sym, &factor));
+        .then(|| emit_dual_kernels(p, kkt, sym, &factor, looped));
     let dual_iteration_flops = dual.as_ref().map(|k| k.flops);
     let stats = KernelStats {
         dual_iteration_flops,

@@ -79,6 +79,8 @@ pub struct Settings {
     pub regularisation: f64,
     /// Elimination strategy requested by the spec.
     pub ordering: OrderingChoice,
+    /// Straight-line code, loops over stages, or the generator's choice.
+    pub code: CodeChoice,
 }
 
 impl Default for Settings {
@@ -89,6 +91,33 @@ impl Default for Settings {
             refinement_steps: 0,
             regularisation: 1e-12,
             ordering: OrderingChoice::Auto,
+            code: CodeChoice::Auto,
+        }
+    }
+}
+
+/// How the factorisation, the solves and the KKT products are written out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CodeChoice {
+    /// Unrolled, unless the unrolled file would exceed `AUTO_LOOP_LINES` lines
+    /// and rolling the stages at least halves it.
+    Auto,
+    /// Every operation on its own line, indices as literals.
+    Unrolled,
+    /// Runs of identical stages rolled into loops with the stage body unrolled.
+    Looped,
+}
+
+/// Above this many lines of unrolled source, `code = "auto"` rolls the stages.
+pub const AUTO_LOOP_LINES: usize = 20_000;
+
+impl CodeChoice {
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "auto" => Some(Self::Auto),
+            "unrolled" => Some(Self::Unrolled),
+            "looped" => Some(Self::Looped),
+            _ => None,
         }
     }
 }

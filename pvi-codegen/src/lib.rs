@@ -36,6 +36,7 @@ pub mod front;
 pub mod harness;
 pub mod ir;
 pub mod kkt;
+pub mod roll;
 pub mod spec;
 pub mod symbolic;
 #[cfg(feature = "verify")]
@@ -68,6 +69,8 @@ pub struct Summary {
     /// Entries of L that are runtime values (the rest are folded constants).
     pub factor_stored: usize,
     pub strategy: &'static str,
+    /// "unrolled" or "looped" (stages rolled into loops), and why.
+    pub code: &'static str,
     /// Every candidate order: (name, nnz(L), flops per factorisation, once per
     /// solve, per iteration, estimated per solve).
     pub candidates: Vec<(&'static str, usize, u64, u64, u64, u64)>,
@@ -109,6 +112,7 @@ impl std::fmt::Display for Summary {
             "elimination strategy: {} (nnz(L) = {}, {} runtime entries after folding constants)",
             self.strategy, self.factor_nonzeros, self.factor_stored
         )?;
+        writeln!(f, "code: {}", self.code)?;
         writeln!(
             f,
             "flops: once per solve {}, per iteration {} (factorisation part {}, LDL' solve {}, KKT product {})",
@@ -146,7 +150,28 @@ pub fn load(path: impl AsRef<Path>) -> Result<Problem, Error> {
 pub fn generate(p: &Problem) -> Generated {
     let kkt = kkt::Kkt::build(p);
     let (sym, candidates) = symbolic::analyse(p, &kkt);
-    let emitted = emit::emit(p, &kkt, &sym);
+    let unrolled = || emit::emit(p, &kkt, &sym, false);
+    let looped = || emit::emit(p, &kkt, &sym, true);
+    let (emitted, code) = match p.settings.code {
+        ir::CodeChoice::Unrolled => (unrolled(), "unrolled"),
+        ir::CodeChoice::Looped => (looped(), "looped"),
+        ir::CodeChoice::Auto => {
+            // Rolling pays only where stages repeat (the stage-wise order does;
+            // minimum-degree orders mostly do not): keep it if it halves the file.
+            let first = unrolled();
+            let lines = count_lines(&first.tokens);
+            if lines > ir::AUTO_LOOP_LINES {
+                let second = looped();
+                if 2 * count_lines(&second.tokens) <= lines {
+                    (second, "looped (auto: the unrolled file is long)")
+                } else {
+                    (first, "unrolled (auto: rolling would not halve the file)")
+                }
+            } else {
+                (first, "unrolled")
+            }
+        }
+    };
     let stats = &emitted.stats;
     // O(n) vector work per iteration: ~40 flops per KKT row on the full path,
     // ~30 per inequality row on the dual path.
@@ -188,6 +213,7 @@ pub fn generate(p: &Problem) -> Generated {
         factor_nonzeros: sym.nnz_l,
         factor_stored: stats.stored_l,
         strategy: sym.strategy.name(),
+        code,
         candidates: candidates
             .iter()
             .map(|c| {
@@ -215,6 +241,12 @@ pub fn generate(p: &Problem) -> Generated {
         source,
         summary,
     }
+}
+
+/// Lines of the formatted module, as `format_source` would write them.
+fn count_lines(tokens: &proc_macro2::TokenStream) -> usize {
+    let file: syn::File = syn::parse2(tokens.clone()).expect("the emitter produces valid Rust");
+    prettyplease::unparse(&file).lines().count()
 }
 
 /// prettyplease, then the layout markers become comments, under a header.

@@ -67,6 +67,8 @@ pub struct SolverSection {
     pub regularisation: Option<Spanned<f64>>,
     /// Elimination strategy: "auto" (default), "min_degree" or "stagewise" (extension).
     pub ordering: Option<Spanned<String>>,
+    /// "auto" (default), "unrolled" or "looped" (extension).
+    pub code: Option<Spanned<String>>,
 }
 
 /// Parse a spec's text. A syntax error, a wrong type, a missing or an

@@ -5,7 +5,7 @@ use pvi_codegen::harness::{self, Mode};
 use std::process::{Command, ExitCode};
 use std::time::Instant;
 
-const USAGE: &str = "usage: pvi-codegen generate SPEC -o FILE | pvi-codegen check SPEC | pvi-codegen verify SPEC [--instances N] [--seed S] [--params FILE] [--out REPORT] | pvi-codegen scaling [--horizons 5,10,20,40] [--instances N] [--ordering auto|min_degree|stagewise|schur]";
+const USAGE: &str = "usage: pvi-codegen generate SPEC -o FILE | pvi-codegen check SPEC | pvi-codegen verify SPEC [--instances N] [--seed S] [--params FILE] [--out REPORT] | pvi-codegen scaling [--horizons 5,10,20,40] [--instances N] [--ordering auto|min_degree|stagewise|schur] [--code auto|unrolled|looped]";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -148,6 +148,7 @@ fn verify(args: &[String]) -> Result<ExitCode, String> {
 fn scaling(args: &[String]) -> Result<ExitCode, String> {
     let (mut horizons, mut count) = (vec![5usize, 10, 20, 40], 300usize);
     let mut ordering = "auto".to_owned();
+    let mut code = "auto".to_owned();
     let mut i = 0;
     while i < args.len() {
         match args[i].as_str() {
@@ -174,18 +175,26 @@ fn scaling(args: &[String]) -> Result<ExitCode, String> {
                     ));
                 }
             }
+            "--code" => {
+                code = flag_value(args, &mut i, "--code")?.to_owned();
+                if pvi_codegen::ir::CodeChoice::parse(&code).is_none() {
+                    return Err(format!(
+                        "--code: `{code}` is not one of auto, unrolled, looped"
+                    ));
+                }
+            }
             other => return Err(format!("unknown argument `{other}`; {USAGE}")),
         }
         i += 1;
     }
     let dir = harness::harness_dir().join("specs");
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    println!("| N | strategy | generation [ms] | lines | nnz(L) | compile [s] | solve median [us] | p99 [us] | iterations (median) |");
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("| N | strategy | code | generation [ms] | lines | nnz(L) | compile [s] | solve median [us] | p99 [us] | iterations (median) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     let mut base = None;
     for n in horizons {
         let name = format!("panda_scaling_{n}");
-        let text = format!("name = \"{name}\"\nhorizon = {n}\nstates = 6\ninputs = 3\n\n[cost]\nstate = [1, 1, 1, 1, 1, 1]\ninput = [0.1, 0.1, 0.1]\n\n[constraints]\nstate_rows = 1\n\n[solver]\nordering = \"{ordering}\"\n");
+        let text = format!("name = \"{name}\"\nhorizon = {n}\nstates = 6\ninputs = 3\n\n[cost]\nstate = [1, 1, 1, 1, 1, 1]\ninput = [0.1, 0.1, 0.1]\n\n[constraints]\nstate_rows = 1\n\n[solver]\nordering = \"{ordering}\"\ncode = \"{code}\"\n");
         let spec = dir.join(format!("{name}.toml"));
         std::fs::write(&spec, &text).map_err(|e| format!("{}: {e}", spec.display()))?;
         let problem = pvi_codegen::parse_spec(&text, &spec.display().to_string())
@@ -213,8 +222,9 @@ fn scaling(args: &[String]) -> Result<ExitCode, String> {
         let fields: Vec<&str> = line.split_whitespace().collect();
         let s = &generated.summary;
         println!(
-            "| {n} | {} | {gen_ms:.0} | {} | {} | {:.1} | {} | {} | {} |",
+            "| {n} | {} | {} | {gen_ms:.0} | {} | {} | {:.1} | {} | {} | {} |",
             s.strategy,
+            s.code.split(' ').next().unwrap_or(s.code),
             generated.source.lines().count(),
             s.factor_nonzeros,
             built.build_seconds,

@@ -1,0 +1,67 @@
+//! `code = "looped"` against `code = "unrolled"` on the same spec: rolling
+//! the stages into loops must not change a single bit of any answer (same
+//! operations in the same order), and must shorten the file.
+
+use pvi_codegen::verify;
+
+pvi_codegen::adapt_solver!(Looped, pvi_generated::test_specs::looped_stagewise);
+pvi_codegen::adapt_solver!(Unrolled, pvi_generated::test_specs::unrolled_stagewise);
+
+fn spec(name: &str) -> pvi_codegen::Problem {
+    let path = format!(
+        "{}/generated/specs/tests/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    pvi_codegen::load(&path).expect("the project's specs are valid")
+}
+
+fn bits(v: &[Vec<f64>]) -> Vec<u64> {
+    v.iter().flatten().map(|x| x.to_bits()).collect()
+}
+
+#[test]
+fn looped_and_unrolled_solvers_agree_bit_for_bit() {
+    let problem = spec("looped_stagewise.toml");
+    let (mut looped, mut unrolled) = (Looped::new(), Unrolled::new());
+    let mut statuses = std::collections::BTreeMap::new();
+    for i in 0..400 {
+        // inactive, active, all-active, infeasible and non-finite instances in turn
+        let inst = verify::random_instance(
+            &problem,
+            77_000 + i as u64,
+            verify::activity_for(&problem, i),
+        );
+        let (a, b) = (
+            verify::GeneratedSolver::solve_instance(&mut looped, &inst),
+            verify::GeneratedSolver::solve_instance(&mut unrolled, &inst),
+        );
+        assert_eq!(a.status, b.status, "instance {i}");
+        assert_eq!(a.iterations, b.iterations, "instance {i}");
+        assert_eq!(a.objective.to_bits(), b.objective.to_bits(), "instance {i}");
+        assert_eq!(bits(&a.u), bits(&b.u), "instance {i}: u");
+        assert_eq!(bits(&a.x), bits(&b.x), "instance {i}: x");
+        assert_eq!(bits(&a.y), bits(&b.y), "instance {i}: y");
+        *statuses.entry(format!("{:?}", a.status)).or_insert(0) += 1;
+    }
+    println!("statuses: {statuses:?}");
+    assert!(
+        statuses.len() > 1,
+        "the instances should not all end alike: {statuses:?}"
+    );
+}
+
+#[test]
+fn looped_code_is_shorter_and_has_loops() {
+    let looped = pvi_codegen::generate(&spec("looped_stagewise.toml"));
+    let unrolled = pvi_codegen::generate(&spec("unrolled_stagewise.toml"));
+    let (l, u) = (
+        looped.source.lines().count(),
+        unrolled.source.lines().count(),
+    );
+    println!("looped {l} lines, unrolled {u} lines");
+    assert!(looped.source.contains("for rep in 0.."));
+    assert!(!unrolled.source.contains("for rep in 0.."));
+    assert!(2 * l < u, "looped {l} lines against unrolled {u}");
+    assert_eq!(looped.summary.code, "looped");
+    assert_eq!(unrolled.summary.code, "unrolled");
+}
