@@ -126,6 +126,7 @@ fn mutate(text: &str, rng: &mut Rng) -> String {
                     "input_lower",
                     "input_upper",
                     "ordering",
+                    "code",
                     "max_iterations",
                     "tolerance",
                     "terminal",
@@ -244,7 +245,8 @@ fn random_valid_spec(rng: &mut Rng, k: usize) -> String {
         );
     }
     let ordering = rng.pick(&["auto", "min_degree", "stagewise", "schur"]);
-    s += &format!("\n[solver]\nmax_iterations = 60\ntolerance = 1e-9\nordering = \"{ordering}\"\n");
+    let code = rng.pick(&["auto", "unrolled", "looped"]);
+    s += &format!("\n[solver]\nmax_iterations = 60\ntolerance = 1e-9\nordering = \"{ordering}\"\ncode = \"{code}\"\n");
     s
 }
 
@@ -257,6 +259,7 @@ fn random_valid_specs_generate_compile_and_agree_with_clarabel() {
     std::fs::create_dir_all(&dir).unwrap();
     let mut modules = Vec::new();
     let mut paths = Vec::new();
+    let mut modes = Vec::new();
     for k in 0..SPECS {
         let text = random_valid_spec(&mut rng, k);
         let problem = pvi_codegen::parse_spec(&text, "random.toml")
@@ -264,7 +267,12 @@ fn random_valid_specs_generate_compile_and_agree_with_clarabel() {
         let path = dir.join(format!("fuzz_{k}.toml"));
         std::fs::write(&path, &text).unwrap();
         paths.push(path);
-        modules.push((problem.name.clone(), pvi_codegen::generate(&problem).source));
+        let generated = pvi_codegen::generate(&problem);
+        modes.push(format!(
+            "{}, {}",
+            generated.summary.strategy, generated.summary.code
+        ));
+        modules.push((problem.name.clone(), generated.source));
     }
     std::env::set_var(
         "PVI_HARNESS_DIR",
@@ -290,7 +298,11 @@ fn random_valid_specs_generate_compile_and_agree_with_clarabel() {
             .expect("harness runs");
         let report = String::from_utf8_lossy(&out.stdout);
         let spec = std::fs::read_to_string(path).unwrap();
-        println!("fuzz_{k}: {}", report.lines().next().unwrap_or(""));
+        println!(
+            "fuzz_{k} ({}): {}",
+            modes[k],
+            report.lines().next().unwrap_or("")
+        );
         // Strict bars (objective 1e-7, solution 1e-5, multipliers 1e-4): at
         // most one instance of the 30 outside them, and none stalled twice.
         let agreed: usize = report
