@@ -22,6 +22,10 @@ pvi_codegen::adapt_solver!(
 );
 pvi_codegen::adapt_solver!(TimeVarying, pvi_generated::test_specs::time_varying_affine);
 pvi_codegen::adapt_solver!(PerStage, pvi_generated::test_specs::per_stage_bounded);
+pvi_codegen::adapt_solver!(SoftRows, pvi_generated::test_specs::soft_rows);
+pvi_codegen::adapt_solver!(ExtremeWeights, pvi_generated::test_specs::extreme_weights);
+pvi_codegen::adapt_solver!(Looped, pvi_generated::test_specs::looped_stagewise);
+pvi_codegen::adapt_solver!(Unrolled, pvi_generated::test_specs::unrolled_stagewise);
 
 fn spec(name: &str) -> pvi_codegen::Problem {
     pvi_codegen::load(format!(
@@ -228,6 +232,15 @@ fn main() {
         300,
     );
     family("tests/per_stage_bounded.toml", &mut PerStage::new(), 300);
+    family("tests/soft_rows.toml", &mut SoftRows::new(), 300);
+    family(
+        "tests/extreme_weights.toml",
+        &mut ExtremeWeights::new(),
+        300,
+    );
+    // the same QP twice: stages rolled into loops, and unrolled
+    family("tests/looped_stagewise.toml", &mut Looped::new(), 300);
+    family("tests/unrolled_stagewise.toml", &mut Unrolled::new(), 300);
     #[cfg(feature = "osqp")]
     {
         println!("\n| family | OSQP eps | OSQP solve median / p99 [us] | OSQP setup+solve median / p99 [us] | OSQP solve / generated | objective error vs Clarabel median / max | not solved (of those Clarabel solves) |");

@@ -150,28 +150,7 @@ pub fn load(path: impl AsRef<Path>) -> Result<Problem, Error> {
 pub fn generate(p: &Problem) -> Generated {
     let kkt = kkt::Kkt::build(p);
     let (sym, candidates) = symbolic::analyse(p, &kkt);
-    let unrolled = || emit::emit(p, &kkt, &sym, false);
-    let looped = || emit::emit(p, &kkt, &sym, true);
-    let (emitted, code) = match p.settings.code {
-        ir::CodeChoice::Unrolled => (unrolled(), "unrolled"),
-        ir::CodeChoice::Looped => (looped(), "looped"),
-        ir::CodeChoice::Auto => {
-            // Rolling pays only where stages repeat (the stage-wise order does;
-            // minimum-degree orders mostly do not): keep it if it halves the file.
-            let first = unrolled();
-            let lines = count_lines(&first.tokens);
-            if lines > ir::AUTO_LOOP_LINES {
-                let second = looped();
-                if 2 * count_lines(&second.tokens) <= lines {
-                    (second, "looped (auto: the unrolled file is long)")
-                } else {
-                    (first, "unrolled (auto: rolling would not halve the file)")
-                }
-            } else {
-                (first, "unrolled")
-            }
-        }
-    };
+    let (sym, emitted, code) = choose_code(p, &kkt, sym);
     let stats = &emitted.stats;
     // O(n) vector work per iteration: ~40 flops per KKT row on the full path,
     // ~30 per inequality row on the dual path.
@@ -242,6 +221,70 @@ pub fn generate(p: &Problem) -> Generated {
         summary,
     }
 }
+
+/// The code mode of `p.settings.code`, and for `auto` the choice:
+/// - unrolled up to `AUTO_LOOP_LINES` lines;
+/// - above that, looped if rolling at least halves the file (stages repeat
+///   in the stage-wise order; a minimum-degree order mostly does not);
+/// - else, when the order was the generator's choice and the stage-wise
+///   order costs at most `AUTO_STAGEWISE_FLOPS` times its flops, the
+///   stage-wise order looped: a slightly slower solver in a file of constant
+///   size instead of one that grows past what compiles in minutes.
+fn choose_code(
+    p: &Problem,
+    kkt: &kkt::Kkt,
+    sym: symbolic::Symbolic,
+) -> (symbolic::Symbolic, emit::Emitted, &'static str) {
+    match p.settings.code {
+        ir::CodeChoice::Unrolled => {
+            let e = emit::emit(p, kkt, &sym, false);
+            (sym, e, "unrolled")
+        }
+        ir::CodeChoice::Looped => {
+            let e = emit::emit(p, kkt, &sym, true);
+            (sym, e, "looped")
+        }
+        ir::CodeChoice::Auto => {
+            let first = emit::emit(p, kkt, &sym, false);
+            let lines = count_lines(&first.tokens);
+            if lines <= ir::AUTO_LOOP_LINES {
+                return (sym, first, "unrolled");
+            }
+            let second = emit::emit(p, kkt, &sym, true);
+            if 2 * count_lines(&second.tokens) <= lines {
+                return (sym, second, "looped (auto: the unrolled file is long)");
+            }
+            if p.settings.ordering == ir::OrderingChoice::Auto
+                && sym.strategy != symbolic::Strategy::Stagewise
+            {
+                let mut forced = p.clone();
+                forced.settings.ordering = ir::OrderingChoice::Stagewise;
+                let (stagewise, _) = symbolic::analyse(&forced, kkt);
+                let affordable = stagewise.flops_estimate() as f64
+                    <= AUTO_STAGEWISE_FLOPS * sym.flops_estimate() as f64;
+                if affordable {
+                    let third = emit::emit(p, kkt, &stagewise, true);
+                    if 2 * count_lines(&third.tokens) <= lines {
+                        return (
+                            stagewise,
+                            third,
+                            "looped, stage-wise order (auto: the fewest-flops order's file is long and does not roll)",
+                        );
+                    }
+                }
+            }
+            (
+                sym,
+                first,
+                "unrolled (auto: rolling would not halve the file)",
+            )
+        }
+    }
+}
+
+/// With `code = "auto"`, the stage-wise order replaces a long file that does
+/// not roll when it costs at most this many times the flops.
+const AUTO_STAGEWISE_FLOPS: f64 = 1.5;
 
 /// Lines of the formatted module, as `format_source` would write them.
 fn count_lines(tokens: &proc_macro2::TokenStream) -> usize {

@@ -224,7 +224,11 @@ fn scaling(args: &[String]) -> Result<ExitCode, String> {
         println!(
             "| {n} | {} | {} | {gen_ms:.0} | {} | {} | {:.1} | {} | {} | {} |",
             s.strategy,
-            s.code.split(' ').next().unwrap_or(s.code),
+            format!(
+                "{}{}",
+                s.code.split([' ', ',']).next().unwrap_or(s.code),
+                if s.code.contains("auto") { " (auto)" } else { "" }
+            ),
             generated.source.lines().count(),
             s.factor_nonzeros,
             built.build_seconds,
