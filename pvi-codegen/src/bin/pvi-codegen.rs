@@ -227,7 +227,11 @@ fn scaling(args: &[String]) -> Result<ExitCode, String> {
             format!(
                 "{}{}",
                 s.code.split([' ', ',']).next().unwrap_or(s.code),
-                if s.code.contains("auto") { " (auto)" } else { "" }
+                if s.code.contains("auto") {
+                    " (auto)"
+                } else {
+                    ""
+                }
             ),
             generated.source.lines().count(),
             s.factor_nonzeros,
