@@ -221,18 +221,15 @@ fn scaling(args: &[String]) -> Result<ExitCode, String> {
         let line = String::from_utf8_lossy(&out.stdout).trim().to_owned();
         let fields: Vec<&str> = line.split_whitespace().collect();
         let s = &generated.summary;
+        let mode = s.code.split([' ', ',']).next().unwrap_or(s.code);
+        let auto = if s.code.contains("auto") {
+            " (auto)"
+        } else {
+            ""
+        };
         println!(
-            "| {n} | {} | {} | {gen_ms:.0} | {} | {} | {:.1} | {} | {} | {} |",
+            "| {n} | {} | {mode}{auto} | {gen_ms:.0} | {} | {} | {:.1} | {} | {} | {} |",
             s.strategy,
-            format!(
-                "{}{}",
-                s.code.split([' ', ',']).next().unwrap_or(s.code),
-                if s.code.contains("auto") {
-                    " (auto)"
-                } else {
-                    ""
-                }
-            ),
             generated.source.lines().count(),
             s.factor_nonzeros,
             built.build_seconds,
