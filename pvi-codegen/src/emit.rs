@@ -83,8 +83,14 @@ fn linear_cost(w: &[Vec<f64>], reference: &TokenStream, base: &Ident) -> TokenSt
                 sum.add(Mono::atom(-2.0 * coef, quote!(#reference[#ib])));
             }
         }
-        let (ia, e) = (ix(a), sum.to_tokens());
-        out.extend(quote!(self.q[#base + #ia] = #e;));
+        let e = sum.to_tokens();
+        let at = if a == 0 {
+            quote!(#base)
+        } else {
+            let ia = ix(a);
+            quote!(#base + #ia)
+        };
+        out.extend(quote!(self.q[#at] = #e;));
     }
     out
 }

@@ -7,6 +7,7 @@
 //   candidate order stagewise: nnz(L) = 30, factorisation 178 flops (22 once per solve, 156 per iteration), about 4302 flops per solve
 //   candidate order schur: nnz(L) = 59, factorisation 466 flops (360 once per solve, 106 per iteration), about 4216 flops per solve
 // elimination strategy: min_degree (nnz(L) = 26, 24 runtime entries after folding constants)
+// code: unrolled
 // flops: once per solve 0, per iteration 1066 (factorisation part 128, LDL' solve 120, KKT product 58)
 // iteration bound: 30; workspace: 1784 bytes
 
@@ -250,14 +251,12 @@ pub mod tiny {
         s
     }
     /// Largest alpha in (0, 1] with v + alpha dv >= 0.
+    /// Branch-free (a select and a min per entry): the signs of dv change
+    /// from one iteration to the next and would defeat branch prediction.
     fn max_step(v: &[f64], dv: &[f64], mut alpha: f64) -> f64 {
         for i in 0..v.len() {
-            if dv[i] < 0.0 {
-                let a = -v[i] / dv[i];
-                if a < alpha {
-                    alpha = a;
-                }
-            }
+            let a = if dv[i] < 0.0 { -v[i] / dv[i] } else { alpha };
+            alpha = alpha.min(a);
         }
         alpha
     }
@@ -442,7 +441,7 @@ pub mod tiny {
                 if iterations >= MAX_ITERATIONS {
                     break;
                 }
-                self.newton_step(p, &r);
+                self.newton_step(p, &r, true);
                 iterations += 1;
                 r = self.residuals(p);
             }
@@ -482,21 +481,14 @@ pub mod tiny {
             // q = -2 R ur_j on u_j and -2 Q_j xr_j on x_j
             for j in 0..N {
                 let u0 = j * (NU + NX);
-                for a in 0..NU {
-                    let mut acc = 0.0;
-                    for b in 0..NU {
-                        acc += INPUT_WEIGHT[a][b] * p.u_ref[j][b];
-                    }
-                    self.q[u0 + a] = -2.0 * acc;
-                }
                 let x0 = u0 + NU;
-                let w = if j + 1 == N { &TERMINAL_WEIGHT } else { &STATE_WEIGHT };
-                for a in 0..NX {
-                    let mut acc = 0.0;
-                    for b in 0..NX {
-                        acc += w[a][b] * p.x_ref[j][b];
-                    }
-                    self.q[x0 + a] = -2.0 * acc;
+                self.q[u0] = -p.u_ref[j][0];
+                if j + 1 < N {
+                    self.q[x0] = -2.0 * p.x_ref[j][0];
+                    self.q[x0 + 1] = -4.0 * p.x_ref[j][1];
+                } else {
+                    self.q[x0] = -2.0 * p.x_ref[j][0];
+                    self.q[x0 + 1] = -4.0 * p.x_ref[j][1];
                 }
             }
             // d = (Phi_0 x_0, 0, ..., 0) + c
@@ -596,9 +588,9 @@ pub mod tiny {
             }
             // column 4: pivot u_0[0], 2 entries below
             {
-                let t0 = l[0] * d[0];
+                let t4 = l[0] * d[0];
                 let t2 = l[2] * d[2];
-                let dj = 1.000000000001 - l[0] * t0 - l[2] * t2;
+                let dj = 1.000000000001 - l[0] * t4 - l[2] * t2;
                 let dj = if dj > DELTA { dj } else { DELTA };
                 d[4] = dj;
                 dinv[4] = 1.0 / dj;
@@ -607,9 +599,9 @@ pub mod tiny {
             }
             // column 5: pivot u_1[0], 2 entries below
             {
-                let t1 = l[1] * d[1];
-                let t3 = l[3] * d[3];
-                let dj = 1.000000000001 - l[1] * t1 - l[3] * t3;
+                let t4 = l[1] * d[1];
+                let t2 = l[3] * d[3];
+                let dj = 1.000000000001 - l[1] * t4 - l[3] * t2;
                 let dj = if dj > DELTA { dj } else { DELTA };
                 d[5] = dj;
                 dinv[5] = 1.0 / dj;
@@ -636,82 +628,82 @@ pub mod tiny {
             }
             // column 9: pivot nu_0[1], 2 entries below
             {
-                let t4 = l[5] * d[4];
-                let t8 = l[10] * d[8];
-                let dj = (-0.000000000001) - l[5] * t4 - l[10] * t8;
+                let t5 = l[5] * d[4];
+                let t1 = l[10] * d[8];
+                let dj = (-0.000000000001) - l[5] * t5 - l[10] * t1;
                 let dj = if dj < -DELTA { dj } else { -DELTA };
                 d[9] = dj;
                 dinv[9] = 1.0 / dj;
-                l[12] = -l[11] * t8 * dinv[9];
+                l[12] = -l[11] * t1 * dinv[9];
                 l[13] = 1.0 * dinv[9];
             }
             // column 10: pivot lam_2[0], 2 entries below
             {
-                let t6 = 2.000000000001 * l[8];
-                let t7 = 4.000000000001 * l[9];
-                let dj = -w[1] - l[8] * t6 - l[9] * t7;
+                let t4 = 2.000000000001 * l[8];
+                let t3 = 4.000000000001 * l[9];
+                let dj = -w[1] - l[8] * t4 - l[9] * t3;
                 let dj = if dj < -DELTA { dj } else { -DELTA };
                 d[10] = dj;
                 dinv[10] = 1.0 / dj;
-                l[14] = -0.49999999999975 * t6 * dinv[10];
-                l[15] = -0.2499999999999375 * t7 * dinv[10];
+                l[14] = -0.49999999999975 * t4 * dinv[10];
+                l[15] = -0.2499999999999375 * t3 * dinv[10];
             }
             // column 11: pivot nu_1[0], 3 entries below
             {
-                let t5 = l[6] * d[5];
-                let t10 = l[14] * d[10];
-                let dj = (-0.50000000000075) - l[6] * t5 - l[14] * t10;
+                let t6 = l[6] * d[5];
+                let t1 = l[14] * d[10];
+                let dj = (-0.50000000000075) - l[6] * t6 - l[14] * t1;
                 let dj = if dj < -DELTA { dj } else { -DELTA };
                 d[11] = dj;
                 dinv[11] = 1.0 / dj;
-                l[16] = (-l[7] * t5 - l[15] * t10) * dinv[11];
+                l[16] = (-l[7] * t6 - l[15] * t1) * dinv[11];
                 l[17] = partial[6] * dinv[11];
                 l[18] = partial[7] * dinv[11];
             }
             // column 12: pivot nu_1[1], 2 entries below
             {
-                let t5 = l[7] * d[5];
-                let t10 = l[15] * d[10];
-                let t11 = l[16] * d[11];
-                let dj = (-0.2500000000009375) - l[7] * t5 - l[15] * t10 - l[16] * t11;
+                let t7 = l[7] * d[5];
+                let t2 = l[15] * d[10];
+                let t1 = l[16] * d[11];
+                let dj = (-0.2500000000009375) - l[7] * t7 - l[15] * t2 - l[16] * t1;
                 let dj = if dj < -DELTA { dj } else { -DELTA };
                 d[12] = dj;
                 dinv[12] = 1.0 / dj;
-                l[19] = (partial[8] - l[17] * t11) * dinv[12];
-                l[20] = (partial[9] - l[18] * t11) * dinv[12];
+                l[19] = (partial[8] - l[17] * t1) * dinv[12];
+                l[20] = (partial[9] - l[18] * t1) * dinv[12];
             }
             // column 13: pivot x_1[0], 2 entries below
             {
-                let t8 = l[11] * d[8];
-                let t9 = l[12] * d[9];
-                let t11 = l[17] * d[11];
-                let t12 = l[19] * d[12];
-                let dj = 2.000000000001 - l[11] * t8 - l[12] * t9 - l[17] * t11
-                    - l[19] * t12;
+                let t5 = l[11] * d[8];
+                let t4 = l[12] * d[9];
+                let t2 = l[17] * d[11];
+                let t1 = l[19] * d[12];
+                let dj = 2.000000000001 - l[11] * t5 - l[12] * t4 - l[17] * t2
+                    - l[19] * t1;
                 let dj = if dj > DELTA { dj } else { DELTA };
                 d[13] = dj;
                 dinv[13] = 1.0 / dj;
-                l[21] = (-l[13] * t9 - l[18] * t11 - l[20] * t12) * dinv[13];
+                l[21] = (-l[13] * t4 - l[18] * t2 - l[20] * t1) * dinv[13];
                 l[22] = partial[10] * dinv[13];
             }
             // column 14: pivot x_1[1], 1 entries below
             {
-                let t9 = l[13] * d[9];
-                let t11 = l[18] * d[11];
-                let t12 = l[20] * d[12];
-                let t13 = l[21] * d[13];
-                let dj = 4.000000000001 - l[13] * t9 - l[18] * t11 - l[20] * t12
-                    - l[21] * t13;
+                let t5 = l[13] * d[9];
+                let t3 = l[18] * d[11];
+                let t2 = l[20] * d[12];
+                let t1 = l[21] * d[13];
+                let dj = 4.000000000001 - l[13] * t5 - l[18] * t3 - l[20] * t2
+                    - l[21] * t1;
                 let dj = if dj > DELTA { dj } else { DELTA };
                 d[14] = dj;
                 dinv[14] = 1.0 / dj;
-                l[23] = (partial[11] - l[22] * t13) * dinv[14];
+                l[23] = (partial[11] - l[22] * t1) * dinv[14];
             }
             // column 15: pivot lam_1[0], 0 entries below
             {
-                let t13 = l[22] * d[13];
-                let t14 = l[23] * d[14];
-                let dj = -w[0] - l[22] * t13 - l[23] * t14;
+                let t2 = l[22] * d[13];
+                let t1 = l[23] * d[14];
+                let dj = -w[0] - l[22] * t2 - l[23] * t1;
                 let dj = if dj < -DELTA { dj } else { -DELTA };
                 d[15] = dj;
                 dinv[15] = 1.0 / dj;
@@ -824,8 +816,9 @@ pub mod tiny {
                 && norm_inf(&self.kres[..NZ]) * z_norm
                     <= INFEASIBILITY_TOLERANCE * certificate
         }
-        /// One Mehrotra predictor-corrector step.
-        fn newton_step(&mut self, p: &Params, r: &Residuals) {
+        /// One Mehrotra predictor-corrector step; without `corrector`, the
+        /// predictor (affine-scaling) step alone.
+        fn newton_step(&mut self, p: &Params, r: &Residuals, corrector: bool) {
             for i in 0..NI {
                 self.w[i] = self.s[i] / self.lam[i];
             }
@@ -842,6 +835,25 @@ pub mod tiny {
             for i in 0..NI {
                 self.dlam_aff[i] = self.step[NZ + NE + i];
                 self.ds_aff[i] = -self.s[i] - self.w[i] * self.dlam_aff[i];
+            }
+            if !corrector {
+                let alpha_max = max_step(
+                    &self.lam,
+                    &self.dlam_aff,
+                    max_step(&self.s, &self.ds_aff, 1.0 / STEP_FRACTION),
+                );
+                let alpha = (STEP_FRACTION * alpha_max).min(1.0);
+                for i in 0..NZ {
+                    self.z[i] += alpha * self.step[i];
+                }
+                for i in 0..NE {
+                    self.nu[i] += alpha * self.step[NZ + i];
+                }
+                for i in 0..NI {
+                    self.s[i] += alpha * self.ds_aff[i];
+                    self.lam[i] += alpha * self.dlam_aff[i];
+                }
+                return;
             }
             let alpha_aff = max_step(
                 &self.lam,
@@ -925,21 +937,15 @@ pub mod tiny {
         for j in 0..N {
             let u0 = j * (NU + NX);
             let x0 = u0 + NU;
-            let w = if j + 1 == N { &TERMINAL_WEIGHT } else { &STATE_WEIGHT };
-            for a in 0..NU {
-                for b in 0..NU {
-                    f
-                        += (z[u0 + a] - p.u_ref[j][a]) * INPUT_WEIGHT[a][b]
-                            * (z[u0 + b] - p.u_ref[j][b]);
-                }
-            }
-            for a in 0..NX {
-                for b in 0..NX {
-                    f
-                        += (z[x0 + a] - p.x_ref[j][a]) * w[a][b]
-                            * (z[x0 + b] - p.x_ref[j][b]);
-                }
-            }
+            let eu: [f64; NU] = core::array::from_fn(|a| z[u0 + a] - p.u_ref[j][a]);
+            let ex: [f64; NX] = core::array::from_fn(|a| z[x0 + a] - p.x_ref[j][a]);
+            f += 0.5 * eu[0] * eu[0];
+            f
+                += if j + 1 < N {
+                    ex[0] * ex[0] + 2.0 * ex[1] * ex[1]
+                } else {
+                    ex[0] * ex[0] + 2.0 * ex[1] * ex[1]
+                };
         }
         f
     }
