@@ -444,6 +444,75 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Factor {
 /// positions `range`: forward (L y = P b), diagonal, backward, with entries
 /// of L outside the block left out. `offset` is subtracted from node indices
 /// to index `b` and `x` (0 for KKT-ordered vectors).
+/// Where a sweep keeps its intermediate values. Unrolled, they are locals
+/// (y3, x3), which the compiler keeps in registers; looped, they live in two
+/// arrays so that a stage's body can be indexed.
+struct SweepValues {
+    looped: bool,
+    start: usize,
+}
+
+impl SweepValues {
+    fn declare(&self, len: usize) -> TokenStream {
+        if self.looped {
+            let len = ix(len);
+            quote!(let mut ys = [0.0f64; #len]; let mut xs = [0.0f64; #len];)
+        } else {
+            TokenStream::new()
+        }
+    }
+
+    fn value(&self, name: &str, k: usize) -> TokenStream {
+        if self.looped {
+            let (arr, i) = (format_ident!("{}s", name), ix(k - self.start));
+            quote!(#arr[#i])
+        } else {
+            let id = format_ident!("{}{}", name, k);
+            quote!(#id)
+        }
+    }
+
+    fn define(&self, target: TokenStream, e: TokenStream) -> TokenStream {
+        if self.looped {
+            quote!(#target = #e;)
+        } else {
+            quote!(let #target = #e;)
+        }
+    }
+}
+
+/// The backward sweep x_k = base_k - sum_{i > k} L_ik x_i over the permuted
+/// positions `range`, each x_k also written to `x[perm k - offset]`.
+fn emit_backward(
+    kkt: &Kkt,
+    sym: &Symbolic,
+    f: &Factor,
+    range: std::ops::Range<usize>,
+    offset: usize,
+    values: &SweepValues,
+    base: &dyn Fn(usize) -> Sum,
+    flops: &mut usize,
+) -> TokenStream {
+    let l_arr = quote!(l);
+    let mut backward = StageChunks::default();
+    for k in range.clone().rev() {
+        let mut s = base(k);
+        for &i in sym.columns[k].iter().filter(|i| range.contains(i)) {
+            s.sub(
+                f.l[&(i, k)]
+                    .mono(&l_arr)
+                    .mul(&Mono::atom(1.0, values.value("x", i))),
+            );
+        }
+        *flops += s.flops();
+        let (xk, dst) = (values.value("x", k), ix(sym.perm[k] - offset));
+        let mut code = values.define(xk.clone(), s.to_tokens());
+        code.extend(quote!(x[#dst] = #xk;));
+        backward.push(kkt.stage[sym.perm[k]], code);
+    }
+    backward.finish(values.looped)
+}
+
 fn emit_triangular(
     kkt: &Kkt,
     sym: &Symbolic,
@@ -454,31 +523,11 @@ fn emit_triangular(
 ) -> (TokenStream, usize) {
     let l_arr = quote!(l);
     let inside = |i: &usize| range.contains(i);
-    // Unrolled, the intermediate values are locals (y3, x3), which the
-    // compiler keeps in registers; looped, they live in two arrays so that
-    // a stage's body can be indexed.
-    let value = |name: &str, k: usize| -> TokenStream {
-        if looped {
-            let (arr, i) = (format_ident!("{}s", name), ix(k - range.start));
-            quote!(#arr[#i])
-        } else {
-            let id = format_ident!("{}{}", name, k);
-            quote!(#id)
-        }
+    let values = SweepValues {
+        looped,
+        start: range.start,
     };
-    let define = |target: TokenStream, e: TokenStream| -> TokenStream {
-        if looped {
-            quote!(#target = #e;)
-        } else {
-            quote!(let #target = #e;)
-        }
-    };
-    let mut body = if looped {
-        let len = ix(range.len());
-        quote!(let mut ys = [0.0f64; #len]; let mut xs = [0.0f64; #len];)
-    } else {
-        TokenStream::new()
-    };
+    let mut body = values.declare(range.len());
     body.extend(comment("forward: y_k = b_{perm k} - sum_j L_kj y_j"));
     let mut flops = 0;
     let mut forward = StageChunks::default();
@@ -489,36 +538,70 @@ fn emit_triangular(
             s.sub(
                 f.l[&(k, j)]
                     .mono(&l_arr)
-                    .mul(&Mono::atom(1.0, value("y", j))),
+                    .mul(&Mono::atom(1.0, values.value("y", j))),
             );
         }
         flops += s.flops();
-        forward.push(kkt.stage[sym.perm[k]], define(value("y", k), s.to_tokens()));
+        forward.push(
+            kkt.stage[sym.perm[k]],
+            values.define(values.value("y", k), s.to_tokens()),
+        );
     }
     body.extend(forward.finish(looped));
     body.extend(comment("backward: x_k = y_k / D_k - sum_i L_ik x_i"));
-    let mut backward = StageChunks::default();
-    for k in range.clone().rev() {
-        let mut s = Sum::from(
+    let base = |k: usize| {
+        Sum::from(
             f.dinv[k]
                 .mono(&quote!(dinv))
-                .mul(&Mono::atom(1.0, value("y", k))),
-        );
-        for &i in sym.columns[k].iter().filter(|i| inside(i)) {
-            s.sub(
+                .mul(&Mono::atom(1.0, values.value("y", k))),
+        )
+    };
+    body.extend(emit_backward(
+        kkt, sym, f, range, offset, &values, &base, &mut flops,
+    ));
+    (body, flops)
+}
+
+/// x = H^-1 [G' lam; 0] from the static factor alone: with the inequality
+/// rows last, L_21 D_11 L_11' = G, so H^-1 G' = L_11^-T L_21'. A product
+/// with the stored rows L_21 and one backward sweep: half an H-solve.
+fn emit_h_solve_gt(kkt: &Kkt, sym: &Symbolic, f: &Factor, looped: bool) -> TokenStream {
+    let (split, n) = (sym.static_columns, kkt.size);
+    let lam0 = kkt.num_primal + kkt.num_equalities;
+    let values = SweepValues { looped, start: 0 };
+    let mut body = if looped {
+        let len = ix(split);
+        quote!(let mut xs = [0.0f64; #len];)
+    } else {
+        TokenStream::new()
+    };
+    body.extend(comment(
+        "backward: x_k = (L_21' lam)_k - sum_i L_ik x_i, the sum over the H block",
+    ));
+    let base = |k: usize| {
+        let mut s = Sum::default();
+        for &i in sym.columns[k].iter().filter(|&&i| i >= split && i < n) {
+            let row = ix(sym.perm[i] - lam0);
+            s.add(
                 f.l[&(i, k)]
-                    .mono(&l_arr)
-                    .mul(&Mono::atom(1.0, value("x", i))),
+                    .mono(&quote!(l))
+                    .mul(&Mono::atom(1.0, quote!(lam[#row]))),
             );
         }
-        flops += s.flops();
-        let (xk, dst) = (value("x", k), ix(sym.perm[k] - offset));
-        let mut code = define(xk.clone(), s.to_tokens());
-        code.extend(quote!(x[#dst] = #xk;));
-        backward.push(kkt.stage[sym.perm[k]], code);
-    }
-    body.extend(backward.finish(looped));
-    (body, flops)
+        s
+    };
+    let mut flops = 0;
+    body.extend(emit_backward(
+        kkt,
+        sym,
+        f,
+        0..split,
+        0,
+        &values,
+        &base,
+        &mut flops,
+    ));
+    body
 }
 
 /// The full solve with the factor.
@@ -585,6 +668,7 @@ fn emit_product(p: &Problem, kkt: &Kkt, looped: bool) -> (TokenStream, usize) {
 /// and out = M v with M = G H^-1 G' from the once-per-solve partial sums.
 struct DualKernels {
     h_solve: TokenStream,
+    h_solve_gt: TokenStream,
     lam_solve: TokenStream,
     m_mul: TokenStream,
     /// G z and G' lam: the blocks of K_struct between z and lam.
@@ -637,6 +721,7 @@ fn emit_dual_kernels(
     let (gt_mul, _) = emit_block_product(p, kkt, 0..nz, lam0..n, looped);
     DualKernels {
         h_solve,
+        h_solve_gt: emit_h_solve_gt(kkt, sym, f, looped),
         lam_solve,
         m_mul,
         g_mul,
@@ -654,11 +739,18 @@ fn emit_hessian_product(p: &Problem, kkt: &Kkt, looped: bool) -> TokenStream {
 /// The solver methods of the dual path (only emitted with the Schur order).
 fn dual_solver_code(k: &DualKernels) -> TokenStream {
     let (h_solve, lam_solve, m_mul) = (&k.h_solve, &k.lam_solve, &k.m_mul);
+    let h_solve_gt = &k.h_solve_gt;
     let (g_mul, gt_mul) = (&k.g_mul, &k.gt_mul);
     quote! {
         /// x = H^-1 b on the cost-and-dynamics block (b, x in KKT order; lam part ignored).
         fn h_solve(l: &[f64; NL], dinv: &[f64; NK], b: &[f64; NK], x: &mut [f64; NK]) {
             #h_solve
+        }
+
+        /// x = H^-1 [G' lam; 0] on the cost-and-dynamics block (x in KKT order), as
+        /// L_11^-T L_21' lam: half an H-solve.
+        fn h_solve_gt(l: &[f64; NL], lam: &[f64; NI], x: &mut [f64; NK]) {
+            #h_solve_gt
         }
 
         /// x = (-W - M)^-1 b, M = G H^-1 G', with the per-iteration factor.
@@ -701,13 +793,21 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
         }
 
         /// [z; nu] = H^-1 [-q - G' lam; d]: the minimiser of the Lagrangian at lam.
+        /// By linearity [z; nu](lam) = [z; nu](0) - H^-1 [G' lam; 0], the second
+        /// term from the static factor (half an H-solve); the refinement is
+        /// against the right-hand side itself.
         fn recover(&mut self, p: &Params, refine: bool) {
             let mut g_lam = [0.0; NZ];
             Self::gt_mul(p, &self.a_s, &self.lam, &mut g_lam);
             for i in 0..NZ { self.rhs[i] = -self.q[i] - g_lam[i]; }
             for i in 0..NE { self.rhs[NZ + i] = self.d[i]; }
             for i in 0..NI { self.rhs[NZ + NE + i] = 0.0; }
-            self.h_solve_refined(p, refine);
+            Self::h_solve_gt(&self.l, &self.lam, &mut self.corr);
+            for i in 0..NZ + NE { self.step[i] = self.unconstrained[i] - self.corr[i]; }
+            for i in NZ + NE..NK { self.step[i] = 0.0; }
+            if refine {
+                self.h_refine(p);
+            }
             self.z.copy_from_slice(&self.step[..NZ]);
             self.nu.copy_from_slice(&self.step[NZ..NZ + NE]);
         }
@@ -778,6 +878,8 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
                     }
                 }
             }
+            __pvi_comment!("[z; nu] at lam = 0 (refined if the shortcut above was tried), for the recovery");
+            self.unconstrained.copy_from_slice(&self.step);
             let f_unc = objective(p, &z_unc);
             __pvi_comment!("start: (M + I) lam = -c, then shift s = -lam and lam into the orthant");
             self.w = [1.0; NI];
@@ -1455,6 +1557,8 @@ fn emit_module(
                 kres: [f64; NK],
                 corr: [f64; NK],
                 tmp: [f64; NK],
+                /// [z; nu] at lam = 0 (the dual path's recovery starts from it).
+                unconstrained: [f64; NK],
                 ds_aff: [f64; NI],
                 dlam_aff: [f64; NI],
                 ds: [f64; NI],
@@ -1541,6 +1645,7 @@ fn emit_module(
                         kres: [0.0; NK],
                         corr: [0.0; NK],
                         tmp: [0.0; NK],
+                        unconstrained: [0.0; NK],
                         ds_aff: [0.0; NI],
                         dlam_aff: [0.0; NI],
                         ds: [0.0; NI],

@@ -175,7 +175,7 @@ pub fn generate(p: &Problem) -> Generated {
         + 2 * ne
         + 6 * ni
         + nl
-        + 8 * nk
+        + 9 * nk
         + p.horizon * (p.inputs + p.states + p.state_rows)
         + 4;
     let summary = Summary {
