@@ -482,7 +482,8 @@ impl SweepValues {
 }
 
 /// The backward sweep x_k = base_k - sum_{i > k} L_ik x_i over the permuted
-/// positions `range`, each x_k also written to `x[perm k - offset]`.
+/// positions `range`, each x_k also written to `x[perm k - offset]`; the code
+/// and its flops.
 fn emit_backward(
     kkt: &Kkt,
     sym: &Symbolic,
@@ -491,9 +492,9 @@ fn emit_backward(
     offset: usize,
     values: &SweepValues,
     base: &dyn Fn(usize) -> Sum,
-    flops: &mut usize,
-) -> TokenStream {
+) -> (TokenStream, usize) {
     let l_arr = quote!(l);
+    let mut flops = 0;
     let mut backward = StageChunks::default();
     for k in range.clone().rev() {
         let mut s = base(k);
@@ -504,13 +505,13 @@ fn emit_backward(
                     .mul(&Mono::atom(1.0, values.value("x", i))),
             );
         }
-        *flops += s.flops();
+        flops += s.flops();
         let (xk, dst) = (values.value("x", k), ix(sym.perm[k] - offset));
         let mut code = values.define(xk.clone(), s.to_tokens());
         code.extend(quote!(x[#dst] = #xk;));
         backward.push(kkt.stage[sym.perm[k]], code);
     }
-    backward.finish(values.looped)
+    (backward.finish(values.looped), flops)
 }
 
 fn emit_triangular(
@@ -556,10 +557,9 @@ fn emit_triangular(
                 .mul(&Mono::atom(1.0, values.value("y", k))),
         )
     };
-    body.extend(emit_backward(
-        kkt, sym, f, range, offset, &values, &base, &mut flops,
-    ));
-    (body, flops)
+    let (backward, backward_flops) = emit_backward(kkt, sym, f, range, offset, &values, &base);
+    body.extend(backward);
+    (body, flops + backward_flops)
 }
 
 /// x = H^-1 [G' lam; 0] from the static factor alone: with the inequality
@@ -590,17 +590,7 @@ fn emit_h_solve_gt(kkt: &Kkt, sym: &Symbolic, f: &Factor, looped: bool) -> Token
         }
         s
     };
-    let mut flops = 0;
-    body.extend(emit_backward(
-        kkt,
-        sym,
-        f,
-        0..split,
-        0,
-        &values,
-        &base,
-        &mut flops,
-    ));
+    body.extend(emit_backward(kkt, sym, f, 0..split, 0, &values, &base).0);
     body
 }
 
