@@ -201,7 +201,7 @@ struct StageChunks {
 
 impl StageChunks {
     fn push(&mut self, key: usize, code: TokenStream) {
-        if self.key != Some(key) || self.chunks.is_empty() {
+        if self.key != Some(key) {
             self.chunks.push(TokenStream::new());
             self.key = Some(key);
         }
@@ -566,7 +566,7 @@ fn emit_triangular(
 /// rows last, L_21 D_11 L_11' = G, so H^-1 G' = L_11^-T L_21'. A product
 /// with the stored rows L_21 and one backward sweep: half an H-solve.
 fn emit_h_solve_gt(kkt: &Kkt, sym: &Symbolic, f: &Factor, looped: bool) -> TokenStream {
-    let (split, n) = (sym.static_columns, kkt.size);
+    let split = sym.static_columns;
     let lam0 = kkt.num_primal + kkt.num_equalities;
     let values = SweepValues { looped, start: 0 };
     let mut body = if looped {
@@ -580,7 +580,7 @@ fn emit_h_solve_gt(kkt: &Kkt, sym: &Symbolic, f: &Factor, looped: bool) -> Token
     ));
     let base = |k: usize| {
         let mut s = Sum::default();
-        for &i in sym.columns[k].iter().filter(|&&i| i >= split && i < n) {
+        for &i in sym.columns[k].iter().filter(|&&i| i >= split) {
             let row = ix(sym.perm[i] - lam0);
             s.add(
                 f.l[&(i, k)]
@@ -948,6 +948,7 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
                     return (status, iterations, consistent);
                 }
                 self.s = iterate_s;
+                // residuals again, not `r`: the polish's Newton step reads self.res
                 return (status, iterations, self.residuals(p));
             }
             (status, iterations, r)
@@ -1833,17 +1834,26 @@ fn emit_module(
                         self.dlam_aff[i] = self.step[NZ + NE + i];
                         self.ds_aff[i] = -self.s[i] - self.w[i] * self.dlam_aff[i];
                     }
-                    if !corrector {
-                        let alpha_max = max_step(&self.lam, &self.dlam_aff, max_step(&self.s, &self.ds_aff, 1.0 / STEP_FRACTION));
-                        let alpha = (STEP_FRACTION * alpha_max).min(1.0);
-                        for i in 0..NZ { self.z[i] += alpha * self.step[i]; }
-                        for i in 0..NE { self.nu[i] += alpha * self.step[NZ + i]; }
-                        for i in 0..NI {
-                            self.s[i] += alpha * self.ds_aff[i];
-                            self.lam[i] += alpha * self.dlam_aff[i];
-                        }
-                        return;
+                    if corrector {
+                        self.corrector_direction(p, mu);
+                    } else {
+                        __pvi_comment!("the affine direction is the step (step already holds it)");
+                        self.dlam = self.dlam_aff;
+                        self.ds = self.ds_aff;
                     }
+                    let alpha_max = max_step(&self.lam, &self.dlam, max_step(&self.s, &self.ds, 1.0 / STEP_FRACTION));
+                    let alpha = (STEP_FRACTION * alpha_max).min(1.0);
+                    for i in 0..NZ { self.z[i] += alpha * self.step[i]; }
+                    for i in 0..NE { self.nu[i] += alpha * self.step[NZ + i]; }
+                    for i in 0..NI {
+                        self.s[i] += alpha * self.ds[i];
+                        self.lam[i] += alpha * self.dlam[i];
+                    }
+                }
+
+                /// Mehrotra's corrector: from the affine direction, the centring
+                /// parameter sigma, then (dlam, ds) and `step` for r_c = s lam + ds_aff dlam_aff - sigma mu.
+                fn corrector_direction(&mut self, p: &Params, mu: f64) {
                     let alpha_aff = max_step(&self.lam, &self.dlam_aff, max_step(&self.s, &self.ds_aff, 1.0));
                     let mut mu_aff = 0.0;
                     for i in 0..NI {
@@ -1866,14 +1876,6 @@ fn emit_module(
                         let dlam = self.step[NZ + NE + i];
                         self.dlam[i] = dlam;
                         self.ds[i] = -(self.rc[i] + self.s[i] * dlam) / self.lam[i];
-                    }
-                    let alpha_max = max_step(&self.lam, &self.dlam, max_step(&self.s, &self.ds, 1.0 / STEP_FRACTION));
-                    let alpha = (STEP_FRACTION * alpha_max).min(1.0);
-                    for i in 0..NZ { self.z[i] += alpha * self.step[i]; }
-                    for i in 0..NE { self.nu[i] += alpha * self.step[NZ + i]; }
-                    for i in 0..NI {
-                        self.s[i] += alpha * self.ds[i];
-                        self.lam[i] += alpha * self.dlam[i];
                     }
                 }
 

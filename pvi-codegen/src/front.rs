@@ -142,6 +142,7 @@ const KEYS: &[(&str, &str, &str)] = &[
     ("refinement_steps", "solver", "refinement_steps"),
     ("regularisation", "solver", "regularisation"),
     ("ordering", "solver", "ordering"),
+    ("code", "solver", "code"),
 ];
 
 /// CamelCase to snake_case (`PandaPvi` -> `panda_pvi`); snake_case is kept.

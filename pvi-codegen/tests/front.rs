@@ -60,3 +60,30 @@ fn bad_input_is_a_compile_error_not_a_panic() {
         assert!(out.contains("compile_error"), "{input}: {out}");
     }
 }
+
+#[test]
+fn inline_code_mode_reaches_the_generator() {
+    let looped = pvi_codegen::front::expand(
+        quote!(Tiny<horizon = 6, states = 2, inputs = 1> {
+            state_weight = diag(1, 1),
+            input_weight = diag(0.1),
+            state_rows = 1,
+            ordering = "stagewise",
+            code = "looped",
+        }),
+        ".",
+    )
+    .to_string();
+    assert!(looped.contains("for rep in 0"), "{looped}");
+    let bad = pvi_codegen::front::expand(
+        quote!(Tiny<horizon = 6, states = 2, inputs = 1> {
+            state_weight = diag(1, 1),
+            input_weight = diag(0.1),
+            code = "rolled",
+        }),
+        ".",
+    )
+    .to_string();
+    assert!(bad.contains("compile_error"), "{bad}");
+    assert!(bad.contains("`code`") && bad.contains("rolled"), "{bad}");
+}

@@ -839,25 +839,33 @@ pub mod tiny {
                 self.dlam_aff[i] = self.step[NZ + NE + i];
                 self.ds_aff[i] = -self.s[i] - self.w[i] * self.dlam_aff[i];
             }
-            if !corrector {
-                let alpha_max = max_step(
-                    &self.lam,
-                    &self.dlam_aff,
-                    max_step(&self.s, &self.ds_aff, 1.0 / STEP_FRACTION),
-                );
-                let alpha = (STEP_FRACTION * alpha_max).min(1.0);
-                for i in 0..NZ {
-                    self.z[i] += alpha * self.step[i];
-                }
-                for i in 0..NE {
-                    self.nu[i] += alpha * self.step[NZ + i];
-                }
-                for i in 0..NI {
-                    self.s[i] += alpha * self.ds_aff[i];
-                    self.lam[i] += alpha * self.dlam_aff[i];
-                }
-                return;
+            if corrector {
+                self.corrector_direction(p, mu);
+            } else {
+                // the affine direction is the step (step already holds it)
+                self.dlam = self.dlam_aff;
+                self.ds = self.ds_aff;
             }
+            let alpha_max = max_step(
+                &self.lam,
+                &self.dlam,
+                max_step(&self.s, &self.ds, 1.0 / STEP_FRACTION),
+            );
+            let alpha = (STEP_FRACTION * alpha_max).min(1.0);
+            for i in 0..NZ {
+                self.z[i] += alpha * self.step[i];
+            }
+            for i in 0..NE {
+                self.nu[i] += alpha * self.step[NZ + i];
+            }
+            for i in 0..NI {
+                self.s[i] += alpha * self.ds[i];
+                self.lam[i] += alpha * self.dlam[i];
+            }
+        }
+        /// Mehrotra's corrector: from the affine direction, the centring
+        /// parameter sigma, then (dlam, ds) and `step` for r_c = s lam + ds_aff dlam_aff - sigma mu.
+        fn corrector_direction(&mut self, p: &Params, mu: f64) {
             let alpha_aff = max_step(
                 &self.lam,
                 &self.dlam_aff,
@@ -887,22 +895,6 @@ pub mod tiny {
                 let dlam = self.step[NZ + NE + i];
                 self.dlam[i] = dlam;
                 self.ds[i] = -(self.rc[i] + self.s[i] * dlam) / self.lam[i];
-            }
-            let alpha_max = max_step(
-                &self.lam,
-                &self.dlam,
-                max_step(&self.s, &self.ds, 1.0 / STEP_FRACTION),
-            );
-            let alpha = (STEP_FRACTION * alpha_max).min(1.0);
-            for i in 0..NZ {
-                self.z[i] += alpha * self.step[i];
-            }
-            for i in 0..NE {
-                self.nu[i] += alpha * self.step[NZ + i];
-            }
-            for i in 0..NI {
-                self.s[i] += alpha * self.ds[i];
-                self.lam[i] += alpha * self.dlam[i];
             }
         }
         fn extract(
