@@ -7,10 +7,11 @@
 //!
 //! Objective and solution are held to the equivalence suite's bars (1e-7,
 //! 1e-5). Multipliers are held to 1e-4 where they are unique; where the
-//! problem makes them ill-determined (a tangent row has y* = 0 on an active
-//! row, with no strict complementarity; nearly parallel rows share one
+//! problem makes them ill-determined (nearly parallel rows share one
 //! multiplier between them; weights over twelve decades scale them apart)
-//! the bar is 1e-2 and the worst difference is printed. With weights over
+//! the bar is 1e-2 and the worst difference is printed. A tangent row has
+//! y* = 0 on an active row, with no strict complementarity: there the
+//! multipliers are held to the exact answer, not to Clarabel's. With weights over
 //! twelve decades the objective bar is 1e-6 (see that test).
 
 use nalgebra::{Matrix3, Vector3};
@@ -132,17 +133,36 @@ fn a_row_tangent_to_the_unconstrained_optimum() {
             inst
         })
         .collect();
+    // Objective and solution against Clarabel. The multipliers against the
+    // exact answer instead: with c = h - G z_unc = 0 and M = G H^-1 G'
+    // positive definite, y* = 0 is the only solution of the dual. An
+    // interior-point method stops near the centre of the optimal face, so
+    // Clarabel's y sits about 1e-2 away from it (printed below).
     let agreed = family(
         "tangent row (panda_pvi)",
         Bars {
-            multiplier: 1e-2,
+            multiplier: f64::INFINITY,
             ..Bars::default()
         },
         &p,
         &mut solver,
-        instances.into_iter(),
+        instances.iter().cloned(),
     );
     assert!(agreed as f64 >= 0.98 * CASES as f64, "{agreed} / {CASES}");
+    let largest = |y: &[Vec<f64>]| y.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    let (mut ours_worst, mut reference_worst) = (0.0f64, 0.0f64);
+    for inst in &instances {
+        let ours = solver.solve_instance(inst);
+        ours_worst = ours_worst.max(largest(&ours.y));
+        reference_worst = reference_worst.max(largest(&verify::reference_solve(&p, inst).y));
+    }
+    println!(
+        "tangent row: largest |y| (exact 0): ours {ours_worst:.1e}, Clarabel {reference_worst:.1e}"
+    );
+    assert!(
+        ours_worst <= 1e-2,
+        "largest multiplier {ours_worst:e}, exact 0"
+    );
 }
 
 #[test]

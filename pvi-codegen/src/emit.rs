@@ -661,6 +661,8 @@ struct DualKernels {
     h_solve_gt: TokenStream,
     lam_solve: TokenStream,
     m_mul: TokenStream,
+    /// m[a][b] = M_ab for the structurally nonzero entries (the rest stay zero).
+    m_fill: TokenStream,
     /// G z and G' lam: the blocks of K_struct between z and lam.
     g_mul: TokenStream,
     gt_mul: TokenStream,
@@ -695,10 +697,16 @@ fn emit_dual_kernels(
         }
     }
     let mut m_mul = TokenStream::new();
+    let mut m_fill = TokenStream::new();
     for (a, entries) in rows.iter_mut().enumerate() {
         entries.sort_by_key(|e| e.0);
         let mut s = Sum::default();
         for (b, m) in entries.iter() {
+            let (row, col) = (ix(a), ix(*b));
+            let mut entry = Sum::default();
+            entry.add(m.clone());
+            let e = entry.to_tokens();
+            m_fill.extend(quote!(m[#row][#col] = #e;));
             let b = ix(*b);
             s.add(m.mul(&Mono::atom(1.0, quote!(v[#b]))));
         }
@@ -714,6 +722,7 @@ fn emit_dual_kernels(
         h_solve_gt: emit_h_solve_gt(kkt, sym, f, looped),
         lam_solve,
         m_mul,
+        m_fill,
         g_mul,
         gt_mul,
         flops,
@@ -728,7 +737,7 @@ fn emit_hessian_product(p: &Problem, kkt: &Kkt, looped: bool) -> TokenStream {
 
 /// The solver methods of the dual path (only emitted with the Schur order).
 fn dual_solver_code(k: &DualKernels) -> TokenStream {
-    let (h_solve, lam_solve, m_mul) = (&k.h_solve, &k.lam_solve, &k.m_mul);
+    let (h_solve, lam_solve, m_mul, m_fill) = (&k.h_solve, &k.lam_solve, &k.m_mul, &k.m_fill);
     let h_solve_gt = &k.h_solve_gt;
     let (g_mul, gt_mul) = (&k.g_mul, &k.gt_mul);
     quote! {
@@ -761,6 +770,124 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
         /// out = M v, M = G H^-1 G' (from the once-per-solve factorisation).
         fn m_mul(partial: &[f64; NP], v: &[f64; NI], out: &mut [f64; NI]) {
             #m_mul
+        }
+
+        /// m = M = G H^-1 G', dense (from the once-per-solve partial sums).
+        fn m_fill(partial: &[f64; NP], m: &mut [[f64; NM]; NM]) {
+            #m_fill
+        }
+
+        /// The active set predicted by the iterate: the rows with delta lam_i > s_i
+        /// (delta converts a multiplier to a slack's units).
+        fn predicted_active(&self, delta: f64) -> [bool; NI] {
+            let mut active = [false; NI];
+            for i in 0..NI { active[i] = delta * self.lam[i] > self.s[i]; }
+            active
+        }
+
+        /// x_A = M_AA^-1 b_A from the factor of `factor_active` (k active rows, listed in `rows`).
+        fn active_solve(&self, rows: &[usize; NI], k: usize, b: &[f64; NI], x: &mut [f64; NI]) {
+            let (f, k) = (&self.m_active, k.min(NI));
+            let mut y = [0.0; NI];
+            for a in 0..k {
+                let mut v = b[rows[a]];
+                for c in 0..a { v -= f[a][c] * y[c]; }
+                y[a] = v;
+            }
+            for a in (0..k).rev() {
+                let mut v = y[a] / f[a][a];
+                for c in a + 1..k { v -= f[c][a] * x[rows[c]]; }
+                x[rows[a]] = v;
+            }
+        }
+
+        /// LDL' of M_AA in `m_active` (L strictly below the diagonal, D on it);
+        /// false when a pivot is not clearly positive (dependent active rows:
+        /// left to the interior point).
+        fn factor_active(&mut self, rows: &[usize; NI], k: usize) -> bool {
+            let (f, k) = (&mut self.m_active, k.min(NI));
+            for a in 0..k {
+                for b in 0..a {
+                    let mut v = self.m_dense[rows[a]][rows[b]];
+                    for c in 0..b { v -= f[a][c] * f[c][c] * f[b][c]; }
+                    f[a][b] = v / f[b][b];
+                }
+                let mut v = self.m_dense[rows[a]][rows[a]];
+                for c in 0..a { v -= f[a][c] * f[c][c] * f[a][c]; }
+                if !(v > 1e-10 * self.m_dense[rows[a]][rows[a]]) { return false; }
+                f[a][a] = v;
+            }
+            true
+        }
+
+        /// The active-set finish (the crossover of interior-point practice). With
+        /// the rows A held as equalities and the rest dropped, the KKT conditions
+        /// are M_AA lam_A = -c_A, lam_I = 0, s_A = 0, s_I = c_I + M_IA lam_A.
+        /// When lam_A >= 0 and s_I >= 0 that point is the optimum, complementarity
+        /// exact. z follows by the recovery, and up to two passes
+        /// lam_A += M_AA^-1 (G_A z - h_A) remove the difference between the factor's
+        /// M and the exact one, until the active rows hold to the tolerance and
+        /// |lam_A' (G_A z - h_A)| <= tol max(1, objective_floor), the true
+        /// complementarity (the reported s is the consistent max(h - G z, 0)).
+        /// Returns the residuals when the full test passes; otherwise the
+        /// iterate (s, lam) is left as it was.
+        fn active_set_finish(&mut self, p: &Params, active: &[bool; NI], objective_floor: f64) -> Option<Residuals> {
+            let mut rows = [0usize; NI];
+            let mut k = 0usize;
+            for i in 0..NI {
+                if active[i] { rows[k] = i; k += 1; }
+            }
+            if k == 0 || !self.factor_active(&rows, k) { return None; }
+            let primal_scale = 1.0 + norm_inf(&self.d).max(norm_inf(&self.h));
+            let mut minus_c = [0.0; NI];
+            for i in 0..NI { minus_c[i] = -self.c_dual[i]; }
+            let mut lam = [0.0; NI];
+            self.active_solve(&rows, k, &minus_c, &mut lam);
+            __pvi_comment!("in the multipliers' space first (no H-solve): lam_A >= 0 and s_I = c_I + M_IA lam_A >= 0");
+            let mut m_lam = [0.0; NI];
+            Self::m_mul(&self.partial, &lam, &mut m_lam);
+            for i in 0..NI {
+                let fits = if active[i] { lam[i] >= 0.0 } else { self.c_dual[i] + m_lam[i] >= -TOLERANCE * primal_scale };
+                if !fits { return None; }
+            }
+            let (iterate_s, iterate_lam) = (self.s, self.lam);
+            self.lam = lam;
+            self.recover(p, true);
+            let mut g_z = [0.0; NI];
+            let mut excess = [0.0; NI];
+            for pass in 0..=2 {
+                Self::g_mul(p, &self.a_s, &self.z, &mut g_z);
+                let (mut worst, mut complementarity) = (0.0f64, 0.0f64);
+                for i in 0..NI {
+                    excess[i] = g_z[i] - self.h[i];
+                    if active[i] {
+                        worst = worst.max(abs(excess[i]));
+                        complementarity += self.lam[i] * excess[i];
+                    }
+                }
+                __pvi_comment!("the active rows held to the full test's tolerances: the residual, and lam' (G z - h), by which much the objective moves; or no pass left");
+                let held = worst <= TOLERANCE * primal_scale && abs(complementarity) <= TOLERANCE * objective_floor;
+                if held || pass == 2 { break; }
+                __pvi_comment!("refinement on the active rows: M_AA dlam_A = G_A z - h_A, [z; nu] -= H^-1 [G' dlam; 0] (half an H-solve)");
+                let mut dlam = [0.0; NI];
+                self.active_solve(&rows, k, &excess, &mut dlam);
+                Self::h_solve_gt(&self.l, &dlam, &mut self.corr);
+                for i in 0..NZ { self.z[i] -= self.corr[i]; }
+                for i in 0..NE { self.nu[i] -= self.corr[NZ + i]; }
+                for i in 0..NI { self.lam[i] += dlam[i]; }
+            }
+            let mut feasible = true;
+            for i in 0..NI {
+                self.s[i] = (-excess[i]).max(0.0);
+                feasible &= self.lam[i] >= 0.0;
+            }
+            if feasible {
+                let r = self.residuals(p);
+                if self.converged(&r) { return Some(r); }
+            }
+            self.s = iterate_s;
+            self.lam = iterate_lam;
+            None
         }
 
         /// [z; nu] = H^-1 rhs (rhs in KKT order, lam part zero), with one
@@ -871,27 +998,55 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             __pvi_comment!("[z; nu] at lam = 0 (refined if the shortcut above was tried), for the recovery");
             self.unconstrained.copy_from_slice(&self.step);
             let f_unc = objective(p, &z_unc);
-            __pvi_comment!("start: (M + I) lam = -c, then shift s = -lam and lam into the orthant");
-            self.w = [1.0; NI];
+            Self::m_fill(&self.partial, &mut self.m_dense);
+            __pvi_comment!("delta, the mean of diag M, puts lam and s in each other's units (s ~ M lam)");
+            let mut delta = 0.0;
+            for i in 0..NI { delta += self.m_dense[i][i]; }
+            delta /= NI as f64;
+            if !(delta > 0.0) { delta = 1.0; }
+            __pvi_comment!("start (Mehrotra's): (M + delta I) x = -c gives s = -delta x, lam = x; shift both into the orthant, then centre");
+            self.w = [delta; NI];
             self.factor_dynamic();
             Self::lam_solve(&self.l, &self.dinv, &self.c_dual, &mut self.dlam);
-            let mut min_s = f64::INFINITY;
-            let mut min_lam = f64::INFINITY;
+            let (mut min_s, mut min_lam) = (f64::INFINITY, f64::INFINITY);
             for i in 0..NI {
-                min_s = min_s.min(-self.dlam[i]);
+                min_s = min_s.min(-delta * self.dlam[i]);
                 min_lam = min_lam.min(self.dlam[i]);
             }
-            let shift_s = if -min_s < 0.0 { 0.0 } else { 1.0 - min_s };
-            let shift_lam = if -min_lam < 0.0 { 0.0 } else { 1.0 - min_lam };
+            let shift_s = (-1.5 * min_s).max(0.0);
+            let shift_lam = (-1.5 * min_lam).max(0.0);
+            let (mut sum_s, mut sum_lam, mut s_lam) = (0.0, 0.0, 0.0);
             for i in 0..NI {
-                self.s[i] = -self.dlam[i] + shift_s;
+                self.s[i] = -delta * self.dlam[i] + shift_s;
                 self.lam[i] = self.dlam[i] + shift_lam;
+                sum_s += self.s[i];
+                sum_lam += self.lam[i];
+                s_lam += self.s[i] * self.lam[i];
+            }
+            if s_lam > 0.0 && sum_s > 0.0 && sum_lam > 0.0 && s_lam < f64::INFINITY {
+                let (centre_s, centre_lam) = (0.5 * s_lam / sum_lam, 0.5 * s_lam / sum_s);
+                for i in 0..NI {
+                    self.s[i] += centre_s;
+                    self.lam[i] += centre_lam;
+                }
+            } else {
+                self.s = [1.0; NI];
+                self.lam = [1.0; NI];
             }
             let primal_scale = 1.0 + norm_inf(&self.d).max(norm_inf(&self.h));
             let mut status = Status::MaxIterations;
             let mut iterations = 0u32;
             let mut m_lam = [0.0; NI];
+            let mut tried = [false; NI];
             loop {
+                __pvi_comment!("a new predicted active set: try the finish (it fails cheaply, before any H-solve, when the prediction is wrong)");
+                let active = self.predicted_active(delta);
+                if active != tried {
+                    tried = active;
+                    if let Some(r) = self.active_set_finish(p, &active, (1.0f64).max(f_unc)) {
+                        return (Status::Solved, iterations + 1, r);
+                    }
+                }
                 Self::m_mul(&self.partial, &self.lam, &mut m_lam);
                 for i in 0..NI { self.r_dual[i] = self.s[i] - self.c_dual[i] - m_lam[i]; }
                 let gap = dot(&self.s, &self.lam);
@@ -1428,6 +1583,8 @@ fn emit_module(
             const STEP_FRACTION: f64 = 0.99;
             /// Iterate on the inequality multipliers only (Schur order, see `solve_dual`).
             const DUAL: bool = #is_dual;
+            /// Side of the dense M of the active-set finish (NI on the dual path, else 0).
+            const NM: usize = if DUAL { NI } else { 0 };
 
             /// The runtime parameters of one QP instance. `Default` is all zeros.
             #[derive(Clone, Debug)]
@@ -1557,6 +1714,9 @@ fn emit_module(
                 rc: [f64; NI],
                 c_dual: [f64; NI],
                 r_dual: [f64; NI],
+                /// M = G H^-1 G' in full, and the Cholesky factor of its active block.
+                m_dense: [[f64; NM]; NM],
+                m_active: [[f64; NM]; NM],
                 solution: Solution,
             }
 
@@ -1644,6 +1804,8 @@ fn emit_module(
                         rc: [0.0; NI],
                         c_dual: [0.0; NI],
                         r_dual: [0.0; NI],
+                        m_dense: [[0.0; NM]; NM],
+                        m_active: [[0.0; NM]; NM],
                         solution: Solution {
                             u: [[0.0; NU]; N],
                             x: [[0.0; NX]; N],

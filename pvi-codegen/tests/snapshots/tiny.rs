@@ -68,6 +68,8 @@ pub mod tiny {
     const STEP_FRACTION: f64 = 0.99;
     /// Iterate on the inequality multipliers only (Schur order, see `solve_dual`).
     const DUAL: bool = false;
+    /// Side of the dense M of the active-set finish (NI on the dual path, else 0).
+    const NM: usize = if DUAL { NI } else { 0 };
     /// The runtime parameters of one QP instance. `Default` is all zeros.
     #[derive(Clone, Debug)]
     pub struct Params {
@@ -224,6 +226,9 @@ pub mod tiny {
         rc: [f64; NI],
         c_dual: [f64; NI],
         r_dual: [f64; NI],
+        /// M = G H^-1 G' in full, and the Cholesky factor of its active block.
+        m_dense: [[f64; NM]; NM],
+        m_active: [[f64; NM]; NM],
         solution: Solution,
     }
     impl Default for Solver {
@@ -390,6 +395,8 @@ pub mod tiny {
                 rc: [0.0; NI],
                 c_dual: [0.0; NI],
                 r_dual: [0.0; NI],
+                m_dense: [[0.0; NM]; NM],
+                m_active: [[0.0; NM]; NM],
                 solution: Solution {
                     u: [[0.0; NU]; N],
                     x: [[0.0; NX]; N],
