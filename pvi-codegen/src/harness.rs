@@ -74,7 +74,7 @@ pub fn build_many(crate_dir: &str, modules: &[(&str, &str)], mode: Mode) -> Resu
         "0"
     };
     main.push_str(&format!(
-        "\nfn main() {{\n    let mut args: Vec<String> = std::env::args().skip(1).collect();\n    if args.is_empty() && {multi} {{\n        eprintln!(\"error: harness: expected INDEX first\");\n        std::process::exit(2);\n    }}\n    let index = {pick};\n    let solver = match index {{\n{arms}        _ => {{\n            eprintln!(\"error: harness: no module {{index}}\");\n            std::process::exit(2);\n        }}\n    }};\n    if let Err(e) = {entry} {{\n        eprintln!(\"error: {{e}}\");\n        std::process::exit(2);\n    }}\n}}\n",
+        "\nfn main() {{\n    #[allow(unused_mut)] // only the multi-module harness removes the index\n    let mut args: Vec<String> = std::env::args().skip(1).collect();\n    if args.is_empty() && {multi} {{\n        eprintln!(\"error: harness: expected INDEX first\");\n        std::process::exit(2);\n    }}\n    let index = {pick};\n    let solver = match index {{\n{arms}        _ => {{\n            eprintln!(\"error: harness: no module {{index}}\");\n            std::process::exit(2);\n        }}\n    }};\n    if let Err(e) = {entry} {{\n        eprintln!(\"error: {{e}}\");\n        std::process::exit(2);\n    }}\n}}\n",
         multi = modules.len() > 1,
     ));
     let write =
