@@ -838,7 +838,7 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
                 if active[i] { rows[k] = i; k += 1; }
             }
             if k == 0 || !self.factor_active(&rows, k) { return None; }
-            let primal_scale = 1.0 + norm_inf(&self.d).max(norm_inf(&self.h));
+            let primal_scale = self.primal_scale;
             let mut minus_c = [0.0; NI];
             for i in 0..NI { minus_c[i] = -self.c_dual[i]; }
             let mut lam = [0.0; NI];
@@ -1008,32 +1008,8 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             self.w = [delta; NI];
             self.factor_dynamic();
             Self::lam_solve(&self.l, &self.dinv, &self.c_dual, &mut self.dlam);
-            let (mut min_s, mut min_lam) = (f64::INFINITY, f64::INFINITY);
-            for i in 0..NI {
-                min_s = min_s.min(-delta * self.dlam[i]);
-                min_lam = min_lam.min(self.dlam[i]);
-            }
-            let shift_s = (-1.5 * min_s).max(0.0);
-            let shift_lam = (-1.5 * min_lam).max(0.0);
-            let (mut sum_s, mut sum_lam, mut s_lam) = (0.0, 0.0, 0.0);
-            for i in 0..NI {
-                self.s[i] = -delta * self.dlam[i] + shift_s;
-                self.lam[i] = self.dlam[i] + shift_lam;
-                sum_s += self.s[i];
-                sum_lam += self.lam[i];
-                s_lam += self.s[i] * self.lam[i];
-            }
-            if s_lam > 0.0 && sum_s > 0.0 && sum_lam > 0.0 && s_lam < f64::INFINITY {
-                let (centre_s, centre_lam) = (0.5 * s_lam / sum_lam, 0.5 * s_lam / sum_s);
-                for i in 0..NI {
-                    self.s[i] += centre_s;
-                    self.lam[i] += centre_lam;
-                }
-            } else {
-                self.s = [1.0; NI];
-                self.lam = [1.0; NI];
-            }
-            let primal_scale = 1.0 + norm_inf(&self.d).max(norm_inf(&self.h));
+            mehrotra_start(&self.dlam, delta, &mut self.s, &mut self.lam);
+            let primal_scale = self.primal_scale;
             let mut status = Status::MaxIterations;
             let mut iterations = 0u32;
             let mut m_lam = [0.0; NI];
@@ -1714,6 +1690,9 @@ fn emit_module(
                 rc: [f64; NI],
                 c_dual: [f64; NI],
                 r_dual: [f64; NI],
+                /// 1 + max(|d|, |h|) and 1 + |q| (infinity norms), set by `setup`.
+                primal_scale: f64,
+                dual_scale: f64,
                 /// M = G H^-1 G' in full, and the Cholesky factor of its active block.
                 m_dense: [[f64; NM]; NM],
                 m_active: [[f64; NM]; NM],
@@ -1741,6 +1720,39 @@ fn emit_module(
                 let mut s = 0.0;
                 for i in 0..a.len() { s += a[i] * b[i]; }
                 s
+            }
+
+            /// Mehrotra's starting point from x, with s = -unit x and lam = x (the
+            /// solution of the KKT system with W = unit I): both shifted into the
+            /// orthant by 1.5 times their most negative entry, then centred,
+            /// s += s'lam / (2 sum lam) and lam += s'lam / (2 sum s); s = lam = 1 when
+            /// that is degenerate (x = 0).
+            fn mehrotra_start(x: &[f64; NI], unit: f64, s: &mut [f64; NI], lam: &mut [f64; NI]) {
+                let (mut min_s, mut min_lam) = (f64::INFINITY, f64::INFINITY);
+                for i in 0..NI {
+                    min_s = min_s.min(-unit * x[i]);
+                    min_lam = min_lam.min(x[i]);
+                }
+                let shift_s = (-1.5 * min_s).max(0.0);
+                let shift_lam = (-1.5 * min_lam).max(0.0);
+                let (mut sum_s, mut sum_lam, mut s_lam) = (0.0, 0.0, 0.0);
+                for i in 0..NI {
+                    s[i] = -unit * x[i] + shift_s;
+                    lam[i] = x[i] + shift_lam;
+                    sum_s += s[i];
+                    sum_lam += lam[i];
+                    s_lam += s[i] * lam[i];
+                }
+                if s_lam > 0.0 && sum_s > 0.0 && sum_lam > 0.0 && s_lam < f64::INFINITY {
+                    let (centre_s, centre_lam) = (0.5 * s_lam / sum_lam, 0.5 * s_lam / sum_s);
+                    for i in 0..NI {
+                        s[i] += centre_s;
+                        lam[i] += centre_lam;
+                    }
+                } else {
+                    *s = [1.0; NI];
+                    *lam = [1.0; NI];
+                }
             }
 
             /// Largest alpha in (0, 1] with v + alpha dv >= 0.
@@ -1804,6 +1816,8 @@ fn emit_module(
                         rc: [0.0; NI],
                         c_dual: [0.0; NI],
                         r_dual: [0.0; NI],
+                        primal_scale: 1.0,
+                        dual_scale: 1.0,
                         m_dense: [[0.0; NM]; NM],
                         m_active: [[0.0; NM]; NM],
                         solution: Solution {
@@ -1874,6 +1888,9 @@ fn emit_module(
                         self.d[r] = acc;
                     }
                     #c_add
+                    __pvi_comment!("the convergence test's scales, fixed for the solve");
+                    self.primal_scale = 1.0 + norm_inf(&self.d).max(norm_inf(&self.h));
+                    self.dual_scale = 1.0 + norm_inf(&self.q);
                 }
 
                 #dual_code
@@ -1924,6 +1941,9 @@ fn emit_module(
                     self.solve_refined(p);
                     self.z.copy_from_slice(&self.step[..NZ]);
                     self.nu.copy_from_slice(&self.step[NZ..NZ + NE]);
+                    // shifted to 1, not Mehrotra's start (`mehrotra_start`): on the full
+                    // system that start measured slower (bounded_rows: 10-22 iterations
+                    // against 9-16)
                     let mut min_s = f64::INFINITY;
                     let mut min_lam = f64::INFINITY;
                     for i in 0..NI {
@@ -1957,10 +1977,8 @@ fn emit_module(
 
                 fn converged(&self, r: &Residuals) -> bool {
                     let tol = TOLERANCE;
-                    let primal_scale = 1.0 + norm_inf(&self.d).max(norm_inf(&self.h));
-                    let dual_scale = 1.0 + norm_inf(&self.q);
-                    r.primal <= tol * primal_scale
-                        && r.dual <= tol * dual_scale
+                    r.primal <= tol * self.primal_scale
+                        && r.dual <= tol * self.dual_scale
                         && r.gap <= tol * (1.0f64).max(abs(r.objective))
                 }
 

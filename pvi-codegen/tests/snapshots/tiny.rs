@@ -226,6 +226,9 @@ pub mod tiny {
         rc: [f64; NI],
         c_dual: [f64; NI],
         r_dual: [f64; NI],
+        /// 1 + max(|d|, |h|) and 1 + |q| (infinity norms), set by `setup`.
+        primal_scale: f64,
+        dual_scale: f64,
         /// M = G H^-1 G' in full, and the Cholesky factor of its active block.
         m_dense: [[f64; NM]; NM],
         m_active: [[f64; NM]; NM],
@@ -256,6 +259,38 @@ pub mod tiny {
             s += a[i] * b[i];
         }
         s
+    }
+    /// Mehrotra's starting point from x, with s = -unit x and lam = x (the
+    /// solution of the KKT system with W = unit I): both shifted into the
+    /// orthant by 1.5 times their most negative entry, then centred,
+    /// s += s'lam / (2 sum lam) and lam += s'lam / (2 sum s); s = lam = 1 when
+    /// that is degenerate (x = 0).
+    fn mehrotra_start(x: &[f64; NI], unit: f64, s: &mut [f64; NI], lam: &mut [f64; NI]) {
+        let (mut min_s, mut min_lam) = (f64::INFINITY, f64::INFINITY);
+        for i in 0..NI {
+            min_s = min_s.min(-unit * x[i]);
+            min_lam = min_lam.min(x[i]);
+        }
+        let shift_s = (-1.5 * min_s).max(0.0);
+        let shift_lam = (-1.5 * min_lam).max(0.0);
+        let (mut sum_s, mut sum_lam, mut s_lam) = (0.0, 0.0, 0.0);
+        for i in 0..NI {
+            s[i] = -unit * x[i] + shift_s;
+            lam[i] = x[i] + shift_lam;
+            sum_s += s[i];
+            sum_lam += lam[i];
+            s_lam += s[i] * lam[i];
+        }
+        if s_lam > 0.0 && sum_s > 0.0 && sum_lam > 0.0 && s_lam < f64::INFINITY {
+            let (centre_s, centre_lam) = (0.5 * s_lam / sum_lam, 0.5 * s_lam / sum_s);
+            for i in 0..NI {
+                s[i] += centre_s;
+                lam[i] += centre_lam;
+            }
+        } else {
+            *s = [1.0; NI];
+            *lam = [1.0; NI];
+        }
     }
     /// Largest alpha in (0, 1] with v + alpha dv >= 0.
     /// Branch-free (a select and a min per entry): the signs of dv change
@@ -395,6 +430,8 @@ pub mod tiny {
                 rc: [0.0; NI],
                 c_dual: [0.0; NI],
                 r_dual: [0.0; NI],
+                primal_scale: 1.0,
+                dual_scale: 1.0,
                 m_dense: [[0.0; NM]; NM],
                 m_active: [[0.0; NM]; NM],
                 solution: Solution {
@@ -510,6 +547,9 @@ pub mod tiny {
                 }
                 self.d[r] = acc;
             }
+            // the convergence test's scales, fixed for the solve
+            self.primal_scale = 1.0 + norm_inf(&self.d).max(norm_inf(&self.h));
+            self.dual_scale = 1.0 + norm_inf(&self.q);
         }
         /// The part of the LDL' factorisation that does not depend on W:
         /// once per solve.
@@ -796,9 +836,7 @@ pub mod tiny {
         }
         fn converged(&self, r: &Residuals) -> bool {
             let tol = TOLERANCE;
-            let primal_scale = 1.0 + norm_inf(&self.d).max(norm_inf(&self.h));
-            let dual_scale = 1.0 + norm_inf(&self.q);
-            r.primal <= tol * primal_scale && r.dual <= tol * dual_scale
+            r.primal <= tol * self.primal_scale && r.dual <= tol * self.dual_scale
                 && r.gap <= tol * (1.0f64).max(abs(r.objective))
         }
         /// Farkas certificate from the multipliers: lam >= 0 with
