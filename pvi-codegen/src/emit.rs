@@ -162,6 +162,11 @@ impl Slot {
 struct Factor {
     /// Once per solve: the columns that do not see W, and their updates of the later ones.
     static_body: TokenStream,
+    /// On the dual path, the part of the once-per-solve work that only the
+    /// inequality rows need (L21 and the partial sums of M), split from
+    /// `static_body` so that a solve whose unconstrained optimum is feasible
+    /// skips it. Empty otherwise.
+    coupling_body: TokenStream,
     /// Every iteration: the rest.
     dynamic_body: TokenStream,
     l: HashMap<(usize, usize), Slot>,
@@ -229,7 +234,10 @@ impl StageChunks {
 fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Factor {
     let n = kkt.size;
     let (mut static_chunks, mut dynamic_chunks) = (StageChunks::default(), StageChunks::default());
+    let mut coupling_chunks = StageChunks::default();
     let split = sym.static_columns;
+    // the dual path: the static columns are exactly the cost-and-dynamics block
+    let dual = split == kkt.num_primal + kkt.num_equalities && kkt.num_inequalities > 0;
     let eps = p.settings.regularisation;
     let mut l: HashMap<(usize, usize), Slot> = HashMap::new();
     let mut schur: HashMap<(usize, usize), Mono> = HashMap::new();
@@ -246,6 +254,10 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Factor {
         let sign = pivot_sign(kind);
         let is_static = j < split;
         let (mut s_col, mut d_col) = (TokenStream::new(), TokenStream::new());
+        // L21 entries of this column, and the t_k they need (restated: `s_col`'s are out of scope)
+        let (mut c_col, mut c_ts) = (TokenStream::new(), TokenStream::new());
+        let mut t_code: HashMap<usize, TokenStream> = HashMap::new();
+        let mut c_needed: std::collections::BTreeSet<usize> = std::collections::BTreeSet::new();
         // t_k = L_jk D_k, in the part that owns column k
         let mut t: HashMap<usize, Mono> = HashMap::new();
         for &k in &sym.rows[j] {
@@ -258,6 +270,7 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Factor {
                     let e = prod.to_tokens();
                     if k < split {
                         flops_static += prod.flops();
+                        t_code.insert(k, quote!(let #name = #e;));
                         s_col.extend(quote!(let #name = #e;));
                     } else {
                         flops_dynamic += prod.flops();
@@ -356,6 +369,9 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Factor {
                 if x == y {
                     let term = l[&(i, x)].mono(&l_arr).mul(&t[&x]);
                     if x < split {
+                        if is_static && dual && i >= split {
+                            c_needed.insert(x);
+                        }
                         s_sum.sub(term);
                     } else {
                         d_sum.sub(term);
@@ -398,7 +414,10 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Factor {
                     };
                     let at = ix(idx);
                     let code = quote!(l[#at] = #e * #factor;);
-                    if is_static {
+                    if is_static && dual && i >= split {
+                        flops_static += sum.flops() + 1;
+                        c_col.extend(code);
+                    } else if is_static {
                         flops_static += sum.flops() + 1;
                         s_col.extend(code);
                     } else {
@@ -414,10 +433,27 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Factor {
             sym.columns[j].len()
         );
         let stage = kkt.stage[node];
+        if !c_col.is_empty() {
+            // in rows[j]'s order, as in `s_col`
+            for k in &sym.rows[j] {
+                if c_needed.contains(k) {
+                    if let Some(code) = t_code.get(k) {
+                        c_ts.extend(code.clone());
+                    }
+                }
+            }
+            let mut code = comment(&format!("column {j}: pivot {label}, its inequality rows"));
+            code.extend(quote!({ #c_ts #c_col }));
+            coupling_chunks.push(stage, code);
+        }
         if !s_col.is_empty() {
             let mut code = comment(&note);
             code.extend(quote!({ #s_col }));
-            static_chunks.push(stage, code);
+            if dual && !is_static {
+                coupling_chunks.push(stage, code);
+            } else {
+                static_chunks.push(stage, code);
+            }
         }
         if !d_col.is_empty() {
             let mut code = comment(&note);
@@ -429,6 +465,7 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Factor {
     dynamic_body.extend(dynamic_chunks.finish(looped));
     Factor {
         static_body,
+        coupling_body: coupling_chunks.finish(looped),
         dynamic_body,
         l,
         dinv,
@@ -950,7 +987,8 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
         /// factor is the trailing block of the KKT factor. Stationarity and
         /// the dynamics hold by construction; z is recovered at the end.
         fn solve_dual(&mut self, p: &Params) -> (Status, u32, Residuals) {
-            self.factor_static(p);
+            __pvi_comment!("H alone first: the inequality rows' part of the factor waits until some row is violated");
+            self.factor_leading(p);
             __pvi_comment!("unconstrained optimum: H [z; nu] = [-q; d]");
             for i in 0..NZ { self.rhs[i] = -self.q[i]; }
             for i in 0..NE { self.rhs[NZ + i] = self.d[i]; }
@@ -998,6 +1036,7 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             __pvi_comment!("[z; nu] at lam = 0 (refined if the shortcut above was tried), for the recovery");
             self.unconstrained.copy_from_slice(&self.step);
             let f_unc = objective(p, &z_unc);
+            self.factor_coupling(p);
             Self::m_fill(&self.partial, &mut self.m_dense);
             __pvi_comment!("delta, the mean of diag M, puts lam and s in each other's units (s ~ M lam)");
             let mut delta = 0.0;
@@ -1218,6 +1257,7 @@ fn emit_module(
     let nl = ix(factor.stored_l.max(1));
     let np = ix(factor.stored_partial.max(1));
     let static_body = &factor.static_body;
+    let coupling_body = &factor.coupling_body;
     let dynamic_body = &factor.dynamic_body;
     let na = ix(p.num_constraint_matrices());
     let max_iter = p.settings.max_iterations;
@@ -1898,12 +1938,31 @@ fn emit_module(
                 /// The part of the LDL' factorisation that does not depend on W:
                 /// once per solve.
                 fn factor_static(&mut self, p: &Params) {
+                    self.factor_leading(p);
+                    self.factor_coupling(p);
+                }
+
+                /// The leading block of the static part: the factor of H, the
+                /// cost-and-dynamics block (all of the static part off the dual path).
+                fn factor_leading(&mut self, p: &Params) {
                     let a_s = &self.a_s;
                     let l = &mut self.l;
                     let partial = &mut self.partial;
                     let d = &mut self.dd;
                     let dinv = &mut self.dinv;
                     #static_body
+                }
+
+                /// On the dual path, the rest of the static part: the rows of the
+                /// inequality multipliers, L21 = G L11^-T D^-1, and the partial sums
+                /// of M = G H^-1 G'. Only needed once some row is violated.
+                fn factor_coupling(&mut self, p: &Params) {
+                    let a_s = &self.a_s;
+                    let l = &mut self.l;
+                    let partial = &mut self.partial;
+                    let d = &mut self.dd;
+                    let dinv = &mut self.dinv;
+                    #coupling_body
                 }
 
                 /// The rest of the factorisation, with the current W = diag(s / lam):

@@ -554,6 +554,12 @@ pub mod tiny {
         /// The part of the LDL' factorisation that does not depend on W:
         /// once per solve.
         fn factor_static(&mut self, p: &Params) {
+            self.factor_leading(p);
+            self.factor_coupling(p);
+        }
+        /// The leading block of the static part: the factor of H, the
+        /// cost-and-dynamics block (all of the static part off the dual path).
+        fn factor_leading(&mut self, p: &Params) {
             let a_s = &self.a_s;
             let l = &mut self.l;
             let partial = &mut self.partial;
@@ -595,6 +601,16 @@ pub mod tiny {
             {
                 partial[11] = a_s[0][0][1];
             }
+        }
+        /// On the dual path, the rest of the static part: the rows of the
+        /// inequality multipliers, L21 = G L11^-T D^-1, and the partial sums
+        /// of M = G H^-1 G'. Only needed once some row is violated.
+        fn factor_coupling(&mut self, p: &Params) {
+            let a_s = &self.a_s;
+            let l = &mut self.l;
+            let partial = &mut self.partial;
+            let d = &mut self.dd;
+            let dinv = &mut self.dinv;
         }
         /// The rest of the factorisation, with the current W = diag(s / lam):
         /// every iteration.
