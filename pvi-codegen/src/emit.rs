@@ -861,32 +861,50 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
         /// the rows A held as equalities and the rest dropped, the KKT conditions
         /// are M_AA lam_A = -c_A, lam_I = 0, s_A = 0, s_I = c_I + M_IA lam_A.
         /// When lam_A >= 0 and s_I >= 0 that point is the optimum, complementarity
-        /// exact. z follows by the recovery, and up to two passes
+        /// exact; where not, the rows that break it change sides and the test is
+        /// repeated (primal-dual active-set steps, no H-solve, at most
+        /// ACTIVE_SET_STEPS). z follows by the recovery, and up to two passes
         /// lam_A += M_AA^-1 (G_A z - h_A) remove the difference between the factor's
         /// M and the exact one, until the active rows hold to the tolerance and
         /// |lam_A' (G_A z - h_A)| <= tol max(1, objective_floor), the true
         /// complementarity (the reported s is the consistent max(h - G z, 0)).
         /// Returns the residuals when the full test passes; otherwise the
         /// iterate (s, lam) is left as it was.
-        fn active_set_finish(&mut self, p: &Params, active: &[bool; NI], objective_floor: f64) -> Option<Residuals> {
-            let mut rows = [0usize; NI];
-            let mut k = 0usize;
-            for i in 0..NI {
-                if active[i] { rows[k] = i; k += 1; }
-            }
-            if k == 0 || !self.factor_active(&rows, k) { return None; }
+        fn active_set_finish(&mut self, p: &Params, predicted: &[bool; NI], objective_floor: f64) -> Option<Residuals> {
             let primal_scale = self.primal_scale;
             let mut minus_c = [0.0; NI];
             for i in 0..NI { minus_c[i] = -self.c_dual[i]; }
+            let mut active = *predicted;
+            let (mut rows, mut k) = ([0usize; NI], 0usize);
             let mut lam = [0.0; NI];
-            self.active_solve(&rows, k, &minus_c, &mut lam);
-            __pvi_comment!("in the multipliers' space first (no H-solve): lam_A >= 0 and s_I = c_I + M_IA lam_A >= 0");
-            let mut m_lam = [0.0; NI];
-            Self::m_mul(&self.partial, &lam, &mut m_lam);
-            for i in 0..NI {
-                let fits = if active[i] { lam[i] >= 0.0 } else { self.c_dual[i] + m_lam[i] >= -TOLERANCE * primal_scale };
-                if !fits { return None; }
+            let mut fits = false;
+            __pvi_comment!("in the multipliers' space first (no H-solve): lam_A >= 0 and s_I = c_I + M_IA lam_A >= 0; the rows that break it change sides (a primal-dual active-set step), at most ACTIVE_SET_STEPS times");
+            for _ in 0..ACTIVE_SET_STEPS {
+                k = 0;
+                for i in 0..NI {
+                    if active[i] { rows[k] = i; k += 1; }
+                }
+                lam = [0.0; NI];
+                if k > 0 {
+                    if !self.factor_active(&rows, k) { return None; }
+                    self.active_solve(&rows, k, &minus_c, &mut lam);
+                }
+                let mut m_lam = [0.0; NI];
+                Self::m_mul(&self.partial, &lam, &mut m_lam);
+                let mut changed = false;
+                for i in 0..NI {
+                    let keeps = if active[i] { lam[i] >= 0.0 } else { self.c_dual[i] + m_lam[i] >= -TOLERANCE * primal_scale };
+                    if !keeps {
+                        active[i] = !active[i];
+                        changed = true;
+                    }
+                }
+                if !changed {
+                    fits = true;
+                    break;
+                }
             }
+            if !fits || k == 0 { return None; }
             let (iterate_s, iterate_lam) = (self.s, self.lam);
             self.lam = lam;
             self.recover(p, true);
@@ -916,11 +934,12 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             let mut feasible = true;
             for i in 0..NI {
                 self.s[i] = (-excess[i]).max(0.0);
-                feasible &= self.lam[i] >= 0.0;
+                feasible &= self.lam[i] >= 0.0 && self.lam[i] < f64::INFINITY;
             }
-            if feasible {
+            __pvi_comment!("finite, too: with hostile parameters the scales of the test can be infinite");
+            if feasible && all_finite(self.z.iter()) && all_finite(self.nu.iter()) {
                 let r = self.residuals(p);
-                if self.converged(&r) { return Some(r); }
+                if self.converged(&r) && r.objective.is_finite() { return Some(r); }
             }
             self.s = iterate_s;
             self.lam = iterate_lam;
@@ -1038,6 +1057,12 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             let f_unc = objective(p, &z_unc);
             self.factor_coupling(p);
             Self::m_fill(&self.partial, &mut self.m_dense);
+            __pvi_comment!("first the finish from the rows the unconstrained optimum violates, before any interior-point work");
+            let mut violated = [false; NI];
+            for i in 0..NI { violated[i] = self.c_dual[i] < 0.0; }
+            if let Some(r) = self.active_set_finish(p, &violated, (1.0f64).max(f_unc)) {
+                return (Status::Solved, 1, r);
+            }
             __pvi_comment!("delta, the mean of diag M, puts lam and s in each other's units (s ~ M lam)");
             let mut delta = 0.0;
             for i in 0..NI { delta += self.m_dense[i][i]; }
@@ -1052,7 +1077,7 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             let mut status = Status::MaxIterations;
             let mut iterations = 0u32;
             let mut m_lam = [0.0; NI];
-            let mut tried = [false; NI];
+            let mut tried = violated;
             loop {
                 __pvi_comment!("a new predicted active set: try the finish (it fails cheaply, before any H-solve, when the prediction is wrong)");
                 let active = self.predicted_active(delta);
@@ -1597,6 +1622,8 @@ fn emit_module(
             const DELTA: f64 = #delta;
             const INFEASIBILITY_TOLERANCE: f64 = 1e-3;
             const STEP_FRACTION: f64 = 0.99;
+            /// Primal-dual active-set steps of the active-set finish, per attempt.
+            const ACTIVE_SET_STEPS: usize = 3;
             /// Iterate on the inequality multipliers only (Schur order, see `solve_dual`).
             const DUAL: bool = #is_dual;
             /// Side of the dense M of the active-set finish (NI on the dual path, else 0).
@@ -1876,7 +1903,9 @@ fn emit_module(
 
                 /// Solves one instance: infeasible-start primal-dual interior point
                 /// with Mehrotra's predictor-corrector, at most MAX_ITERATIONS Newton steps.
-                /// Never allocates, never panics.
+                /// On the dual path (`DUAL`), an active-set finish is tried first and at
+                /// each new predicted active set; it counts as one step. Never
+                /// allocates, never panics.
                 pub fn solve(&mut self, p: &Params) -> &Solution {
                     if !params_finite(p) {
                         self.solution.u = [[0.0; NU]; N];

@@ -66,6 +66,8 @@ pub mod tiny {
     const DELTA: f64 = 0.0000000000001;
     const INFEASIBILITY_TOLERANCE: f64 = 1e-3;
     const STEP_FRACTION: f64 = 0.99;
+    /// Primal-dual active-set steps of the active-set finish, per attempt.
+    const ACTIVE_SET_STEPS: usize = 3;
     /// Iterate on the inequality multipliers only (Schur order, see `solve_dual`).
     const DUAL: bool = false;
     /// Side of the dense M of the active-set finish (NI on the dual path, else 0).
@@ -455,7 +457,9 @@ pub mod tiny {
         }
         /// Solves one instance: infeasible-start primal-dual interior point
         /// with Mehrotra's predictor-corrector, at most MAX_ITERATIONS Newton steps.
-        /// Never allocates, never panics.
+        /// On the dual path (`DUAL`), an active-set finish is tried first and at
+        /// each new predicted active set; it counts as one step. Never
+        /// allocates, never panics.
         pub fn solve(&mut self, p: &Params) -> &Solution {
             if !params_finite(p) {
                 self.solution.u = [[0.0; NU]; N];
