@@ -535,7 +535,10 @@ fn emit_backward(
     let mut backward = StageChunks::default();
     for k in range.clone().rev() {
         let mut s = base(k);
-        for &i in sym.columns[k].iter().filter(|i| range.contains(i)) {
+        // oldest first: x_{k+1}, computed just before, enters the chain last, so
+        // the sweep waits on one product and one subtraction per row, not on
+        // the whole row
+        for &i in sym.columns[k].iter().rev().filter(|i| range.contains(i)) {
             s.sub(
                 f.l[&(i, k)]
                     .mono(&l_arr)
