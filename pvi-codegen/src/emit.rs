@@ -869,10 +869,11 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
         /// ACTIVE_SET_STEPS). z follows by the recovery, and up to two passes
         /// lam_A += M_AA^-1 (G_A z - h_A) remove the difference between the factor's
         /// M and the exact one, until the active rows hold to the tolerance and
-        /// |lam_A' (G_A z - h_A)| <= tol max(1, objective_floor), the true
+        /// lam_A' |G_A z - h_A| <= tol max(1, objective_floor), the true
         /// complementarity (the reported s is the consistent max(h - G z, 0)).
         /// Returns the residuals when the full test passes; otherwise the
-        /// iterate (s, lam) is left as it was.
+        /// iterate (s, lam) is left as it was. A set whose recovery failed is
+        /// not recovered again, and a solve spends at most FINISH_RECOVERIES.
         fn active_set_finish(&mut self, p: &Params, predicted: &[bool; NI], objective_floor: f64) -> Option<Residuals> {
             let primal_scale = self.primal_scale;
             let mut minus_c = [0.0; NI];
@@ -908,6 +909,9 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
                 }
             }
             if !fits || k == 0 { return None; }
+            __pvi_comment!("the recovery costs about two H-solves: not for a set that failed it already, and at most FINISH_RECOVERIES times per solve");
+            if active == self.finish_failed || self.finish_recoveries >= FINISH_RECOVERIES { return None; }
+            self.finish_recoveries += 1;
             let (iterate_s, iterate_lam) = (self.s, self.lam);
             self.lam = lam;
             self.recover(p, true);
@@ -920,10 +924,10 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
                     excess[i] = g_z[i] - self.h[i];
                     if active[i] {
                         worst = worst.max(abs(excess[i]));
-                        complementarity += self.lam[i] * excess[i];
+                        complementarity += self.lam[i] * abs(excess[i]);
                     }
                 }
-                __pvi_comment!("the active rows held to the full test's tolerances: the residual, and lam' (G z - h), by which much the objective moves; or no pass left");
+                __pvi_comment!("the active rows held to the full test's tolerances: the residual, and lam' |G z - h| (the gap the test will see, and by which much the objective moves); or no pass left");
                 let held = worst <= TOLERANCE * primal_scale && abs(complementarity) <= TOLERANCE * objective_floor;
                 if held || pass == 2 { break; }
                 __pvi_comment!("refinement on the active rows: M_AA dlam_A = G_A z - h_A, [z; nu] -= H^-1 [G' dlam; 0] (half an H-solve)");
@@ -944,6 +948,7 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
                 let r = self.residuals(p);
                 if self.converged(&r) && r.objective.is_finite() { return Some(r); }
             }
+            self.finish_failed = active;
             self.s = iterate_s;
             self.lam = iterate_lam;
             None
@@ -1061,6 +1066,8 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             self.factor_coupling(p);
             Self::m_fill(&self.partial, &mut self.m_dense);
             __pvi_comment!("first the finish from the rows the unconstrained optimum violates, before any interior-point work");
+            self.finish_failed = [false; NI];
+            self.finish_recoveries = 0;
             let mut violated = [false; NI];
             for i in 0..NI { violated[i] = self.c_dual[i] < 0.0; }
             if let Some(r) = self.active_set_finish(p, &violated, (1.0f64).max(f_unc)) {
@@ -1627,6 +1634,9 @@ fn emit_module(
             const STEP_FRACTION: f64 = 0.99;
             /// Primal-dual active-set steps of the active-set finish, per attempt.
             const ACTIVE_SET_STEPS: usize = 3;
+            /// Recoveries the active-set finish may spend per solve (after them,
+            /// the interior point goes on alone).
+            const FINISH_RECOVERIES: u32 = 2;
             /// Iterate on the inequality multipliers only (Schur order, see `solve_dual`).
             const DUAL: bool = #is_dual;
             /// Side of the dense M of the active-set finish (NI on the dual path, else 0).
@@ -1763,6 +1773,9 @@ fn emit_module(
                 /// 1 + max(|d|, |h|) and 1 + |q| (infinity norms), set by `setup`.
                 primal_scale: f64,
                 dual_scale: f64,
+                /// The active-set finish's last failed set, and its recoveries this solve.
+                finish_failed: [bool; NI],
+                finish_recoveries: u32,
                 /// M = G H^-1 G' in full, and the Cholesky factor of its active block.
                 m_dense: [[f64; NM]; NM],
                 m_active: [[f64; NM]; NM],
@@ -1888,6 +1901,8 @@ fn emit_module(
                         r_dual: [0.0; NI],
                         primal_scale: 1.0,
                         dual_scale: 1.0,
+                        finish_failed: [false; NI],
+                        finish_recoveries: 0,
                         m_dense: [[0.0; NM]; NM],
                         m_active: [[0.0; NM]; NM],
                         solution: Solution {

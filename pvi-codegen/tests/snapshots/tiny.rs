@@ -68,6 +68,9 @@ pub mod tiny {
     const STEP_FRACTION: f64 = 0.99;
     /// Primal-dual active-set steps of the active-set finish, per attempt.
     const ACTIVE_SET_STEPS: usize = 3;
+    /// Recoveries the active-set finish may spend per solve (after them,
+    /// the interior point goes on alone).
+    const FINISH_RECOVERIES: u32 = 2;
     /// Iterate on the inequality multipliers only (Schur order, see `solve_dual`).
     const DUAL: bool = false;
     /// Side of the dense M of the active-set finish (NI on the dual path, else 0).
@@ -231,6 +234,9 @@ pub mod tiny {
         /// 1 + max(|d|, |h|) and 1 + |q| (infinity norms), set by `setup`.
         primal_scale: f64,
         dual_scale: f64,
+        /// The active-set finish's last failed set, and its recoveries this solve.
+        finish_failed: [bool; NI],
+        finish_recoveries: u32,
         /// M = G H^-1 G' in full, and the Cholesky factor of its active block.
         m_dense: [[f64; NM]; NM],
         m_active: [[f64; NM]; NM],
@@ -434,6 +440,8 @@ pub mod tiny {
                 r_dual: [0.0; NI],
                 primal_scale: 1.0,
                 dual_scale: 1.0,
+                finish_failed: [false; NI],
+                finish_recoveries: 0,
                 m_dense: [[0.0; NM]; NM],
                 m_active: [[0.0; NM]; NM],
                 solution: Solution {
