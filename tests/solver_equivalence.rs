@@ -101,3 +101,33 @@ equivalence_test!(
     "panda_pvi_soft.toml",
     9000
 );
+
+/// The active-set finish ends nearly every Panda solve in one step: the rows
+/// the unconstrained optimum violates, corrected by active-set steps in the
+/// multipliers' space. A regression there shows here (as an iteration count,
+/// not a time) before it shows in the bench. Measured: 898 of the 900 solved
+/// instances take 0 or 1 step, the other two take 2.
+#[test]
+fn panda_solves_end_in_the_active_set_finish() {
+    pvi_codegen::adapt_solver!(PandaFinish, pvi_generated::panda_pvi);
+    let path = format!(
+        "{}/generated/specs/panda_pvi.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let problem = pvi_codegen::load(&path).expect("the project's specs are valid");
+    let report = verify::run(
+        &problem,
+        &mut PandaFinish::new(),
+        1000,
+        1000,
+        &Bars::default(),
+    );
+    assert!(report.all_agree(), "{report}");
+    let solved: usize = report.iteration_histogram.values().sum();
+    let in_one: usize = report.iteration_histogram.range(..=1).map(|(_, c)| c).sum();
+    assert!(
+        in_one as f64 >= 0.95 * solved as f64,
+        "{in_one} of {solved} in at most one step\n{report}"
+    );
+    assert!(report.max_iterations_solved <= 6, "{report}");
+}
