@@ -270,8 +270,9 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Factor {
                     let e = prod.to_tokens();
                     if k < split {
                         flops_static += prod.flops();
-                        t_code.insert(k, quote!(let #name = #e;));
-                        s_col.extend(quote!(let #name = #e;));
+                        let definition = quote!(let #name = #e;);
+                        s_col.extend(definition.clone());
+                        t_code.insert(k, definition);
                     } else {
                         flops_dynamic += prod.flops();
                         d_col.extend(quote!(let #name = #e;));
@@ -743,9 +744,7 @@ fn emit_dual_kernels(
         let mut s = Sum::default();
         for (b, m) in entries.iter() {
             let (row, col) = (ix(a), ix(*b));
-            let mut entry = Sum::default();
-            entry.add(m.clone());
-            let e = entry.to_tokens();
+            let e = Sum::from(m.clone()).to_tokens();
             m_fill.extend(quote!(m[#row][#col] = #e;));
             let b = ix(*b);
             s.add(m.mul(&Mono::atom(1.0, quote!(v[#b]))));
@@ -815,6 +814,39 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
         /// m = M = G H^-1 G', dense (from the once-per-solve partial sums).
         fn m_fill(partial: &[f64; NP], m: &mut [[f64; NM]; NM]) {
             #m_fill
+        }
+
+        /// Mehrotra's starting point from x, with s = -unit x and lam = x (the
+        /// solution of the KKT system with W = unit I): both shifted into the
+        /// orthant by 1.5 times their most negative entry, then centred,
+        /// s += s'lam / (2 sum lam) and lam += s'lam / (2 sum s); s = lam = 1 when
+        /// that is degenerate (x = 0).
+        fn mehrotra_start(x: &[f64; NI], unit: f64, s: &mut [f64; NI], lam: &mut [f64; NI]) {
+            let (mut min_s, mut min_lam) = (f64::INFINITY, f64::INFINITY);
+            for i in 0..NI {
+                min_s = min_s.min(-unit * x[i]);
+                min_lam = min_lam.min(x[i]);
+            }
+            let shift_s = (-1.5 * min_s).max(0.0);
+            let shift_lam = (-1.5 * min_lam).max(0.0);
+            let (mut sum_s, mut sum_lam, mut s_lam) = (0.0, 0.0, 0.0);
+            for i in 0..NI {
+                s[i] = -unit * x[i] + shift_s;
+                lam[i] = x[i] + shift_lam;
+                sum_s += s[i];
+                sum_lam += lam[i];
+                s_lam += s[i] * lam[i];
+            }
+            if s_lam > 0.0 && sum_s > 0.0 && sum_lam > 0.0 && s_lam < f64::INFINITY {
+                let (centre_s, centre_lam) = (0.5 * s_lam / sum_lam, 0.5 * s_lam / sum_s);
+                for i in 0..NI {
+                    s[i] += centre_s;
+                    lam[i] += centre_lam;
+                }
+            } else {
+                *s = [1.0; NI];
+                *lam = [1.0; NI];
+            }
         }
 
         /// The active set predicted by the iterate: the rows with delta lam_i > s_i
@@ -1063,6 +1095,7 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             __pvi_comment!("[z; nu] at lam = 0 (refined if the shortcut above was tried), for the recovery");
             self.unconstrained.copy_from_slice(&self.step);
             let f_unc = objective(p, &z_unc);
+            let objective_floor = (1.0f64).max(f_unc);
             self.factor_coupling(p);
             Self::m_fill(&self.partial, &mut self.m_dense);
             __pvi_comment!("first the finish from the rows the unconstrained optimum violates, before any interior-point work");
@@ -1070,7 +1103,7 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             self.finish_recoveries = 0;
             let mut violated = [false; NI];
             for i in 0..NI { violated[i] = self.c_dual[i] < 0.0; }
-            if let Some(r) = self.active_set_finish(p, &violated, (1.0f64).max(f_unc)) {
+            if let Some(r) = self.active_set_finish(p, &violated, objective_floor) {
                 return (Status::Solved, 1, r);
             }
             __pvi_comment!("delta, the mean of diag M, puts lam and s in each other's units (s ~ M lam)");
@@ -1082,7 +1115,7 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             self.w = [delta; NI];
             self.factor_dynamic();
             Self::lam_solve(&self.l, &self.dinv, &self.c_dual, &mut self.dlam);
-            mehrotra_start(&self.dlam, delta, &mut self.s, &mut self.lam);
+            Self::mehrotra_start(&self.dlam, delta, &mut self.s, &mut self.lam);
             let primal_scale = self.primal_scale;
             let mut status = Status::MaxIterations;
             let mut iterations = 0u32;
@@ -1093,7 +1126,7 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
                 let active = self.predicted_active(delta);
                 if active != tried {
                     tried = active;
-                    if let Some(r) = self.active_set_finish(p, &active, (1.0f64).max(f_unc)) {
+                    if let Some(r) = self.active_set_finish(p, &active, objective_floor) {
                         return (Status::Solved, iterations + 1, r);
                     }
                 }
@@ -1293,6 +1326,14 @@ fn emit_module(
     let np = ix(factor.stored_partial.max(1));
     let static_body = &factor.static_body;
     let coupling_body = &factor.coupling_body;
+    // the workspace slots both parts of the static factorisation write
+    let static_slots = quote! {
+        let a_s = &self.a_s;
+        let l = &mut self.l;
+        let partial = &mut self.partial;
+        let d = &mut self.dd;
+        let dinv = &mut self.dinv;
+    };
     let dynamic_body = &factor.dynamic_body;
     let na = ix(p.num_constraint_matrices());
     let max_iter = p.settings.max_iterations;
@@ -1776,7 +1817,7 @@ fn emit_module(
                 /// The active-set finish's last failed set, and its recoveries this solve.
                 finish_failed: [bool; NI],
                 finish_recoveries: u32,
-                /// M = G H^-1 G' in full, and the Cholesky factor of its active block.
+                /// M = G H^-1 G' in full, and the LDL' factor of its active block.
                 m_dense: [[f64; NM]; NM],
                 m_active: [[f64; NM]; NM],
                 solution: Solution,
@@ -1803,39 +1844,6 @@ fn emit_module(
                 let mut s = 0.0;
                 for i in 0..a.len() { s += a[i] * b[i]; }
                 s
-            }
-
-            /// Mehrotra's starting point from x, with s = -unit x and lam = x (the
-            /// solution of the KKT system with W = unit I): both shifted into the
-            /// orthant by 1.5 times their most negative entry, then centred,
-            /// s += s'lam / (2 sum lam) and lam += s'lam / (2 sum s); s = lam = 1 when
-            /// that is degenerate (x = 0).
-            fn mehrotra_start(x: &[f64; NI], unit: f64, s: &mut [f64; NI], lam: &mut [f64; NI]) {
-                let (mut min_s, mut min_lam) = (f64::INFINITY, f64::INFINITY);
-                for i in 0..NI {
-                    min_s = min_s.min(-unit * x[i]);
-                    min_lam = min_lam.min(x[i]);
-                }
-                let shift_s = (-1.5 * min_s).max(0.0);
-                let shift_lam = (-1.5 * min_lam).max(0.0);
-                let (mut sum_s, mut sum_lam, mut s_lam) = (0.0, 0.0, 0.0);
-                for i in 0..NI {
-                    s[i] = -unit * x[i] + shift_s;
-                    lam[i] = x[i] + shift_lam;
-                    sum_s += s[i];
-                    sum_lam += lam[i];
-                    s_lam += s[i] * lam[i];
-                }
-                if s_lam > 0.0 && sum_s > 0.0 && sum_lam > 0.0 && s_lam < f64::INFINITY {
-                    let (centre_s, centre_lam) = (0.5 * s_lam / sum_lam, 0.5 * s_lam / sum_s);
-                    for i in 0..NI {
-                        s[i] += centre_s;
-                        lam[i] += centre_lam;
-                    }
-                } else {
-                    *s = [1.0; NI];
-                    *lam = [1.0; NI];
-                }
             }
 
             /// Largest alpha in (0, 1] with v + alpha dv >= 0.
@@ -1992,11 +2000,7 @@ fn emit_module(
                 /// The leading block of the static part: the factor of H, the
                 /// cost-and-dynamics block (all of the static part off the dual path).
                 fn factor_leading(&mut self, p: &Params) {
-                    let a_s = &self.a_s;
-                    let l = &mut self.l;
-                    let partial = &mut self.partial;
-                    let d = &mut self.dd;
-                    let dinv = &mut self.dinv;
+                    #static_slots
                     #static_body
                 }
 
@@ -2004,11 +2008,7 @@ fn emit_module(
                 /// inequality multipliers, L21 = G L11^-T D^-1, and the partial sums
                 /// of M = G H^-1 G'. Only needed once some row is violated.
                 fn factor_coupling(&mut self, p: &Params) {
-                    let a_s = &self.a_s;
-                    let l = &mut self.l;
-                    let partial = &mut self.partial;
-                    let d = &mut self.dd;
-                    let dinv = &mut self.dinv;
+                    #static_slots
                     #coupling_body
                 }
 
@@ -2047,9 +2047,9 @@ fn emit_module(
                     self.solve_refined(p);
                     self.z.copy_from_slice(&self.step[..NZ]);
                     self.nu.copy_from_slice(&self.step[NZ..NZ + NE]);
-                    // shifted to 1, not Mehrotra's start (`mehrotra_start`): on the full
-                    // system that start measured slower (bounded_rows: 10-22 iterations
-                    // against 9-16)
+                    // shifted to 1, not Mehrotra's start (the dual path's `mehrotra_start`):
+                    // on the full system that start measured slower (bounded_rows: 10-22
+                    // iterations against 9-16)
                     let mut min_s = f64::INFINITY;
                     let mut min_lam = f64::INFINITY;
                     for i in 0..NI {

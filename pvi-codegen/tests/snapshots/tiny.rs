@@ -237,7 +237,7 @@ pub mod tiny {
         /// The active-set finish's last failed set, and its recoveries this solve.
         finish_failed: [bool; NI],
         finish_recoveries: u32,
-        /// M = G H^-1 G' in full, and the Cholesky factor of its active block.
+        /// M = G H^-1 G' in full, and the LDL' factor of its active block.
         m_dense: [[f64; NM]; NM],
         m_active: [[f64; NM]; NM],
         solution: Solution,
@@ -267,38 +267,6 @@ pub mod tiny {
             s += a[i] * b[i];
         }
         s
-    }
-    /// Mehrotra's starting point from x, with s = -unit x and lam = x (the
-    /// solution of the KKT system with W = unit I): both shifted into the
-    /// orthant by 1.5 times their most negative entry, then centred,
-    /// s += s'lam / (2 sum lam) and lam += s'lam / (2 sum s); s = lam = 1 when
-    /// that is degenerate (x = 0).
-    fn mehrotra_start(x: &[f64; NI], unit: f64, s: &mut [f64; NI], lam: &mut [f64; NI]) {
-        let (mut min_s, mut min_lam) = (f64::INFINITY, f64::INFINITY);
-        for i in 0..NI {
-            min_s = min_s.min(-unit * x[i]);
-            min_lam = min_lam.min(x[i]);
-        }
-        let shift_s = (-1.5 * min_s).max(0.0);
-        let shift_lam = (-1.5 * min_lam).max(0.0);
-        let (mut sum_s, mut sum_lam, mut s_lam) = (0.0, 0.0, 0.0);
-        for i in 0..NI {
-            s[i] = -unit * x[i] + shift_s;
-            lam[i] = x[i] + shift_lam;
-            sum_s += s[i];
-            sum_lam += lam[i];
-            s_lam += s[i] * lam[i];
-        }
-        if s_lam > 0.0 && sum_s > 0.0 && sum_lam > 0.0 && s_lam < f64::INFINITY {
-            let (centre_s, centre_lam) = (0.5 * s_lam / sum_lam, 0.5 * s_lam / sum_s);
-            for i in 0..NI {
-                s[i] += centre_s;
-                lam[i] += centre_lam;
-            }
-        } else {
-            *s = [1.0; NI];
-            *lam = [1.0; NI];
-        }
     }
     /// Largest alpha in (0, 1] with v + alpha dv >= 0.
     /// Branch-free (a select and a min per entry): the signs of dv change
