@@ -50,6 +50,38 @@ fn looped_and_unrolled_solvers_agree_bit_for_bit() {
     );
 }
 
+/// The Schur strategy's looped code: H's factor and its solves (the code
+/// every solve runs) roll into loops over the stages; the inequality rows'
+/// coupling, triangular in the stages, stays unrolled. Measured: 8005 lines
+/// against 10762 unrolled (Panda family, N = 10).
+#[test]
+fn schur_looped_code_rolls_the_h_block() {
+    let looped = pvi_codegen::generate(&spec("looped_schur.toml"));
+    let mut unrolled_problem = spec("looped_schur.toml");
+    unrolled_problem.settings.code = pvi_codegen::ir::CodeChoice::Unrolled;
+    let unrolled = pvi_codegen::generate(&unrolled_problem);
+    let (l, u) = (
+        looped.source.lines().count(),
+        unrolled.source.lines().count(),
+    );
+    println!("looped {l} lines, unrolled {u} lines");
+    let body = |name: &str| {
+        let start = looped.source.find(&format!("fn {name}(")).expect(name);
+        let end = looped.source[start + 3..]
+            .find("\n        fn ")
+            .map_or(looped.source.len(), |e| start + 3 + e);
+        looped.source[start..end].to_owned()
+    };
+    for kernel in ["factor_leading", "h_solve"] {
+        assert!(
+            body(kernel).contains("for rep in 0.."),
+            "{kernel} did not roll"
+        );
+    }
+    assert!(4 * l < 3 * u, "looped {l} lines against unrolled {u}");
+    assert_eq!(looped.summary.strategy, "schur");
+}
+
 #[test]
 fn looped_code_is_shorter_and_has_loops() {
     let looped = pvi_codegen::generate(&spec("looped_stagewise.toml"));

@@ -95,6 +95,13 @@ equivalence_test!(
     10000
 );
 equivalence_test!(
+    looped_schur,
+    LoopedSchur,
+    pvi_generated::test_specs::looped_schur,
+    "tests/looped_schur.toml",
+    11000
+);
+equivalence_test!(
     panda_pvi_soft,
     PandaPviSoft,
     pvi_generated::panda_pvi_soft,

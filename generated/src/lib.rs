@@ -23,4 +23,5 @@ pub mod test_specs {
     include!(concat!(env!("OUT_DIR"), "/extreme_weights.rs"));
     include!(concat!(env!("OUT_DIR"), "/looped_stagewise.rs"));
     include!(concat!(env!("OUT_DIR"), "/unrolled_stagewise.rs"));
+    include!(concat!(env!("OUT_DIR"), "/looped_schur.rs"));
 }

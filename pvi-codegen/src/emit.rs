@@ -175,6 +175,8 @@ struct Factor {
     /// with the inequality rows last these are -G H^-1 G'.
     schur: HashMap<(usize, usize), Mono>,
     stored_l: usize,
+    /// Stored entries of H's own factor (the static columns without L21).
+    stored_leading: usize,
     /// Stored partial sums handed from the static to the dynamic part.
     stored_partial: usize,
     flops_static: usize,
@@ -232,12 +234,34 @@ impl StageChunks {
 /// they, and the sums over them that later columns need, are computed once
 /// per solve (`partial[..]`); each iteration finishes the remaining columns.
 fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Factor {
+    let first = emit_factor_at(p, kkt, sym, looped, None);
+    if !dual_order(kkt, sym) {
+        return first;
+    }
+    emit_factor_at(p, kkt, sym, looped, Some(first.stored_leading))
+}
+
+/// The dual path: the static columns are exactly the cost-and-dynamics block.
+fn dual_order(kkt: &Kkt, sym: &Symbolic) -> bool {
+    sym.static_columns == kkt.num_primal + kkt.num_equalities && kkt.num_inequalities > 0
+}
+
+/// [`emit_factor`] with the entries of L21 (the inequality rows' part of the
+/// static columns, dual path) stored from `l21_base` on, after H's own
+/// entries, so that a stage's slots in H's factor move by a fixed stride and
+/// its columns roll; `None` interleaves them (the first pass, which counts).
+fn emit_factor_at(
+    p: &Problem,
+    kkt: &Kkt,
+    sym: &Symbolic,
+    looped: bool,
+    l21_base: Option<usize>,
+) -> Factor {
     let n = kkt.size;
     let (mut static_chunks, mut dynamic_chunks) = (StageChunks::default(), StageChunks::default());
     let mut coupling_chunks = StageChunks::default();
     let split = sym.static_columns;
-    // the dual path: the static columns are exactly the cost-and-dynamics block
-    let dual = split == kkt.num_primal + kkt.num_equalities && kkt.num_inequalities > 0;
+    let dual = dual_order(kkt, sym);
     let eps = p.settings.regularisation;
     let mut l: HashMap<(usize, usize), Slot> = HashMap::new();
     let mut schur: HashMap<(usize, usize), Mono> = HashMap::new();
@@ -245,6 +269,8 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Factor {
     let mut dinv = Vec::with_capacity(n);
     let (mut static_body, mut dynamic_body) = (TokenStream::new(), TokenStream::new());
     let (mut stored, mut stored_partial) = (0usize, 0usize);
+    // H's own entries, and L21's when they have their own range
+    let (mut stored_leading, mut stored_l21) = (0usize, l21_base.unwrap_or(0));
     let (mut flops_static, mut flops_dynamic) = (0usize, 0usize);
     let l_arr = quote!(l);
     let lam0 = kkt.num_primal + kkt.num_equalities;
@@ -253,6 +279,10 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Factor {
         let kind = kkt.kinds[node];
         let sign = pivot_sign(kind);
         let is_static = j < split;
+        if j == split && l21_base.is_some() {
+            // the per-iteration entries follow L21's range
+            stored = stored_l21;
+        }
         let (mut s_col, mut d_col) = (TokenStream::new(), TokenStream::new());
         // L21 entries of this column, and the t_k they need (restated: `s_col`'s are out of scope)
         let (mut c_col, mut c_ts) = (TokenStream::new(), TokenStream::new());
@@ -260,13 +290,13 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Factor {
         let mut c_needed: std::collections::BTreeSet<usize> = std::collections::BTreeSet::new();
         // t_k = L_jk D_k, in the part that owns column k
         let mut t: HashMap<usize, Mono> = HashMap::new();
-        for &k in &sym.rows[j] {
+        for (position, &k) in sym.rows[j].iter().enumerate() {
             let prod = Sum::from(l[&(j, k)].mono(&l_arr).mul(&d[k].mono(&quote!(d))));
             let m = match prod.value() {
                 Some(v) => Mono::constant(v),
                 None => {
-                    // named by distance from the pivot, so that stages match for rolling
-                    let name = format_ident!("t{}", j - k);
+                    // named by position in the row, so that congruent stages match for rolling
+                    let name = format_ident!("t{}", position + 1);
                     let e = prod.to_tokens();
                     if k < split {
                         flops_static += prod.flops();
@@ -403,8 +433,20 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Factor {
                     l.insert((i, j), Slot::Const(v));
                 }
                 None => {
-                    let idx = stored;
-                    stored += 1;
+                    let coupling = is_static && dual && i >= split;
+                    let idx = match l21_base {
+                        Some(_) if coupling => {
+                            stored_l21 += 1;
+                            stored_l21 - 1
+                        }
+                        _ => {
+                            stored += 1;
+                            stored - 1
+                        }
+                    };
+                    if is_static && !coupling {
+                        stored_leading += 1;
+                    }
                     let e = sum.to_factor_tokens();
                     let factor = match dinv[j] {
                         Slot::Const(di) => lit(di),
@@ -415,7 +457,7 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Factor {
                     };
                     let at = ix(idx);
                     let code = quote!(l[#at] = #e * #factor;);
-                    if is_static && dual && i >= split {
+                    if coupling {
                         flops_static += sum.flops() + 1;
                         c_col.extend(code);
                     } else if is_static {
@@ -472,6 +514,7 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Factor {
         dinv,
         schur,
         stored_l: stored,
+        stored_leading,
         stored_partial,
         flops_static,
         flops_dynamic,

@@ -225,7 +225,14 @@ pub fn generate(p: &Problem) -> Generated {
 /// The code mode of `p.settings.code`, and for `auto` the choice:
 /// - unrolled up to `AUTO_LOOP_LINES` lines;
 /// - above that, looped if rolling at least halves the file (stages repeat
-///   in the stage-wise order; a minimum-degree order mostly does not);
+///   in the stage-wise order and in the Schur strategy's order for looped
+///   code, `symbolic::schur_rolling`; a minimum-degree order mostly does not);
+/// - for the Schur strategy, looped if rolling saves a quarter: its H block
+///   (every solve's code) rolls, the inequality rows' coupling (triangular
+///   in the stages) cannot, so the file never halves; measured on the Panda
+///   family at N = 40, the rolled file (38,458 lines against 57,136) solves
+///   the inactive instances in 26.6 us against 38.7 (the unrolled code no
+///   longer fits the caches);
 /// - else, when the order was the generator's choice and the stage-wise
 ///   order costs at most `AUTO_STAGEWISE_FLOPS` times its flops, the
 ///   stage-wise order looped: a slightly slower solver in a file of constant
@@ -241,6 +248,7 @@ fn choose_code(
             (sym, e, "unrolled")
         }
         ir::CodeChoice::Looped => {
+            let sym = rolling(p, kkt, sym);
             let e = emit::emit(p, kkt, &sym, true);
             (sym, e, "looped")
         }
@@ -250,9 +258,18 @@ fn choose_code(
             if lines <= ir::AUTO_LOOP_LINES {
                 return (sym, first, "unrolled");
             }
-            let second = emit::emit(p, kkt, &sym, true);
-            if 2 * count_lines(&second.tokens) <= lines {
-                return (sym, second, "looped (auto: the unrolled file is long)");
+            let rolled = rolling(p, kkt, sym.clone());
+            let second = emit::emit(p, kkt, &rolled, true);
+            let rolled_lines = count_lines(&second.tokens);
+            if 2 * rolled_lines <= lines {
+                return (rolled, second, "looped (auto: the unrolled file is long)");
+            }
+            if rolled.strategy == symbolic::Strategy::Schur && 4 * rolled_lines <= 3 * lines {
+                return (
+                    rolled,
+                    second,
+                    "looped (auto: the unrolled file is long; H's block rolls)",
+                );
             }
             if p.settings.ordering == ir::OrderingChoice::Auto
                 && sym.strategy != symbolic::Strategy::Stagewise
@@ -279,6 +296,16 @@ fn choose_code(
                 "unrolled (auto: rolling would not halve the file)",
             )
         }
+    }
+}
+
+/// The symbolic factorisation for looped code: the Schur strategy in its
+/// stage order (whose H block rolls), any other unchanged.
+fn rolling(p: &Problem, kkt: &kkt::Kkt, sym: symbolic::Symbolic) -> symbolic::Symbolic {
+    if sym.strategy == symbolic::Strategy::Schur {
+        symbolic::schur_rolling(p, kkt)
+    } else {
+        sym
     }
 }
 

@@ -18,7 +18,8 @@ pub enum Strategy {
     /// Stage by stage from the end of the horizon: x_j, its row multipliers,
     /// nu_{j-1}, bound multipliers of u_{j-1}, u_{j-1} (Riccati-like).
     Stagewise,
-    /// Minimum degree on the cost-and-dynamics block [[P, E'], [E, 0]], the
+    /// The cost-and-dynamics block [[P, E'], [E, 0]] first (minimum degree;
+    /// for looped code a stage order that repeats, `schur_order`), the
     /// inequality multipliers last (pvi-math.md section 4): that block and
     /// its contribution to the Schur complement of the inequality rows are
     /// factorised once per solve; each iteration refactorises only the small
@@ -228,6 +229,55 @@ fn stagewise(p: &Problem, kkt: &Kkt) -> Vec<usize> {
     }
     debug_assert_eq!(perm.len(), kkt.size);
     perm
+}
+
+/// The Schur order: every primal variable stage by stage from the start of
+/// the horizon (each pivot of a diagonal-block cost), then the dynamics
+/// multipliers, whose block is then a chain of stages, eliminated from both
+/// ends towards the middle (so an inequality row's fill runs only from its
+/// stage to the middle), then the inequality multipliers.
+///
+/// Every part is a run of congruent stages, so the code of H's factor and
+/// solves rolls into loops (`roll.rs`). Minimum degree finds a little less
+/// fill (7530 against 8142 entries of L for the Panda family at N = 40) in an
+/// order that does not repeat: it stays the order of unrolled code, where it
+/// measured faster (Panda, N = 10: 9.8 against 10.3 us median).
+fn schur_order(p: &Problem, kkt: &Kkt) -> Vec<usize> {
+    let forward: Vec<usize> = stagewise(p, kkt).into_iter().rev().collect();
+    let of = |kind: NodeKind| {
+        forward
+            .iter()
+            .copied()
+            .filter(move |&v| kkt.kinds[v] == kind)
+    };
+    // the multipliers' stages, in order, each with its nodes
+    let mut stages: Vec<Vec<usize>> = Vec::new();
+    for v in of(NodeKind::Equality) {
+        match stages.last_mut() {
+            Some(last) if kkt.stage[last[0]] == kkt.stage[v] => last.push(v),
+            _ => stages.push(vec![v]),
+        }
+    }
+    let middle = stages.len().div_ceil(2);
+    let chain = stages[..middle]
+        .iter()
+        .chain(stages[middle..].iter().rev())
+        .flatten()
+        .copied();
+    of(NodeKind::Primal)
+        .chain(chain)
+        .chain(of(NodeKind::Inequality))
+        .collect()
+}
+
+/// The Schur strategy in [`schur_order`], for looped code.
+pub fn schur_rolling(p: &Problem, kkt: &Kkt) -> Symbolic {
+    factorise_symbolic(
+        Strategy::Schur,
+        schur_order(p, kkt),
+        &kkt.adjacency(),
+        &kkt.kinds,
+    )
 }
 
 /// Fill pattern of L for the order `perm`, via the elimination tree.

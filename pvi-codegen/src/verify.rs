@@ -1324,7 +1324,8 @@ pub fn harness_main(solver: &mut dyn GeneratedSolver, args: &[String]) -> Result
 }
 
 /// The body of `pvi-codegen scaling`'s timing run: arguments `SPEC COUNT`;
-/// prints `median_us p99_us iterations_median`.
+/// prints `median_us p99_us iterations_median` and the medians of the
+/// instances with no row, some rows and every row cut (`none some all`).
 pub fn timing_main(solver: &mut dyn GeneratedSolver, args: &[String]) -> Result<(), String> {
     let [spec, count, ..] = args else {
         return Err("timing: expected SPEC COUNT".into());
@@ -1334,6 +1335,7 @@ pub fn timing_main(solver: &mut dyn GeneratedSolver, args: &[String]) -> Result<
         .parse()
         .map_err(|_| "timing: COUNT must be a number")?;
     let (mut times, mut iterations) = (Vec::with_capacity(count), Vec::with_capacity(count));
+    let mut by_activity: [Vec<f64>; 3] = Default::default();
     for i in 0..count {
         let activity = feasible_activity(i);
         let inst = random_instance(&p, 50_000 + i as u64, activity);
@@ -1345,10 +1347,17 @@ pub fn timing_main(solver: &mut dyn GeneratedSolver, args: &[String]) -> Result<
             it = o.iterations;
         }
         times.push(best);
+        by_activity[i % 3].push(best); // `feasible_activity` cycles none, some, all
         iterations.push(f64::from(it));
     }
     times.sort_by(f64::total_cmp);
     let p99 = times[((times.len() - 1) as f64 * 0.99) as usize];
-    println!("{:.2} {:.2} {}", median(&times), p99, median(&iterations));
+    let [none, some, all] = by_activity.map(|t| median(&t));
+    println!(
+        "{:.2} {:.2} {} {none:.2} {some:.2} {all:.2}",
+        median(&times),
+        p99,
+        median(&iterations)
+    );
     Ok(())
 }

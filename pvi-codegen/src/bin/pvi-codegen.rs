@@ -189,8 +189,8 @@ fn scaling(args: &[String]) -> Result<ExitCode, String> {
     }
     let dir = harness::harness_dir().join("specs");
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    println!("| N | strategy | code | generation [ms] | lines | nnz(L) | compile [s] | solve median [us] | p99 [us] | iterations (median) |");
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("| N | strategy | code | generation [ms] | lines | nnz(L) | compile [s] | solve median [us] | p99 [us] | iterations (median) | median, rows cut at none / some / all stages [us] |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     let mut base = None;
     for n in horizons {
         let name = format!("panda_scaling_{n}");
@@ -228,14 +228,17 @@ fn scaling(args: &[String]) -> Result<ExitCode, String> {
             ""
         };
         println!(
-            "| {n} | {} | {mode}{auto} | {gen_ms:.0} | {} | {} | {:.1} | {} | {} | {} |",
+            "| {n} | {} | {mode}{auto} | {gen_ms:.0} | {} | {} | {:.1} | {} | {} | {} | {} / {} / {} |",
             s.strategy,
             generated.source.lines().count(),
             s.factor_nonzeros,
             built.build_seconds,
             fields.first().unwrap_or(&"?"),
             fields.get(1).unwrap_or(&"?"),
-            fields.get(2).unwrap_or(&"?")
+            fields.get(2).unwrap_or(&"?"),
+            fields.get(3).unwrap_or(&"?"),
+            fields.get(4).unwrap_or(&"?"),
+            fields.get(5).unwrap_or(&"?")
         );
     }
     Ok(ExitCode::SUCCESS)

@@ -634,9 +634,9 @@ pub mod tiny {
             }
             // column 4: pivot u_0[0], 2 entries below
             {
-                let t4 = l[0] * d[0];
+                let t1 = l[0] * d[0];
                 let t2 = l[2] * d[2];
-                let dj = 1.000000000001 - l[0] * t4 - l[2] * t2;
+                let dj = 1.000000000001 - l[0] * t1 - l[2] * t2;
                 let dj = if dj > DELTA { dj } else { DELTA };
                 d[4] = dj;
                 dinv[4] = 1.0 / dj;
@@ -645,9 +645,9 @@ pub mod tiny {
             }
             // column 5: pivot u_1[0], 2 entries below
             {
-                let t4 = l[1] * d[1];
+                let t1 = l[1] * d[1];
                 let t2 = l[3] * d[3];
-                let dj = 1.000000000001 - l[1] * t4 - l[3] * t2;
+                let dj = 1.000000000001 - l[1] * t1 - l[3] * t2;
                 let dj = if dj > DELTA { dj } else { DELTA };
                 d[5] = dj;
                 dinv[5] = 1.0 / dj;
@@ -664,92 +664,92 @@ pub mod tiny {
             }
             // column 8: pivot nu_0[0], 2 entries below
             {
-                let t4 = l[4] * d[4];
-                let dj = (-0.000000000001) - l[4] * t4;
+                let t1 = l[4] * d[4];
+                let dj = (-0.000000000001) - l[4] * t1;
                 let dj = if dj < -DELTA { dj } else { -DELTA };
                 d[8] = dj;
                 dinv[8] = 1.0 / dj;
-                l[10] = -l[5] * t4 * dinv[8];
+                l[10] = -l[5] * t1 * dinv[8];
                 l[11] = 1.0 * dinv[8];
             }
             // column 9: pivot nu_0[1], 2 entries below
             {
-                let t5 = l[5] * d[4];
-                let t1 = l[10] * d[8];
-                let dj = (-0.000000000001) - l[5] * t5 - l[10] * t1;
+                let t1 = l[5] * d[4];
+                let t2 = l[10] * d[8];
+                let dj = (-0.000000000001) - l[5] * t1 - l[10] * t2;
                 let dj = if dj < -DELTA { dj } else { -DELTA };
                 d[9] = dj;
                 dinv[9] = 1.0 / dj;
-                l[12] = -l[11] * t1 * dinv[9];
+                l[12] = -l[11] * t2 * dinv[9];
                 l[13] = 1.0 * dinv[9];
             }
             // column 10: pivot lam_2[0], 2 entries below
             {
-                let t4 = 2.000000000001 * l[8];
-                let t3 = 4.000000000001 * l[9];
-                let dj = -w[1] - l[8] * t4 - l[9] * t3;
+                let t1 = 2.000000000001 * l[8];
+                let t2 = 4.000000000001 * l[9];
+                let dj = -w[1] - l[8] * t1 - l[9] * t2;
                 let dj = if dj < -DELTA { dj } else { -DELTA };
                 d[10] = dj;
                 dinv[10] = 1.0 / dj;
-                l[14] = -0.49999999999975 * t4 * dinv[10];
-                l[15] = -0.2499999999999375 * t3 * dinv[10];
+                l[14] = -0.49999999999975 * t1 * dinv[10];
+                l[15] = -0.2499999999999375 * t2 * dinv[10];
             }
             // column 11: pivot nu_1[0], 3 entries below
             {
-                let t6 = l[6] * d[5];
-                let t1 = l[14] * d[10];
-                let dj = (-0.50000000000075) - l[6] * t6 - l[14] * t1;
+                let t1 = l[6] * d[5];
+                let t3 = l[14] * d[10];
+                let dj = (-0.50000000000075) - l[6] * t1 - l[14] * t3;
                 let dj = if dj < -DELTA { dj } else { -DELTA };
                 d[11] = dj;
                 dinv[11] = 1.0 / dj;
-                l[16] = (-l[7] * t6 - l[15] * t1) * dinv[11];
+                l[16] = (-l[7] * t1 - l[15] * t3) * dinv[11];
                 l[17] = partial[6] * dinv[11];
                 l[18] = partial[7] * dinv[11];
             }
             // column 12: pivot nu_1[1], 2 entries below
             {
-                let t7 = l[7] * d[5];
-                let t2 = l[15] * d[10];
-                let t1 = l[16] * d[11];
-                let dj = (-0.2500000000009375) - l[7] * t7 - l[15] * t2 - l[16] * t1;
+                let t1 = l[7] * d[5];
+                let t3 = l[15] * d[10];
+                let t4 = l[16] * d[11];
+                let dj = (-0.2500000000009375) - l[7] * t1 - l[15] * t3 - l[16] * t4;
                 let dj = if dj < -DELTA { dj } else { -DELTA };
                 d[12] = dj;
                 dinv[12] = 1.0 / dj;
-                l[19] = (partial[8] - l[17] * t1) * dinv[12];
-                l[20] = (partial[9] - l[18] * t1) * dinv[12];
+                l[19] = (partial[8] - l[17] * t4) * dinv[12];
+                l[20] = (partial[9] - l[18] * t4) * dinv[12];
             }
             // column 13: pivot x_1[0], 2 entries below
             {
-                let t5 = l[11] * d[8];
-                let t4 = l[12] * d[9];
-                let t2 = l[17] * d[11];
-                let t1 = l[19] * d[12];
-                let dj = 2.000000000001 - l[11] * t5 - l[12] * t4 - l[17] * t2
-                    - l[19] * t1;
+                let t1 = l[11] * d[8];
+                let t2 = l[12] * d[9];
+                let t3 = l[17] * d[11];
+                let t4 = l[19] * d[12];
+                let dj = 2.000000000001 - l[11] * t1 - l[12] * t2 - l[17] * t3
+                    - l[19] * t4;
                 let dj = if dj > DELTA { dj } else { DELTA };
                 d[13] = dj;
                 dinv[13] = 1.0 / dj;
-                l[21] = (-l[13] * t4 - l[18] * t2 - l[20] * t1) * dinv[13];
+                l[21] = (-l[13] * t2 - l[18] * t3 - l[20] * t4) * dinv[13];
                 l[22] = partial[10] * dinv[13];
             }
             // column 14: pivot x_1[1], 1 entries below
             {
-                let t5 = l[13] * d[9];
-                let t3 = l[18] * d[11];
-                let t2 = l[20] * d[12];
-                let t1 = l[21] * d[13];
-                let dj = 4.000000000001 - l[13] * t5 - l[18] * t3 - l[20] * t2
-                    - l[21] * t1;
+                let t1 = l[13] * d[9];
+                let t2 = l[18] * d[11];
+                let t3 = l[20] * d[12];
+                let t4 = l[21] * d[13];
+                let dj = 4.000000000001 - l[13] * t1 - l[18] * t2 - l[20] * t3
+                    - l[21] * t4;
                 let dj = if dj > DELTA { dj } else { DELTA };
                 d[14] = dj;
                 dinv[14] = 1.0 / dj;
-                l[23] = (partial[11] - l[22] * t1) * dinv[14];
+                l[23] = (partial[11] - l[22] * t4) * dinv[14];
             }
             // column 15: pivot lam_1[0], 0 entries below
             {
-                let t2 = l[22] * d[13];
-                let t1 = l[23] * d[14];
-                let dj = -w[0] - l[22] * t2 - l[23] * t1;
+                let t1 = l[22] * d[13];
+                let t2 = l[23] * d[14];
+                let dj = -w[0] - l[22] * t1 - l[23] * t2;
                 let dj = if dj < -DELTA { dj } else { -DELTA };
                 d[15] = dj;
                 dinv[15] = 1.0 / dj;
