@@ -227,12 +227,13 @@ pub fn generate(p: &Problem) -> Generated {
 /// - above that, looped if rolling at least halves the file (stages repeat
 ///   in the stage-wise order and in the Schur strategy's order for looped
 ///   code, `symbolic::schur_rolling`; a minimum-degree order mostly does not);
-/// - for the Schur strategy, looped if rolling saves a quarter: its H block
-///   (every solve's code) rolls, the inequality rows' coupling (triangular
-///   in the stages) cannot, so the file never halves; measured on the Panda
-///   family at N = 40, the rolled file (38,458 lines against 57,136) solves
-///   the inactive instances in 26.6 us against 38.7 (the unrolled code no
-///   longer fits the caches);
+/// - for the Schur strategy, looped: its H block (the code every solve
+///   runs) rolls in the order of `symbolic::schur_rolling`, while the
+///   inequality rows' coupling (triangular in the stages) cannot, so the file
+///   never halves; measured on the Panda family, looped was faster at
+///   N = 20 (21.5 against 25.0 us median) and at N = 40 solved the inactive
+///   instances in 22.2 us against 38.7 (the unrolled code no longer fits the
+///   caches);
 /// - else, when the order was the generator's choice and the stage-wise
 ///   order costs at most `AUTO_STAGEWISE_FLOPS` times its flops, the
 ///   stage-wise order looped: a slightly slower solver in a file of constant
@@ -264,7 +265,7 @@ fn choose_code(
             if 2 * rolled_lines <= lines {
                 return (rolled, second, "looped (auto: the unrolled file is long)");
             }
-            if rolled.strategy == symbolic::Strategy::Schur && 4 * rolled_lines <= 3 * lines {
+            if rolled.strategy == symbolic::Strategy::Schur {
                 return (
                     rolled,
                     second,
