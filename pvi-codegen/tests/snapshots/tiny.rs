@@ -69,8 +69,18 @@ pub mod tiny {
     /// Primal-dual active-set steps of the active-set finish, per attempt.
     const ACTIVE_SET_STEPS: usize = 3;
     /// Recoveries the active-set finish may spend per solve (after them,
-    /// the interior point goes on alone).
+    /// the interior point goes on alone); on the full path, the tries
+    /// inside the interior-point loop.
     const FINISH_RECOVERIES: u32 = 2;
+    /// W of a row the full path's finish drops: lam_i = (G_i z - h_i) / W_i.
+    const DROPPED_ROW_WEIGHT: f64 = 1e12;
+    /// W of a row the full path's finish holds, in its factorisation
+    /// (the refinement is against W = 0).
+    const HELD_ROW_WEIGHT: f64 = 1e-8;
+    /// Refinement passes of each solve of the full path's finish, at most;
+    /// it stops once the residual is below REFINED_FRACTION of the test's.
+    const FINISH_REFINEMENT_STEPS: u32 = 3;
+    const REFINED_FRACTION: f64 = 0.01;
     /// Iterate on the inequality multipliers only (Schur order, see `solve_dual`).
     const DUAL: bool = false;
     /// Side of the dense M of the active-set finish (NI on the dual path, else 0).
@@ -452,6 +462,14 @@ pub mod tiny {
                 return &self.solution;
             }
             self.setup(p);
+            self.factor_static(p);
+            // the active-set finish from the unconstrained optimum (no row held), before any interior-point step: the rows it violates are held next
+            // ACTIVE_SET_STEPS after the first solve, with no row held, which the dual path gets from H alone
+            if let Some(r) = self.full_finish(p, &[false; NI], ACTIVE_SET_STEPS + 1) {
+                let iterations = if self.lam.iter().any(|&v| v != 0.0) { 1 } else { 0 };
+                self.extract(p, Status::Solved, iterations, &r);
+                return &self.solution;
+            }
             self.initialise(p);
             let mut status = Status::MaxIterations;
             let mut iterations = 0u32;
@@ -530,6 +548,115 @@ pub mod tiny {
             // the convergence test's scales, fixed for the solve
             self.primal_scale = 1.0 + norm_inf(&self.d).max(norm_inf(&self.h));
             self.dual_scale = 1.0 + norm_inf(&self.q);
+        }
+        /// The active-set finish on the full KKT system (the crossover of
+        /// interior-point practice). With the rows A held as equalities
+        /// (W_A = 0) and the others dropped (W_I = DROPPED_ROW_WEIGHT, so that
+        /// lam_I = (G_I z - h_I) / W_I is negligible), one factorisation of the
+        /// chosen order and a refined solve give the optimum of the QP with
+        /// G_A z = h_A. When lam_A >= 0 and s_I = h_I - G_I z >= 0 it is the
+        /// optimum of the QP, complementarity exact; where not, the rows that
+        /// break it change sides and the solve is repeated (primal-dual
+        /// active-set steps), at most `steps` solves. Each costs one
+        /// factorisation and a refined solve, linear in the horizon in the
+        /// stage-wise order. Returns the residuals when the full test passes;
+        /// otherwise the iterate is left as it was.
+        fn full_finish(
+            &mut self,
+            p: &Params,
+            guess: &[bool; NI],
+            steps: usize,
+        ) -> Option<Residuals> {
+            let primal_scale = self.primal_scale;
+            let mut active = *guess;
+            for _ in 0..steps {
+                // factorised with W_A = HELD_ROW_WEIGHT (a pivot of exactly 0 would be clamped to DELTA where a row goes before its variables), refined against W_A = 0
+                for i in 0..NI {
+                    self.w[i] = if active[i] {
+                        HELD_ROW_WEIGHT
+                    } else {
+                        DROPPED_ROW_WEIGHT
+                    };
+                }
+                self.factor_dynamic();
+                for i in 0..NI {
+                    if active[i] {
+                        self.w[i] = 0.0;
+                    }
+                }
+                for i in 0..NZ {
+                    self.rhs[i] = -self.q[i];
+                }
+                for i in 0..NE {
+                    self.rhs[NZ + i] = self.d[i];
+                }
+                for i in 0..NI {
+                    self.rhs[NZ + NE + i] = self.h[i];
+                }
+                ldl_solve(&self.l, &self.dinv, &self.rhs, &mut self.step);
+                let accurate = REFINED_FRACTION * TOLERANCE
+                    * primal_scale.min(self.dual_scale);
+                for _ in 0..FINISH_REFINEMENT_STEPS {
+                    kkt_mul(p, &self.a_s, &self.step, &mut self.kres);
+                    for i in 0..NI {
+                        self.kres[NZ + NE + i] -= self.w[i] * self.step[NZ + NE + i];
+                    }
+                    for i in 0..NK {
+                        self.kres[i] = self.rhs[i] - self.kres[i];
+                    }
+                    if norm_inf(&self.kres) <= accurate {
+                        break;
+                    }
+                    ldl_solve(&self.l, &self.dinv, &self.kres, &mut self.corr);
+                    for i in 0..NK {
+                        self.step[i] += self.corr[i];
+                    }
+                }
+                // G z from the structural product of [z; 0; 0]
+                self.tmp[..NZ].copy_from_slice(&self.step[..NZ]);
+                for i in NZ..NK {
+                    self.tmp[i] = 0.0;
+                }
+                kkt_mul(p, &self.a_s, &self.tmp, &mut self.kres);
+                let mut changed = false;
+                for i in 0..NI {
+                    let excess = self.kres[NZ + NE + i] - self.h[i];
+                    let keeps = if active[i] {
+                        self.step[NZ + NE + i] >= 0.0
+                    } else {
+                        excess <= TOLERANCE * primal_scale
+                    };
+                    if !keeps {
+                        active[i] = !active[i];
+                        changed = true;
+                    }
+                }
+                if changed {
+                    continue;
+                }
+                let (z, nu, s, lam) = (self.z, self.nu, self.s, self.lam);
+                self.z.copy_from_slice(&self.step[..NZ]);
+                self.nu.copy_from_slice(&self.step[NZ..NZ + NE]);
+                for i in 0..NI {
+                    self.lam[i] = if active[i] { self.step[NZ + NE + i] } else { 0.0 };
+                    self.s[i] = (self.h[i] - self.kres[NZ + NE + i]).max(0.0);
+                }
+                // finite, too: with hostile parameters the scales of the test can be infinite
+                if all_finite(self.z.iter()) && all_finite(self.nu.iter())
+                    && all_finite(self.lam.iter())
+                {
+                    let r = self.residuals(p);
+                    if self.converged(&r) && r.objective.is_finite() {
+                        return Some(r);
+                    }
+                }
+                self.z = z;
+                self.nu = nu;
+                self.s = s;
+                self.lam = lam;
+                return None;
+            }
+            None
         }
         /// The part of the LDL' factorisation that does not depend on W:
         /// once per solve.
@@ -774,9 +901,9 @@ pub mod tiny {
         }
         /// Starting point: solve the KKT system with W = I (as CVXOPT's coneqp),
         /// then shift s and lam into the positive orthant.
+        /// The starting point, from the static factor already computed.
         fn initialise(&mut self, p: &Params) {
             self.w = [1.0; NI];
-            self.factor_static(p);
             self.factor_dynamic();
             for i in 0..NZ {
                 self.rhs[i] = -self.q[i];
