@@ -235,7 +235,7 @@ impl StageChunks {
 /// per solve (`partial[..]`); each iteration finishes the remaining columns.
 fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Factor {
     let first = emit_factor_at(p, kkt, sym, looped, None);
-    if !dual_order(kkt, sym) {
+    if !looped || !dual_order(kkt, sym) {
         return first;
     }
     emit_factor_at(p, kkt, sym, looped, Some(first.stored_leading))
@@ -249,7 +249,9 @@ fn dual_order(kkt: &Kkt, sym: &Symbolic) -> bool {
 /// [`emit_factor`] with the entries of L21 (the inequality rows' part of the
 /// static columns, dual path) stored from `l21_base` on, after H's own
 /// entries, so that a stage's slots in H's factor move by a fixed stride and
-/// its columns roll; `None` interleaves them (the first pass, which counts).
+/// its columns roll; `None` interleaves them (the first pass, which counts,
+/// and unrolled code, where the interleaved layout measured faster: Panda,
+/// criterion 9.0 against 10.1 us).
 fn emit_factor_at(
     p: &Problem,
     kkt: &Kkt,
@@ -820,6 +822,12 @@ fn emit_hessian_product(p: &Problem, kkt: &Kkt, looped: bool) -> TokenStream {
 /// The active-set finish of the full path: the method, and its one attempt,
 /// from the unconstrained optimum, before any interior-point step.
 ///
+/// Consecutive QPs of a control loop are alike, so the finish remembers: after
+/// FINISH_MISSES_TOLERATED attempts in a row that held rows and failed, it
+/// only takes its first solve (which ends the solves with no row active),
+/// and tries in full again every FINISH_RETRY_PERIOD solves. The answer does
+/// not depend on this; the time does, within the same bound.
+///
 /// One attempt only: each of its steps costs a factorisation, and tries
 /// inside the interior-point loop (at each new predicted active set, as the
 /// dual path does for the price of a k x k solve) ended 6 of 760 bounded_rows
@@ -896,12 +904,18 @@ fn full_finish_code() -> (TokenStream, TokenStream) {
     };
     let first = quote! {
         __pvi_comment!("the active-set finish from the unconstrained optimum (no row held), before any interior-point step: the rows it violates are held next");
-        __pvi_comment!("ACTIVE_SET_STEPS after the first solve, with no row held, which the dual path gets from H alone");
-        if let Some(r) = self.full_finish(p, &[false; NI], ACTIVE_SET_STEPS + 1) {
-            let iterations = if self.lam.iter().any(|&v| v != 0.0) { 1 } else { 0 };
-            self.extract(p, Status::Solved, iterations, &r);
+        __pvi_comment!("ACTIVE_SET_STEPS after the first solve, with no row held (which the dual path gets from H alone); only that first solve while the finish keeps missing, retried every FINISH_RETRY_PERIOD solves");
+        let retry = self.finish_skipped >= FINISH_RETRY_PERIOD;
+        let steps = if self.finish_misses < FINISH_MISSES_TOLERATED || retry { ACTIVE_SET_STEPS + 1 } else { 1 };
+        if steps > 1 { self.finish_skipped = 0; } else { self.finish_skipped += 1; }
+        let finished = self.full_finish(p, &[false; NI], steps);
+        let held = self.lam.iter().any(|&v| v != 0.0);
+        if let Some(r) = finished {
+            if held { self.finish_misses = 0; }
+            self.extract(p, Status::Solved, if held { 1 } else { 0 }, &r);
             return &self.solution;
         }
+        if steps > 1 { self.finish_misses = self.finish_misses.saturating_add(1); }
     };
     (method, first)
 }
@@ -1820,6 +1834,10 @@ fn emit_module(
             /// the interior point goes on alone); on the full path, the tries
             /// inside the interior-point loop.
             const FINISH_RECOVERIES: u32 = 2;
+            /// Failed full attempts in a row after which the full path's finish
+            /// only takes its first solve, and the solves between retries.
+            const FINISH_MISSES_TOLERATED: u32 = 3;
+            const FINISH_RETRY_PERIOD: u32 = 4;
             /// W of a row the full path's finish drops: lam_i = (G_i z - h_i) / W_i.
             const DROPPED_ROW_WEIGHT: f64 = 1e12;
             /// W of a row the full path's finish holds, in its factorisation
@@ -1968,6 +1986,9 @@ fn emit_module(
                 /// The active-set finish's last failed set, and its recoveries this solve.
                 finish_failed: [bool; NI],
                 finish_recoveries: u32,
+                /// The full path's finish: failed attempts in a row, solves since it was last tried in full.
+                finish_misses: u32,
+                finish_skipped: u32,
                 /// M = G H^-1 G' in full, and the LDL' factor of its active block.
                 m_dense: [[f64; NM]; NM],
                 m_active: [[f64; NM]; NM],
@@ -2062,6 +2083,8 @@ fn emit_module(
                         dual_scale: 1.0,
                         finish_failed: [false; NI],
                         finish_recoveries: 0,
+                        finish_misses: 0,
+                        finish_skipped: 0,
                         m_dense: [[0.0; NM]; NM],
                         m_active: [[0.0; NM]; NM],
                         solution: Solution {

@@ -72,6 +72,10 @@ pub mod tiny {
     /// the interior point goes on alone); on the full path, the tries
     /// inside the interior-point loop.
     const FINISH_RECOVERIES: u32 = 2;
+    /// Failed full attempts in a row after which the full path's finish
+    /// only takes its first solve, and the solves between retries.
+    const FINISH_MISSES_TOLERATED: u32 = 3;
+    const FINISH_RETRY_PERIOD: u32 = 4;
     /// W of a row the full path's finish drops: lam_i = (G_i z - h_i) / W_i.
     const DROPPED_ROW_WEIGHT: f64 = 1e12;
     /// W of a row the full path's finish holds, in its factorisation
@@ -247,6 +251,9 @@ pub mod tiny {
         /// The active-set finish's last failed set, and its recoveries this solve.
         finish_failed: [bool; NI],
         finish_recoveries: u32,
+        /// The full path's finish: failed attempts in a row, solves since it was last tried in full.
+        finish_misses: u32,
+        finish_skipped: u32,
         /// M = G H^-1 G' in full, and the LDL' factor of its active block.
         m_dense: [[f64; NM]; NM],
         m_active: [[f64; NM]; NM],
@@ -420,6 +427,8 @@ pub mod tiny {
                 dual_scale: 1.0,
                 finish_failed: [false; NI],
                 finish_recoveries: 0,
+                finish_misses: 0,
+                finish_skipped: 0,
                 m_dense: [[0.0; NM]; NM],
                 m_active: [[0.0; NM]; NM],
                 solution: Solution {
@@ -464,11 +473,29 @@ pub mod tiny {
             self.setup(p);
             self.factor_static(p);
             // the active-set finish from the unconstrained optimum (no row held), before any interior-point step: the rows it violates are held next
-            // ACTIVE_SET_STEPS after the first solve, with no row held, which the dual path gets from H alone
-            if let Some(r) = self.full_finish(p, &[false; NI], ACTIVE_SET_STEPS + 1) {
-                let iterations = if self.lam.iter().any(|&v| v != 0.0) { 1 } else { 0 };
-                self.extract(p, Status::Solved, iterations, &r);
+            // ACTIVE_SET_STEPS after the first solve, with no row held (which the dual path gets from H alone); only that first solve while the finish keeps missing, retried every FINISH_RETRY_PERIOD solves
+            let retry = self.finish_skipped >= FINISH_RETRY_PERIOD;
+            let steps = if self.finish_misses < FINISH_MISSES_TOLERATED || retry {
+                ACTIVE_SET_STEPS + 1
+            } else {
+                1
+            };
+            if steps > 1 {
+                self.finish_skipped = 0;
+            } else {
+                self.finish_skipped += 1;
+            }
+            let finished = self.full_finish(p, &[false; NI], steps);
+            let held = self.lam.iter().any(|&v| v != 0.0);
+            if let Some(r) = finished {
+                if held {
+                    self.finish_misses = 0;
+                }
+                self.extract(p, Status::Solved, if held { 1 } else { 0 }, &r);
                 return &self.solution;
+            }
+            if steps > 1 {
+                self.finish_misses = self.finish_misses.saturating_add(1);
             }
             self.initialise(p);
             let mut status = Status::MaxIterations;
