@@ -825,8 +825,9 @@ fn emit_hessian_product(p: &Problem, kkt: &Kkt, looped: bool) -> TokenStream {
 /// Consecutive QPs of a control loop are alike, so the finish remembers: after
 /// FINISH_MISSES_TOLERATED attempts in a row that held rows and failed, it
 /// only takes its first solve (which ends the solves with no row active),
-/// and tries in full again every FINISH_RETRY_PERIOD solves. The answer does
-/// not depend on this; the time does, within the same bound.
+/// and tries in full again every FINISH_RETRY_PERIOD solves. Either way the
+/// answer passes the same convergence test; the time and the iteration count
+/// depend on the memory, within the same bound.
 ///
 /// One attempt only: each of its steps costs a factorisation, and tries
 /// inside the interior-point loop (at each new predicted active set, as the
