@@ -138,3 +138,33 @@ fn panda_solves_end_in_the_active_set_finish() {
     );
     assert!(report.max_iterations_solved <= 6, "{report}");
 }
+
+/// The full path's finish (`full_finish`) on bounded_rows (input bounds and
+/// three rows per stage): a regression there shows as iteration counts.
+/// Measured on these 1000 seeded instances: of the 760 solved, 321 have no
+/// row active (0 steps) and 253 end in the finish (1 step); without the
+/// finish every constrained solve took 9-16 interior-point iterations.
+#[test]
+fn bounded_rows_solves_end_in_the_full_path_finish() {
+    pvi_codegen::adapt_solver!(BoundedFinish, pvi_generated::test_specs::bounded_rows);
+    let path = format!(
+        "{}/generated/specs/tests/bounded_rows.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let problem = pvi_codegen::load(&path).expect("the project's specs are valid");
+    let report = verify::run(
+        &problem,
+        &mut BoundedFinish::new(),
+        1000,
+        1,
+        &Bars::default(),
+    );
+    println!("{report}");
+    assert!(report.all_agree(), "{report}");
+    let in_finish = report.iteration_histogram.get(&1).copied().unwrap_or(0);
+    let constrained: usize = report.iteration_histogram.range(1..).map(|(_, c)| c).sum();
+    assert!(
+        2 * in_finish >= constrained,
+        "{in_finish} of {constrained} constrained solves in the finish\n{report}"
+    );
+}
