@@ -9,11 +9,22 @@ const INSTANCES: usize = 1000;
 /// stall at the iteration bound on this fraction of instances; see README.
 const STRESS_STALL_FRACTION: f64 = 0.01;
 
-fn check_family(spec: &str, solver: &mut dyn verify::GeneratedSolver, seed: u64) {
+/// The project's spec `spec` (under generated/specs/) and `solver`'s report
+/// against Clarabel on INSTANCES seeded instances.
+fn family_report(
+    spec: &str,
+    solver: &mut dyn verify::GeneratedSolver,
+    seed: u64,
+) -> (pvi_codegen::Problem, verify::Report) {
     let path = format!("{}/generated/specs/{spec}", env!("CARGO_MANIFEST_DIR"));
     let problem = pvi_codegen::load(&path).expect("the project's specs are valid");
     let report = verify::run(&problem, solver, INSTANCES, seed, &Bars::default());
     println!("{spec}:\n{report}");
+    (problem, report)
+}
+
+fn check_family(spec: &str, solver: &mut dyn verify::GeneratedSolver, seed: u64) {
+    let (problem, report) = family_report(spec, solver, seed);
     assert_eq!(report.instances, INSTANCES);
     assert!(report.max_iterations_solved <= problem.settings.max_iterations);
     if spec.starts_with("tests/") {
@@ -117,18 +128,7 @@ equivalence_test!(
 #[test]
 fn panda_solves_end_in_the_active_set_finish() {
     pvi_codegen::adapt_solver!(PandaFinish, pvi_generated::panda_pvi);
-    let path = format!(
-        "{}/generated/specs/panda_pvi.toml",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let problem = pvi_codegen::load(&path).expect("the project's specs are valid");
-    let report = verify::run(
-        &problem,
-        &mut PandaFinish::new(),
-        1000,
-        1000,
-        &Bars::default(),
-    );
+    let (_, report) = family_report("panda_pvi.toml", &mut PandaFinish::new(), 1000);
     assert!(report.all_agree(), "{report}");
     let solved: usize = report.iteration_histogram.values().sum();
     let in_one: usize = report.iteration_histogram.range(..=1).map(|(_, c)| c).sum();
@@ -147,19 +147,7 @@ fn panda_solves_end_in_the_active_set_finish() {
 #[test]
 fn bounded_rows_solves_end_in_the_full_path_finish() {
     pvi_codegen::adapt_solver!(BoundedFinish, pvi_generated::test_specs::bounded_rows);
-    let path = format!(
-        "{}/generated/specs/tests/bounded_rows.toml",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let problem = pvi_codegen::load(&path).expect("the project's specs are valid");
-    let report = verify::run(
-        &problem,
-        &mut BoundedFinish::new(),
-        1000,
-        1,
-        &Bars::default(),
-    );
-    println!("{report}");
+    let (_, report) = family_report("tests/bounded_rows.toml", &mut BoundedFinish::new(), 1);
     assert!(report.all_agree(), "{report}");
     let in_finish = report.iteration_histogram.get(&1).copied().unwrap_or(0);
     let constrained: usize = report.iteration_histogram.range(1..).map(|(_, c)| c).sum();

@@ -69,22 +69,8 @@ pub mod tiny {
     /// Primal-dual active-set steps of the active-set finish, per attempt.
     const ACTIVE_SET_STEPS: usize = 3;
     /// Recoveries the active-set finish may spend per solve (after them,
-    /// the interior point goes on alone); on the full path, the tries
-    /// inside the interior-point loop.
+    /// the interior point goes on alone).
     const FINISH_RECOVERIES: u32 = 2;
-    /// Failed full attempts in a row after which the full path's finish
-    /// only takes its first solve, and the solves between retries.
-    const FINISH_MISSES_TOLERATED: u32 = 3;
-    const FINISH_RETRY_PERIOD: u32 = 4;
-    /// W of a row the full path's finish drops: lam_i = (G_i z - h_i) / W_i.
-    const DROPPED_ROW_WEIGHT: f64 = 1e12;
-    /// W of a row the full path's finish holds, in its factorisation
-    /// (the refinement is against W = 0).
-    const HELD_ROW_WEIGHT: f64 = 1e-8;
-    /// Refinement passes of each solve of the full path's finish, at most;
-    /// it stops once the residual is below REFINED_FRACTION of the test's.
-    const FINISH_REFINEMENT_STEPS: u32 = 3;
-    const REFINED_FRACTION: f64 = 0.01;
     /// Iterate on the inequality multipliers only (Schur order, see `solve_dual`).
     const DUAL: bool = false;
     /// Side of the dense M of the active-set finish (NI on the dual path, else 0).
@@ -472,6 +458,10 @@ pub mod tiny {
             }
             self.setup(p);
             self.factor_static(p);
+            /// Failed full attempts in a row after which only the first solve is
+            /// taken, and the solves between full retries.
+            const FINISH_MISSES_TOLERATED: u32 = 3;
+            const FINISH_RETRY_PERIOD: u32 = 4;
             // the active-set finish from the unconstrained optimum (no row held), before any interior-point step: the rows it violates are held next
             // ACTIVE_SET_STEPS after the first solve, with no row held (which the dual path gets from H alone); only that first solve while the finish keeps missing, retried every FINISH_RETRY_PERIOD solves
             let retry = self.finish_skipped >= FINISH_RETRY_PERIOD;
@@ -587,13 +577,21 @@ pub mod tiny {
         /// active-set steps), at most `steps` solves. Each costs one
         /// factorisation and a refined solve, linear in the horizon in the
         /// stage-wise order. Returns the residuals when the full test passes;
-        /// otherwise the iterate is left as it was.
+        /// otherwise None, and `initialise` sets the iterate afresh.
         fn full_finish(
             &mut self,
             p: &Params,
             guess: &[bool; NI],
             steps: usize,
         ) -> Option<Residuals> {
+            /// W of a dropped row: lam_i = (G_i z - h_i) / W_i.
+            const DROPPED_ROW_WEIGHT: f64 = 1e12;
+            /// W of a held row in the factorisation (the refinement is against W = 0).
+            const HELD_ROW_WEIGHT: f64 = 1e-8;
+            /// Refinement passes per solve, at most; they stop once the residual
+            /// is below REFINED_FRACTION of the test's tolerance.
+            const FINISH_REFINEMENT_STEPS: u32 = 3;
+            const REFINED_FRACTION: f64 = 0.01;
             let primal_scale = self.primal_scale;
             let mut active = *guess;
             for _ in 0..steps {
@@ -611,34 +609,11 @@ pub mod tiny {
                         self.w[i] = 0.0;
                     }
                 }
-                for i in 0..NZ {
-                    self.rhs[i] = -self.q[i];
-                }
-                for i in 0..NE {
-                    self.rhs[NZ + i] = self.d[i];
-                }
-                for i in 0..NI {
-                    self.rhs[NZ + NE + i] = self.h[i];
-                }
+                self.qp_rhs();
                 ldl_solve(&self.l, &self.dinv, &self.rhs, &mut self.step);
                 let accurate = REFINED_FRACTION * TOLERANCE
                     * primal_scale.min(self.dual_scale);
-                for _ in 0..FINISH_REFINEMENT_STEPS {
-                    kkt_mul(p, &self.a_s, &self.step, &mut self.kres);
-                    for i in 0..NI {
-                        self.kres[NZ + NE + i] -= self.w[i] * self.step[NZ + NE + i];
-                    }
-                    for i in 0..NK {
-                        self.kres[i] = self.rhs[i] - self.kres[i];
-                    }
-                    if norm_inf(&self.kres) <= accurate {
-                        break;
-                    }
-                    ldl_solve(&self.l, &self.dinv, &self.kres, &mut self.corr);
-                    for i in 0..NK {
-                        self.step[i] += self.corr[i];
-                    }
-                }
+                self.refine(p, FINISH_REFINEMENT_STEPS, accurate);
                 // G z from the structural product of [z; 0; 0]
                 self.tmp[..NZ].copy_from_slice(&self.step[..NZ]);
                 for i in NZ..NK {
@@ -661,7 +636,6 @@ pub mod tiny {
                 if changed {
                     continue;
                 }
-                let (z, nu, s, lam) = (self.z, self.nu, self.s, self.lam);
                 self.z.copy_from_slice(&self.step[..NZ]);
                 self.nu.copy_from_slice(&self.step[NZ..NZ + NE]);
                 for i in 0..NI {
@@ -677,10 +651,6 @@ pub mod tiny {
                         return Some(r);
                     }
                 }
-                self.z = z;
-                self.nu = nu;
-                self.s = s;
-                self.lam = lam;
                 return None;
             }
             None
@@ -912,7 +882,13 @@ pub mod tiny {
         /// step = K^{-1} rhs, refined against the unregularised matrix.
         fn solve_refined(&mut self, p: &Params) {
             ldl_solve(&self.l, &self.dinv, &self.rhs, &mut self.step);
-            for _ in 0..REFINEMENT_STEPS {
+            self.refine(p, REFINEMENT_STEPS, f64::NEG_INFINITY);
+        }
+        /// Up to `passes` refinement passes of `step` as the solution of
+        /// (K_struct - diag(0, 0, W)) step = rhs, against the unregularised
+        /// matrix; they stop early once the residual is at most `accurate`.
+        fn refine(&mut self, p: &Params, passes: u32, accurate: f64) {
+            for _ in 0..passes {
                 kkt_mul(p, &self.a_s, &self.step, &mut self.kres);
                 for i in 0..NI {
                     self.kres[NZ + NE + i] -= self.w[i] * self.step[NZ + NE + i];
@@ -920,18 +896,17 @@ pub mod tiny {
                 for i in 0..NK {
                     self.kres[i] = self.rhs[i] - self.kres[i];
                 }
+                if norm_inf(&self.kres) <= accurate {
+                    break;
+                }
                 ldl_solve(&self.l, &self.dinv, &self.kres, &mut self.corr);
                 for i in 0..NK {
                     self.step[i] += self.corr[i];
                 }
             }
         }
-        /// Starting point: solve the KKT system with W = I (as CVXOPT's coneqp),
-        /// then shift s and lam into the positive orthant.
-        /// The starting point, from the static factor already computed.
-        fn initialise(&mut self, p: &Params) {
-            self.w = [1.0; NI];
-            self.factor_dynamic();
+        /// rhs = [-q; d; h], the right-hand side of the QP's KKT system.
+        fn qp_rhs(&mut self) {
             for i in 0..NZ {
                 self.rhs[i] = -self.q[i];
             }
@@ -941,6 +916,14 @@ pub mod tiny {
             for i in 0..NI {
                 self.rhs[NZ + NE + i] = self.h[i];
             }
+        }
+        /// Starting point, from the static factor already computed: solve the
+        /// KKT system with W = I (as CVXOPT's coneqp), then shift s and lam
+        /// into the positive orthant.
+        fn initialise(&mut self, p: &Params) {
+            self.w = [1.0; NI];
+            self.factor_dynamic();
+            self.qp_rhs();
             self.solve_refined(p);
             self.z.copy_from_slice(&self.step[..NZ]);
             self.nu.copy_from_slice(&self.step[NZ..NZ + NE]);
