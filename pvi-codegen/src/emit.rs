@@ -852,10 +852,8 @@ fn full_finish_code() -> (TokenStream, TokenStream) {
             const DROPPED_ROW_WEIGHT: f64 = 1e12;
             /// W of a held row in the factorisation (the refinement is against W = 0).
             const HELD_ROW_WEIGHT: f64 = 1e-8;
-            /// Refinement passes per solve, at most; they stop once the residual
-            /// is below REFINED_FRACTION of the test's tolerance.
+            /// Refinement passes per solve, at most (they stop at `refined_enough`).
             const FINISH_REFINEMENT_STEPS: u32 = 3;
-            const REFINED_FRACTION: f64 = 0.01;
             let primal_scale = self.primal_scale;
             let mut active = *guess;
             for _ in 0..steps {
@@ -865,8 +863,7 @@ fn full_finish_code() -> (TokenStream, TokenStream) {
                 for i in 0..NI { if active[i] { self.w[i] = 0.0; } }
                 self.qp_rhs();
                 ldl_solve(&self.l, &self.dinv, &self.rhs, &mut self.step);
-                let accurate = REFINED_FRACTION * TOLERANCE * primal_scale.min(self.dual_scale);
-                self.refine(p, FINISH_REFINEMENT_STEPS, accurate);
+                self.refine(p, FINISH_REFINEMENT_STEPS, self.refined_enough());
                 __pvi_comment!("G z from the structural product of [z; 0; 0]");
                 self.tmp[..NZ].copy_from_slice(&self.step[..NZ]);
                 for i in NZ..NK { self.tmp[i] = 0.0; }
@@ -1141,11 +1138,14 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
         }
 
         /// One refinement pass of `step` as the solution of H step = rhs,
-        /// against the unregularised matrix.
+        /// against the unregularised matrix; only the residual's product when
+        /// the step is `refined_enough` already (the references followed the
+        /// dynamics, or H's factor is exact to rounding).
         fn h_refine(&mut self, p: &Params) {
             kkt_mul(p, &self.a_s, &self.step, &mut self.kres);
             for i in 0..NZ + NE { self.kres[i] = self.rhs[i] - self.kres[i]; }
             for i in 0..NI { self.kres[NZ + NE + i] = 0.0; }
+            if norm_inf(&self.kres) <= self.refined_enough() { return; }
             Self::h_solve(&self.l, &self.dinv, &self.kres, &mut self.corr);
             for i in 0..NZ + NE { self.step[i] += self.corr[i]; }
         }
@@ -1208,7 +1208,7 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             Self::g_mul(p, &self.a_s, &z_unc, &mut g_z);
             let warm = (0..NI).all(|i| self.h[i] - g_z[i] >= 0.0);
             if warm {
-                __pvi_comment!("the guess satisfies every row: one refinement step from it (a product and one H-solve)");
+                __pvi_comment!("the guess satisfies every row: one refinement step from it (a product, and an H-solve unless the guess is the optimum already)");
                 self.step[..NZ].copy_from_slice(&z_unc);
                 for i in NZ..NK { self.step[i] = 0.0; }
                 self.h_refine(p);
@@ -1827,6 +1827,9 @@ fn emit_module(
             const DELTA: f64 = #delta;
             const INFEASIBILITY_TOLERANCE: f64 = 1e-3;
             const STEP_FRACTION: f64 = 0.99;
+            /// Refinement stops once the residual is below this fraction of
+            /// the convergence test's tolerance (see `refined_enough`).
+            const REFINED_FRACTION: f64 = 0.01;
             /// Primal-dual active-set steps of the active-set finish, per attempt.
             const ACTIVE_SET_STEPS: usize = 3;
             /// Recoveries the active-set finish may spend per solve (after them,
@@ -2255,6 +2258,12 @@ fn emit_module(
                     let dual = norm_inf(&self.res[..NZ]);
                     let gap = dot(&self.s, &self.lam);
                     Residuals { primal, dual, gap, objective: objective(p, &self.z) }
+                }
+
+                /// A residual at which refinement stops: REFINED_FRACTION of the
+                /// test's tolerance at the smaller of its two scales.
+                fn refined_enough(&self) -> f64 {
+                    REFINED_FRACTION * TOLERANCE * self.primal_scale.min(self.dual_scale)
                 }
 
                 fn converged(&self, r: &Residuals) -> bool {

@@ -66,6 +66,9 @@ pub mod tiny {
     const DELTA: f64 = 0.0000000000001;
     const INFEASIBILITY_TOLERANCE: f64 = 1e-3;
     const STEP_FRACTION: f64 = 0.99;
+    /// Refinement stops once the residual is below this fraction of
+    /// the convergence test's tolerance (see `refined_enough`).
+    const REFINED_FRACTION: f64 = 0.01;
     /// Primal-dual active-set steps of the active-set finish, per attempt.
     const ACTIVE_SET_STEPS: usize = 3;
     /// Recoveries the active-set finish may spend per solve (after them,
@@ -588,10 +591,8 @@ pub mod tiny {
             const DROPPED_ROW_WEIGHT: f64 = 1e12;
             /// W of a held row in the factorisation (the refinement is against W = 0).
             const HELD_ROW_WEIGHT: f64 = 1e-8;
-            /// Refinement passes per solve, at most; they stop once the residual
-            /// is below REFINED_FRACTION of the test's tolerance.
+            /// Refinement passes per solve, at most (they stop at `refined_enough`).
             const FINISH_REFINEMENT_STEPS: u32 = 3;
-            const REFINED_FRACTION: f64 = 0.01;
             let primal_scale = self.primal_scale;
             let mut active = *guess;
             for _ in 0..steps {
@@ -611,9 +612,7 @@ pub mod tiny {
                 }
                 self.qp_rhs();
                 ldl_solve(&self.l, &self.dinv, &self.rhs, &mut self.step);
-                let accurate = REFINED_FRACTION * TOLERANCE
-                    * primal_scale.min(self.dual_scale);
-                self.refine(p, FINISH_REFINEMENT_STEPS, accurate);
+                self.refine(p, FINISH_REFINEMENT_STEPS, self.refined_enough());
                 // G z from the structural product of [z; 0; 0]
                 self.tmp[..NZ].copy_from_slice(&self.step[..NZ]);
                 for i in NZ..NK {
@@ -966,6 +965,11 @@ pub mod tiny {
                 gap,
                 objective: objective(p, &self.z),
             }
+        }
+        /// A residual at which refinement stops: REFINED_FRACTION of the
+        /// test's tolerance at the smaller of its two scales.
+        fn refined_enough(&self) -> f64 {
+            REFINED_FRACTION * TOLERANCE * self.primal_scale.min(self.dual_scale)
         }
         fn converged(&self, r: &Residuals) -> bool {
             let tol = TOLERANCE;
