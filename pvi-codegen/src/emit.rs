@@ -1829,7 +1829,7 @@ fn emit_module(
             const STEP_FRACTION: f64 = 0.99;
             /// Refinement stops once the residual is below this fraction of
             /// the convergence test's tolerance (see `refined_enough`).
-            const REFINED_FRACTION: f64 = 0.01;
+            const REFINED_FRACTION: f64 = 0.1;
             /// Primal-dual active-set steps of the active-set finish, per attempt.
             const ACTIVE_SET_STEPS: usize = 3;
             /// Recoveries the active-set finish may spend per solve (after them,

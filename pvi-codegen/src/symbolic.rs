@@ -109,9 +109,7 @@ pub fn analyse(p: &Problem, kkt: &Kkt) -> (Symbolic, Vec<Candidate>) {
         .into_iter()
         .map(|s| {
             let perm = match s {
-                Strategy::MinDegree => {
-                    min_degree(&adj, &kkt.kinds, &waits(p, kkt), &vec![false; kkt.size])
-                }
+                Strategy::MinDegree => min_degree(&adj, &waits(p, kkt), &vec![false; kkt.size]),
                 Strategy::Stagewise => stagewise(p, kkt),
                 Strategy::Schur => {
                     let last: Vec<bool> = kkt
@@ -119,7 +117,7 @@ pub fn analyse(p: &Problem, kkt: &Kkt) -> (Symbolic, Vec<Candidate>) {
                         .iter()
                         .map(|k| *k == NodeKind::Inequality)
                         .collect();
-                    min_degree(&adj, &kkt.kinds, &waits(p, kkt), &last)
+                    min_degree(&adj, &waits(p, kkt), &last)
                 }
             };
             factorise_symbolic(s, perm, &adj, &kkt.kinds)
@@ -151,9 +149,14 @@ pub fn analyse(p: &Problem, kkt: &Kkt) -> (Symbolic, Vec<Candidate>) {
 /// Greedy minimum degree with explicit fill: eliminate the node with the
 /// fewest neighbours, connect its neighbours, repeat (ties: lowest index).
 ///
-/// Some nodes wait until a primal neighbour has been eliminated:
-/// - a dynamics multiplier has a structurally zero diagonal (only the static
-///   regularisation -eps): pivoting on it first would scale the factor by 1/eps;
+/// Some nodes wait (see [`Wait`]) until a primal neighbour has been eliminated:
+/// - a dynamics multiplier nu_k[i] has a structurally zero diagonal (only the
+///   static regularisation -eps), and waits for x_{k+1}[i], its -I entry.
+///   Another neighbour is not enough: after u_k alone its block is
+///   -Gamma_k R^-1 Gamma_k', of rank NU < NX, and the pivots of the other
+///   directions are rounding (measured on the Panda family: pivots of 3e-10,
+///   entries of L of 5e10, an H-solve's residual 1e6 times what refinement
+///   leaves). After x_{k+1}[i] the pivot is at most -1 / Q_ii;
 /// - a state-row multiplier has the diagonal -W, which tends to zero on active
 ///   rows: pivoting on it first adds a a'/W to the state block, whose other
 ///   directions are then lost to cancellation. After its states, its pivot is
@@ -162,11 +165,9 @@ pub fn analyse(p: &Problem, kkt: &Kkt) -> (Symbolic, Vec<Candidate>) {
 /// Input-bound multipliers may go first: their update only adds 1/W to a diagonal.
 ///
 /// Nodes marked `last` are eliminated only after all others.
-fn min_degree(adj: &[Vec<usize>], kinds: &[NodeKind], waits: &[bool], last: &[bool]) -> Vec<usize> {
+fn min_degree(adj: &[Vec<usize>], waits: &[Wait], last: &[bool]) -> Vec<usize> {
     let n = adj.len();
-    let mut diagonal_filled: Vec<bool> = (0..n)
-        .map(|v| kinds[v] == NodeKind::Primal || !waits[v])
-        .collect();
+    let mut diagonal_filled: Vec<bool> = waits.iter().map(|w| *w == Wait::None).collect();
     let mut graph: Vec<BTreeSet<usize>> = adj.iter().map(|a| a.iter().copied().collect()).collect();
     let mut done = vec![false; n];
     let mut perm = Vec::with_capacity(n);
@@ -180,7 +181,10 @@ fn min_degree(adj: &[Vec<usize>], kinds: &[NodeKind], waits: &[bool], last: &[bo
         perm.push(v);
         let neighbours: Vec<usize> = graph[v].iter().copied().collect();
         for &a in &neighbours {
-            diagonal_filled[a] = true;
+            diagonal_filled[a] |= match waits[a] {
+                Wait::None | Wait::AnyPrimal => true,
+                Wait::For(anchor) => anchor == v,
+            };
             graph[a].remove(&v);
             for &b in &neighbours {
                 if a != b {
@@ -193,13 +197,30 @@ fn min_degree(adj: &[Vec<usize>], kinds: &[NodeKind], waits: &[bool], last: &[bo
     perm
 }
 
-/// Which nodes must follow a primal neighbour (see [`min_degree`]).
-fn waits(p: &Problem, kkt: &Kkt) -> Vec<bool> {
-    let state_rows_end = p.num_primal() + p.num_equalities() + p.horizon * p.state_rows;
+/// What a node waits for before [`min_degree`] may pivot on it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Wait {
+    /// Nothing: its diagonal is a pivot already (primal nodes, input bounds).
+    None,
+    /// The elimination of any neighbour (a state row: any of its states).
+    AnyPrimal,
+    /// The elimination of this node (a dynamics multiplier: its state x_{k+1}[i]).
+    For(usize),
+}
+
+/// What each node waits for (see [`min_degree`]).
+fn waits(p: &Problem, kkt: &Kkt) -> Vec<Wait> {
+    let nz = p.num_primal();
+    let state_rows_end = nz + p.num_equalities() + p.horizon * p.state_rows;
     (0..kkt.size)
-        .map(|v| {
-            kkt.kinds[v] == NodeKind::Equality
-                || (kkt.kinds[v] == NodeKind::Inequality && v < state_rows_end)
+        .map(|v| match kkt.kinds[v] {
+            NodeKind::Equality => {
+                // nu_k[i] (node nz + k NX + i) is the row of x_{k+1}[i]
+                let (k, i) = ((v - nz) / p.states, (v - nz) % p.states);
+                Wait::For(p.x_index(k + 1) + i)
+            }
+            NodeKind::Inequality if v < state_rows_end => Wait::AnyPrimal,
+            _ => Wait::None,
         })
         .collect()
 }
@@ -239,7 +260,7 @@ fn stagewise(p: &Problem, kkt: &Kkt) -> Vec<usize> {
 ///
 /// Every part is a run of congruent stages, so the code of H's factor and
 /// solves rolls into loops (`roll.rs`). Minimum degree finds a little less
-/// fill (7530 against 8142 entries of L for the Panda family at N = 40) in an
+/// fill (7542 against 8142 entries of L for the Panda family at N = 40) in an
 /// order that does not repeat: it stays the order of unrolled code, where it
 /// measured faster (Panda, N = 10: 9.8 against 10.3 us median).
 fn schur_order(p: &Problem, kkt: &Kkt) -> Vec<usize> {
@@ -367,5 +388,53 @@ pub fn pivot_sign(kind: NodeKind) -> f64 {
     match kind {
         NodeKind::Primal => 1.0,
         NodeKind::Equality | NodeKind::Inequality => -1.0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every dynamics multiplier nu_k[i] comes after x_{k+1}[i] in the
+    /// minimum-degree orders (see [`min_degree`]): before it, its pivot is
+    /// rounding for the Panda family. Checked for every spec of the project.
+    #[test]
+    fn dynamics_multipliers_follow_their_states() {
+        let specs = concat!(env!("CARGO_MANIFEST_DIR"), "/../generated/specs");
+        let mut paths: Vec<_> = std::fs::read_dir(specs)
+            .unwrap()
+            .chain(std::fs::read_dir(format!("{specs}/tests")).unwrap())
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .collect();
+        paths.sort();
+        assert!(paths.len() >= 10, "specs found: {paths:?}");
+        for path in paths {
+            let p = crate::load(&path).unwrap();
+            let kkt = Kkt::build(&p);
+            let mut forced = p.clone();
+            for ordering in [OrderingChoice::MinDegree, OrderingChoice::Schur] {
+                forced.settings.ordering = ordering;
+                let (sym, _) = analyse(&forced, &kkt);
+                let mut position = vec![0; kkt.size];
+                for (at, &v) in sym.perm.iter().enumerate() {
+                    position[v] = at;
+                }
+                // by the labels, independently of `waits`: nu_k[i] is the row of x_{k+1}[i]
+                let at = |label: &str| kkt.labels.iter().position(|l| l == label);
+                for k in 0..p.horizon {
+                    for i in 0..p.states {
+                        let nu = at(&format!("nu_{k}[{i}]")).unwrap();
+                        let x = at(&format!("x_{}[{i}]", k + 1)).unwrap();
+                        assert!(
+                            position[x] < position[nu],
+                            "{}: {ordering:?} pivots on nu_{k}[{i}] before x_{}[{i}]",
+                            path.display(),
+                            k + 1
+                        );
+                    }
+                }
+            }
+        }
     }
 }
