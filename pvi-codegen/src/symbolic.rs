@@ -262,7 +262,8 @@ fn stagewise(p: &Problem, kkt: &Kkt) -> Vec<usize> {
 /// solves rolls into loops (`roll.rs`). Minimum degree finds a little less
 /// fill (7542 against 8142 entries of L for the Panda family at N = 40) in an
 /// order that does not repeat: it stays the order of unrolled code, where it
-/// measured faster (Panda, N = 10: 9.8 against 10.3 us median).
+/// measured faster (Panda, N = 10: 9.8 against 10.3 us median, before
+/// `min_degree` made nu_k[i] wait for x_{k+1}[i]).
 fn schur_order(p: &Problem, kkt: &Kkt) -> Vec<usize> {
     let forward: Vec<usize> = stagewise(p, kkt).into_iter().rev().collect();
     let of = |kind: NodeKind| {
