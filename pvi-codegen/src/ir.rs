@@ -89,7 +89,9 @@ impl Default for Settings {
             max_iterations: 30,
             tolerance: 1e-9,
             refinement_steps: 0,
-            regularisation: 1e-12,
+            // small: with the dynamics multipliers after their states (`symbolic::min_degree`)
+            // no pivot of H needs it, and the refinement it causes costs an H-solve
+            regularisation: 1e-14,
             ordering: OrderingChoice::Auto,
             code: CodeChoice::Auto,
         }

@@ -332,8 +332,8 @@ pub mod tiny {
         let y6 = b[4];
         let y7 = b[5];
         let y8 = b[11] - l[8] * y6 - l[9] * y7;
-        let y9 = b[8] - l[6] * y5 - 0.49999999999975 * y6 - l[10] * y8;
-        let y10 = b[9] - l[7] * y5 - 0.2499999999999375 * y7 - l[11] * y8 - l[12] * y9;
+        let y9 = b[8] - l[6] * y5 - 0.49999999999999745 * y6 - l[10] * y8;
+        let y10 = b[9] - l[7] * y5 - 0.2499999999999994 * y7 - l[11] * y8 - l[12] * y9;
         let y11 = b[1] - l[13] * y9 - l[15] * y10;
         let y12 = b[10] - l[17] * y11;
         let y13 = b[2] - l[14] * y9 - l[16] * y10 - l[18] * y11 - l[20] * y12;
@@ -356,9 +356,9 @@ pub mod tiny {
         x[8] = x9;
         let x8 = dinv[8] * y8 - l[11] * x10 - l[10] * x9;
         x[11] = x8;
-        let x7 = 0.2499999999999375 * y7 - 0.2499999999999375 * x10 - l[9] * x8;
+        let x7 = 0.2499999999999994 * y7 - 0.2499999999999994 * x10 - l[9] * x8;
         x[5] = x7;
-        let x6 = 0.49999999999975 * y6 - 0.49999999999975 * x9 - l[8] * x8;
+        let x6 = 0.49999999999999745 * y6 - 0.49999999999999745 * x9 - l[8] * x8;
         x[4] = x6;
         let x5 = dinv[5] * y5 - l[7] * x10 - l[6] * x9;
         x[3] = x5;
@@ -759,7 +759,7 @@ pub mod tiny {
             {
                 let t1 = l[0] * d[0];
                 let t2 = l[2] * d[2];
-                let dj = 1.000000000001 - l[0] * t1 - l[2] * t2;
+                let dj = 1.00000000000001 - l[0] * t1 - l[2] * t2;
                 let dj = if dj > DELTA { dj } else { DELTA };
                 d[4] = dj;
                 dinv[4] = 1.0 / dj;
@@ -770,7 +770,7 @@ pub mod tiny {
             {
                 let t1 = l[1] * d[1];
                 let t2 = l[3] * d[3];
-                let dj = 1.000000000001 - l[1] * t1 - l[3] * t2;
+                let dj = 1.00000000000001 - l[1] * t1 - l[3] * t2;
                 let dj = if dj > DELTA { dj } else { DELTA };
                 d[5] = dj;
                 dinv[5] = 1.0 / dj;
@@ -779,28 +779,28 @@ pub mod tiny {
             }
             // column 6: pivot x_2[0], 2 entries below
             {
-                l[8] = partial[4] * 0.49999999999975;
+                l[8] = partial[4] * 0.49999999999999745;
             }
             // column 7: pivot x_2[1], 2 entries below
             {
-                l[9] = partial[5] * 0.2499999999999375;
+                l[9] = partial[5] * 0.2499999999999994;
             }
             // column 8: pivot lam_2[0], 2 entries below
             {
-                let t1 = 2.000000000001 * l[8];
-                let t2 = 4.000000000001 * l[9];
+                let t1 = 2.00000000000001 * l[8];
+                let t2 = 4.00000000000001 * l[9];
                 let dj = -w[1] - l[8] * t1 - l[9] * t2;
                 let dj = if dj < -DELTA { dj } else { -DELTA };
                 d[8] = dj;
                 dinv[8] = 1.0 / dj;
-                l[10] = -0.49999999999975 * t1 * dinv[8];
-                l[11] = -0.2499999999999375 * t2 * dinv[8];
+                l[10] = -0.49999999999999745 * t1 * dinv[8];
+                l[11] = -0.2499999999999994 * t2 * dinv[8];
             }
             // column 9: pivot nu_1[0], 3 entries below
             {
                 let t1 = l[6] * d[5];
                 let t3 = l[10] * d[8];
-                let dj = (-0.50000000000075) - l[6] * t1 - l[10] * t3;
+                let dj = (-0.5000000000000074) - l[6] * t1 - l[10] * t3;
                 let dj = if dj < -DELTA { dj } else { -DELTA };
                 d[9] = dj;
                 dinv[9] = 1.0 / dj;
@@ -813,7 +813,7 @@ pub mod tiny {
                 let t1 = l[7] * d[5];
                 let t3 = l[11] * d[8];
                 let t4 = l[12] * d[9];
-                let dj = (-0.2500000000009375) - l[7] * t1 - l[11] * t3 - l[12] * t4;
+                let dj = (-0.2500000000000094) - l[7] * t1 - l[11] * t3 - l[12] * t4;
                 let dj = if dj < -DELTA { dj } else { -DELTA };
                 d[10] = dj;
                 dinv[10] = 1.0 / dj;
@@ -824,7 +824,7 @@ pub mod tiny {
             {
                 let t1 = l[13] * d[9];
                 let t2 = l[15] * d[10];
-                let dj = 2.000000000001 - l[13] * t1 - l[15] * t2;
+                let dj = 2.00000000000001 - l[13] * t1 - l[15] * t2;
                 let dj = if dj > DELTA { dj } else { DELTA };
                 d[11] = dj;
                 dinv[11] = 1.0 / dj;
@@ -848,7 +848,7 @@ pub mod tiny {
                 let t2 = l[16] * d[10];
                 let t3 = l[18] * d[11];
                 let t4 = l[20] * d[12];
-                let dj = 4.000000000001 - l[14] * t1 - l[16] * t2 - l[18] * t3
+                let dj = 4.00000000000001 - l[14] * t1 - l[16] * t2 - l[18] * t3
                     - l[20] * t4;
                 let dj = if dj > DELTA { dj } else { DELTA };
                 d[13] = dj;
@@ -862,7 +862,7 @@ pub mod tiny {
                 let t2 = l[19] * d[11];
                 let t3 = l[21] * d[12];
                 let t4 = l[22] * d[13];
-                let dj = (-0.000000000001) - l[4] * t1 - l[19] * t2 - l[21] * t3
+                let dj = (-0.00000000000001) - l[4] * t1 - l[19] * t2 - l[21] * t3
                     - l[22] * t4;
                 let dj = if dj < -DELTA { dj } else { -DELTA };
                 d[14] = dj;
@@ -874,7 +874,7 @@ pub mod tiny {
                 let t1 = l[5] * d[4];
                 let t2 = l[23] * d[13];
                 let t3 = l[24] * d[14];
-                let dj = (-0.000000000001) - l[5] * t1 - l[23] * t2 - l[24] * t3;
+                let dj = (-0.00000000000001) - l[5] * t1 - l[23] * t2 - l[24] * t3;
                 let dj = if dj < -DELTA { dj } else { -DELTA };
                 d[15] = dj;
                 dinv[15] = 1.0 / dj;
