@@ -167,7 +167,7 @@ pub fn analyse(p: &Problem, kkt: &Kkt) -> (Symbolic, Vec<Candidate>) {
 /// Nodes marked `last` are eliminated only after all others.
 fn min_degree(adj: &[Vec<usize>], waits: &[Wait], last: &[bool]) -> Vec<usize> {
     let n = adj.len();
-    let mut diagonal_filled: Vec<bool> = waits.iter().map(|w| *w == Wait::None).collect();
+    let mut diagonal_filled: Vec<bool> = waits.iter().map(|w| *w == Wait::Free).collect();
     let mut graph: Vec<BTreeSet<usize>> = adj.iter().map(|a| a.iter().copied().collect()).collect();
     let mut done = vec![false; n];
     let mut perm = Vec::with_capacity(n);
@@ -182,7 +182,7 @@ fn min_degree(adj: &[Vec<usize>], waits: &[Wait], last: &[bool]) -> Vec<usize> {
         let neighbours: Vec<usize> = graph[v].iter().copied().collect();
         for &a in &neighbours {
             diagonal_filled[a] |= match waits[a] {
-                Wait::None | Wait::AnyPrimal => true,
+                Wait::Free | Wait::AnyPrimal => true,
                 Wait::For(anchor) => anchor == v,
             };
             graph[a].remove(&v);
@@ -201,7 +201,7 @@ fn min_degree(adj: &[Vec<usize>], waits: &[Wait], last: &[bool]) -> Vec<usize> {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Wait {
     /// Nothing: its diagonal is a pivot already (primal nodes, input bounds).
-    None,
+    Free,
     /// The elimination of any neighbour (a state row: any of its states).
     AnyPrimal,
     /// The elimination of this node (a dynamics multiplier: its state x_{k+1}[i]).
@@ -220,7 +220,7 @@ fn waits(p: &Problem, kkt: &Kkt) -> Vec<Wait> {
                 Wait::For(p.x_index(k + 1) + i)
             }
             NodeKind::Inequality if v < state_rows_end => Wait::AnyPrimal,
-            _ => Wait::None,
+            _ => Wait::Free,
         })
         .collect()
 }
