@@ -1088,7 +1088,7 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             self.finish_recoveries += 1;
             let (iterate_s, iterate_lam) = (self.s, self.lam);
             self.lam = lam;
-            self.recover(p, true);
+            let mut checked = self.recover(p, true);
             let mut g_z = [0.0; NI];
             let mut excess = [0.0; NI];
             for pass in 0..=2 {
@@ -1111,6 +1111,7 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
                 for i in 0..NZ { self.z[i] -= self.corr[i]; }
                 for i in 0..NE { self.nu[i] -= self.corr[NZ + i]; }
                 for i in 0..NI { self.lam[i] += dlam[i]; }
+                checked = false;
             }
             let mut feasible = true;
             for i in 0..NI {
@@ -1119,7 +1120,7 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             }
             __pvi_comment!("finite, too: with hostile parameters the scales of the test can be infinite");
             if feasible && all_finite(self.z.iter()) && all_finite(self.nu.iter()) {
-                let r = self.residuals(p);
+                let r = if checked { self.residuals_checked(p, &g_z) } else { self.residuals(p) };
                 if self.converged(&r) && r.objective.is_finite() { return Some(r); }
             }
             self.finish_failed = active;
@@ -1140,21 +1141,35 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
         /// One refinement pass of `step` as the solution of H step = rhs,
         /// against the unregularised matrix; only the residual's product when
         /// the step is `refined_enough` already (the references followed the
-        /// dynamics, or H's factor is exact to rounding).
-        fn h_refine(&mut self, p: &Params) {
+        /// dynamics, or H's factor is exact to rounding). True when it left
+        /// `step` as it was: `kres` is then rhs - H step, which
+        /// `residuals_checked` reuses.
+        fn h_refine(&mut self, p: &Params) -> bool {
             kkt_mul(p, &self.a_s, &self.step, &mut self.kres);
             for i in 0..NZ + NE { self.kres[i] = self.rhs[i] - self.kres[i]; }
             for i in 0..NI { self.kres[NZ + NE + i] = 0.0; }
-            if norm_inf(&self.kres) <= self.refined_enough() { return; }
+            if norm_inf(&self.kres) <= self.refined_enough() { return true; }
             Self::h_solve(&self.l, &self.dinv, &self.kres, &mut self.corr);
             for i in 0..NZ + NE { self.step[i] += self.corr[i]; }
+            false
+        }
+
+        /// `residuals` without its KKT product, for [z; nu] = step just
+        /// checked by `h_refine` (true) against rhs = [-q - G'lam; d]: then
+        /// (r_z, r_nu) = -(rhs - H step) = (Pz + q + E'nu + G'lam, Ez - d),
+        /// and r_lam = G z + s - h from g_z = G z.
+        fn residuals_checked(&mut self, p: &Params, g_z: &[f64; NI]) -> Residuals {
+            for i in 0..NZ + NE { self.res[i] = -self.kres[i]; }
+            for i in 0..NI { self.res[NZ + NE + i] = g_z[i] + self.s[i] - self.h[i]; }
+            self.summarise(p)
         }
 
         /// [z; nu] = H^-1 [-q - G' lam; d]: the minimiser of the Lagrangian at lam.
         /// By linearity [z; nu](lam) = [z; nu](0) - H^-1 [G' lam; 0], the second
         /// term from the static factor (half an H-solve); the refinement is
-        /// against the right-hand side itself.
-        fn recover(&mut self, p: &Params, refine: bool) {
+        /// against the right-hand side itself. True when the refinement's
+        /// check holds for the recovered point (see `h_refine`).
+        fn recover(&mut self, p: &Params, refine: bool) -> bool {
             let mut g_lam = [0.0; NZ];
             Self::gt_mul(p, &self.a_s, &self.lam, &mut g_lam);
             for i in 0..NZ { self.rhs[i] = -self.q[i] - g_lam[i]; }
@@ -1163,11 +1178,10 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             Self::h_solve_gt(&self.l, &self.lam, &mut self.corr);
             for i in 0..NZ + NE { self.step[i] = self.unconstrained[i] - self.corr[i]; }
             for i in NZ + NE..NK { self.step[i] = 0.0; }
-            if refine {
-                self.h_refine(p);
-            }
+            let checked = refine && self.h_refine(p);
             self.z.copy_from_slice(&self.step[..NZ]);
             self.nu.copy_from_slice(&self.step[NZ..NZ + NE]);
+            checked
         }
 
         /// The Farkas test of the full method at (z(lam), nu(lam), lam), where
@@ -1207,11 +1221,12 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             let mut g_z = [0.0; NI];
             Self::g_mul(p, &self.a_s, &z_unc, &mut g_z);
             let warm = (0..NI).all(|i| self.h[i] - g_z[i] >= 0.0);
+            let mut checked = false;
             if warm {
                 __pvi_comment!("the guess satisfies every row: one refinement step from it (a product, and an H-solve unless the guess is the optimum already)");
                 self.step[..NZ].copy_from_slice(&z_unc);
                 for i in NZ..NK { self.step[i] = 0.0; }
-                self.h_refine(p);
+                checked = self.h_refine(p);
             } else {
                 self.h_solve_refined(p, false);
             }
@@ -1225,13 +1240,13 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
                 let passes = if warm { 2 } else { 1 };
                 for pass in 0..passes {
                     if pass > 0 || !warm {
-                        self.h_refine(p);
+                        checked = self.h_refine(p);
                     }
                     self.z.copy_from_slice(&self.step[..NZ]);
                     self.nu.copy_from_slice(&self.step[NZ..NZ + NE]);
                     Self::g_mul(p, &self.a_s, &self.z, &mut g_z);
                     for i in 0..NI { self.s[i] = self.h[i] - g_z[i]; }
-                    let r = self.residuals(p);
+                    let r = if checked { self.residuals_checked(p, &g_z) } else { self.residuals(p) };
                     if self.s.iter().all(|&v| v >= 0.0) && self.converged(&r) {
                         return (Status::Solved, 0, r);
                     }
@@ -1318,8 +1333,13 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
                 }
                 iterations += 1;
             }
-            self.recover(p, true);
-            let r = self.residuals(p);
+            let r = if self.recover(p, true) {
+                let mut g_z = [0.0; NI];
+                Self::g_mul(p, &self.a_s, &self.z, &mut g_z);
+                self.residuals_checked(p, &g_z)
+            } else {
+                self.residuals(p)
+            };
             if status == Status::Solved && !self.converged(&r) {
                 __pvi_comment!("the iterate's s differs from h - G z(lam) by the recovery's rounding: try the recovered z's own slack, clipped at 0, before the full-KKT polish (which keeps s)");
                 let iterate_s = self.s;
@@ -2254,6 +2274,11 @@ fn emit_module(
                     for i in 0..NZ { self.res[i] += self.q[i]; }
                     for i in 0..NE { self.res[NZ + i] -= self.d[i]; }
                     for i in 0..NI { self.res[NZ + NE + i] += self.s[i] - self.h[i]; }
+                    self.summarise(p)
+                }
+
+                /// The norms of `res` (filled by `residuals`), the gap and the objective.
+                fn summarise(&self, p: &Params) -> Residuals {
                     let primal = norm_inf(&self.res[NZ..]);
                     let dual = norm_inf(&self.res[..NZ]);
                     let gap = dot(&self.s, &self.lam);

@@ -958,6 +958,10 @@ pub mod tiny {
             for i in 0..NI {
                 self.res[NZ + NE + i] += self.s[i] - self.h[i];
             }
+            self.summarise(p)
+        }
+        /// The norms of `res` (filled by `residuals`), the gap and the objective.
+        fn summarise(&self, p: &Params) -> Residuals {
             let primal = norm_inf(&self.res[NZ..]);
             let dual = norm_inf(&self.res[..NZ]);
             let gap = dot(&self.s, &self.lam);
