@@ -5,7 +5,7 @@ use pvi_codegen::verify::{self, Bars};
 
 const INSTANCES: usize = 1000;
 
-/// Stress families (random unstable dynamics, multipliers up to ~1e5) may
+/// Stress families (random unstable dynamics, multipliers up to ~1e9) may
 /// stall at the iteration bound on this fraction of instances; see README.
 const STRESS_STALL_FRACTION: f64 = 0.01;
 
@@ -155,4 +155,44 @@ fn bounded_rows_solves_end_in_the_full_path_finish() {
         2 * in_finish >= constrained,
         "{in_finish} of {constrained} constrained solves in the finish\n{report}"
     );
+}
+
+/// Multipliers of 1e9: instance 303 of the full_weights_terminal family
+/// (seed 5303, rows cut at some stages). Its dual residual sits at the
+/// rounding of G'lam (about 2 eps |lam|, 5e-9 to 2e-8) against a tolerance
+/// of 7.6e-10, so before the test's rounding floor (ROUNDING_FLOOR in the
+/// generated code) it polished for 48 steps and ended MaxIterations, with
+/// the right answer. It must end Solved and agree with Clarabel at the
+/// family's bars (it now ends in the active-set finish, in 1 step, with
+/// the objective 1.6e-9 from Clarabel's).
+#[test]
+fn huge_multipliers_end_solved_at_the_rounding_floor() {
+    use verify::GeneratedSolver;
+    pvi_codegen::adapt_solver!(
+        HugeMultipliers,
+        pvi_generated::test_specs::full_weights_terminal
+    );
+    let path = format!(
+        "{}/generated/specs/tests/full_weights_terminal.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let problem = pvi_codegen::load(&path).expect("the project's specs are valid");
+    let activity = verify::activity_for(&problem, 303);
+    let instance = verify::random_instance(&problem, 5000 + 303, activity);
+    let reference = verify::reference_solve(&problem, &instance);
+    let largest = reference
+        .y
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(largest > 1e8, "the stress case: multipliers of {largest:e}");
+    let ours = HugeMultipliers::new().solve_instance(&instance);
+    assert_eq!(
+        ours.status,
+        Some(verify::Status::Solved),
+        "{} iterations",
+        ours.iterations
+    );
+    let comparison = verify::compare(activity, &ours, Some(&reference), &Bars::default());
+    assert!(comparison.disagreement.is_none(), "{comparison:?}");
 }

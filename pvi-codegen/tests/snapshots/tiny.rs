@@ -69,6 +69,16 @@ pub mod tiny {
     /// Refinement stops once the residual is below this fraction of
     /// the convergence test's tolerance (see `refined_enough`).
     const REFINED_FRACTION: f64 = 0.1;
+    /// The dual residual sums G'lam and E'nu, each rounded to about eps
+    /// times its size: with multipliers so large that this rounding
+    /// exceeds the tolerance, the test holds it to ROUNDING_FLOOR eps
+    /// max(|lam|, |nu|) instead (a stress family with multipliers of 1e8
+    /// sat at 2 eps |lam| through 48 polish steps).
+    const ROUNDING_FLOOR: f64 = 10.0;
+    /// The floor never admits a dual residual above this many times the
+    /// plain bound: past that, double precision cannot certify the
+    /// answer, and the solve says MaxIterations (that case: 340 times).
+    const ROUNDING_CAP: f64 = 1e4;
     /// Primal-dual active-set steps of the active-set finish, per attempt.
     const ACTIVE_SET_STEPS: usize = 3;
     /// Recoveries the active-set finish may spend per solve (after them,
@@ -977,10 +987,29 @@ pub mod tiny {
         fn refined_enough(&self) -> f64 {
             REFINED_FRACTION * TOLERANCE * self.primal_scale.min(self.dual_scale)
         }
+        /// The full test: primal residual, dual residual and gap, each
+        /// relative to its scale; the dual residual no tighter than
+        /// the rounding of its largest terms (see ROUNDING_FLOOR).
         fn converged(&self, r: &Residuals) -> bool {
             let tol = TOLERANCE;
-            r.primal <= tol * self.primal_scale && r.dual <= tol * self.dual_scale
+            r.primal <= tol * self.primal_scale
                 && r.gap <= tol * (1.0f64).max(abs(r.objective))
+                && (r.dual <= tol * self.dual_scale || r.dual <= self.rounding_floor(r))
+        }
+        /// ROUNDING_FLOOR eps max(|lam|, |nu|), at most ROUNDING_CAP times
+        /// the plain bound; 0 unless z, nu, lam and the objective are all
+        /// finite (the norms skip a NaN, and data near overflow must not
+        /// pass on a floor). Only computed when the plain dual test
+        /// fails, which is rare.
+        fn rounding_floor(&self, r: &Residuals) -> f64 {
+            let finite = r.objective.is_finite() && all_finite(self.z.iter())
+                && all_finite(self.nu.iter()) && all_finite(self.lam.iter());
+            if !finite {
+                return 0.0;
+            }
+            let floor = ROUNDING_FLOOR * f64::EPSILON
+                * norm_inf(&self.lam).max(norm_inf(&self.nu));
+            floor.min(ROUNDING_CAP * TOLERANCE * self.dual_scale)
         }
         /// Farkas certificate from the multipliers: lam >= 0 with
         /// ||E'nu + G'lam|| (1 + ||z||_1) <= eps (-(d'nu + h'lam)).
