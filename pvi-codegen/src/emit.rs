@@ -1040,7 +1040,7 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
         /// When lam_A >= 0 and s_I >= 0 that point is the optimum, complementarity
         /// exact; where not, the rows that break it change sides and the test is
         /// repeated (primal-dual active-set steps, no H-solve, at most
-        /// ACTIVE_SET_STEPS). z follows by the recovery, and up to two passes
+        /// MULTIPLIER_SPACE_STEPS). z follows by the recovery, and up to two passes
         /// lam_A += M_AA^-1 (G_A z - h_A) remove the difference between the factor's
         /// M and the exact one, until the active rows hold to the tolerance and
         /// lam_A' |G_A z - h_A| <= tol max(1, objective_floor), the true
@@ -1056,8 +1056,8 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             let (mut rows, mut k) = ([0usize; NI], 0usize);
             let mut lam = [0.0; NI];
             let mut fits = false;
-            __pvi_comment!("in the multipliers' space first (no H-solve): lam_A >= 0 and s_I = c_I + M_IA lam_A >= 0; the rows that break it change sides (a primal-dual active-set step), at most ACTIVE_SET_STEPS times");
-            for _ in 0..ACTIVE_SET_STEPS {
+            __pvi_comment!("in the multipliers' space first (no H-solve): lam_A >= 0 and s_I = c_I + M_IA lam_A >= 0; the rows that break it change sides (a primal-dual active-set step), at most MULTIPLIER_SPACE_STEPS times");
+            for _ in 0..MULTIPLIER_SPACE_STEPS {
                 k = 0;
                 for i in 0..NI {
                     if active[i] { rows[k] = i; k += 1; }
@@ -1860,8 +1860,15 @@ fn emit_module(
             /// plain bound: past that, double precision cannot certify the
             /// answer, and the solve says MaxIterations (that case: 340 times).
             const ROUNDING_CAP: f64 = 1e4;
-            /// Primal-dual active-set steps of the active-set finish, per attempt.
+            /// Primal-dual active-set steps of the full path's finish, per
+            /// attempt (each one a factorisation of the KKT matrix).
             const ACTIVE_SET_STEPS: usize = 3;
+            /// The same steps in the dual path's finish, which takes them in
+            /// the multipliers' space (a k x k factor each, no H-solve). With 3
+            /// the set of the rows the unconstrained optimum violates did not
+            /// settle on about half the active Panda solves, which then paid
+            /// the interior point's start for a second set.
+            const MULTIPLIER_SPACE_STEPS: usize = 6;
             /// Recoveries the active-set finish may spend per solve (after them,
             /// the interior point goes on alone).
             const FINISH_RECOVERIES: u32 = 2;

@@ -79,8 +79,15 @@ pub mod tiny {
     /// plain bound: past that, double precision cannot certify the
     /// answer, and the solve says MaxIterations (that case: 340 times).
     const ROUNDING_CAP: f64 = 1e4;
-    /// Primal-dual active-set steps of the active-set finish, per attempt.
+    /// Primal-dual active-set steps of the full path's finish, per
+    /// attempt (each one a factorisation of the KKT matrix).
     const ACTIVE_SET_STEPS: usize = 3;
+    /// The same steps in the dual path's finish, which takes them in
+    /// the multipliers' space (a k x k factor each, no H-solve). With 3
+    /// the set of the rows the unconstrained optimum violates did not
+    /// settle on about half the active Panda solves, which then paid
+    /// the interior point's start for a second set.
+    const MULTIPLIER_SPACE_STEPS: usize = 6;
     /// Recoveries the active-set finish may spend per solve (after them,
     /// the interior point goes on alone).
     const FINISH_RECOVERIES: u32 = 2;
