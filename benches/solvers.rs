@@ -11,8 +11,8 @@
 //!
 //! With `--features daqp` (DAQP 0.11, C, vendored in third_party/daqp) a
 //! third table times DAQP on the condensed QP of the families without input
-//! bounds: the condensing, DAQP's setup and solve, and their sum against the
-//! generated solver, with DAQP's objective against Clarabel's.
+//! bounds: the condensing, DAQP's update (factorisation) and solve, and their
+//! sum against the generated solver, with DAQP's objective against Clarabel's.
 
 use criterion::{black_box, Criterion};
 use pvi_codegen::verify::{self, GeneratedSolver, Instance};
@@ -440,7 +440,8 @@ fn daqp_family(name: &str, solver: &mut dyn GeneratedSolver, count: usize) {
         let out = (0..3)
             .map(|_| model.update_solve(&cd.h, &cd.f, &cd.a, &cd.b, &cd.lower))
             .min_by(|x, y| {
-                (x.setup_seconds + x.solve_seconds).total_cmp(&(y.setup_seconds + y.solve_seconds))
+                (x.update_seconds + x.solve_seconds)
+                    .total_cmp(&(y.update_seconds + y.solve_seconds))
             })
             .expect("three solves");
         if !out.optimal() {
@@ -452,8 +453,8 @@ fn daqp_family(name: &str, solver: &mut dyn GeneratedSolver, count: usize) {
         errors.push((objective - reference.objective).abs() / reference.objective.abs().max(1.0));
         condense.push(condense_us);
         solve.push(out.solve_seconds * 1e6);
-        update_solve.push((out.setup_seconds + out.solve_seconds) * 1e6);
-        total.push(condense_us + (out.setup_seconds + out.solve_seconds) * 1e6);
+        update_solve.push((out.update_seconds + out.solve_seconds) * 1e6);
+        total.push(condense_us + (out.update_seconds + out.solve_seconds) * 1e6);
         ours.push(
             (0..3)
                 .map(|_| solver.solve_timed(inst).1)

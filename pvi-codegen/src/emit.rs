@@ -1129,13 +1129,11 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             None
         }
 
-        /// [z; nu] = H^-1 rhs (rhs in KKT order, lam part zero), with one
-        /// refinement pass against the unregularised matrix when `refine`; the
-        /// result lands in `step`.
-        fn h_solve_refined(&mut self, p: &Params, refine: bool) {
+        /// [z; nu] = H^-1 rhs (rhs in KKT order, lam part zero) into `step`,
+        /// unrefined: the caller's `h_refine` checks it.
+        fn h_solve_step(&mut self) {
             Self::h_solve(&self.l, &self.dinv, &self.rhs, &mut self.step);
             for i in 0..NI { self.step[NZ + NE + i] = 0.0; }
-            if refine { self.h_refine(p); }
         }
 
         /// One refinement pass of `step` as the solution of H step = rhs,
@@ -1228,7 +1226,7 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
                 for i in NZ..NK { self.step[i] = 0.0; }
                 checked = self.h_refine(p);
             } else {
-                self.h_solve_refined(p, false);
+                self.h_solve_step();
             }
             z_unc.copy_from_slice(&self.step[..NZ]);
             Self::g_mul(p, &self.a_s, &z_unc, &mut g_z);
