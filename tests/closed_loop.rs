@@ -3,7 +3,7 @@
 
 use pvi::sim::report::metrics;
 use pvi::sim::scenario::BUILT_IN;
-use pvi::sim::{run, Scenario};
+use pvi::sim::{run, run_timed, Scenario};
 
 fn run_metrics(id: &str) -> pvi::sim::metrics::Metrics {
     let s = Scenario::load(id).expect("built-in scenario");
@@ -80,6 +80,32 @@ fn double_integrator_detours_and_rejoins() {
             x.t
         );
     }
+}
+
+#[test]
+fn timing_runs_repeat_the_motion_and_keep_the_smallest_times() {
+    // The Panda (model, plant, solver) up to just past its first active rows (t = 1.89 s).
+    let mut s = Scenario::load("free-gamma-5").unwrap();
+    s.duration = 2.0;
+    let once = run(&s).unwrap();
+    let thrice = run_timed(&s, 3).expect("the repeats reproduce the first run");
+    assert_eq!((once.timing_runs, thrice.timing_runs), (1, 3));
+    assert_eq!(once.samples.len(), thrice.samples.len());
+    for (a, b) in once.samples.iter().zip(&thrice.samples) {
+        // the same motion as a single run, bit for bit
+        assert_eq!(a.position, b.position, "t = {}", a.t);
+        assert_eq!(a.nominal, b.nominal, "t = {}", a.t);
+        assert_eq!(a.tick_us_best, a.tick_us);
+        assert!(b.tick_us_best <= b.tick_us && b.solve_us_best <= b.solve_us);
+        assert!(b.tick_us_best > 0.0 && b.solve_us_best > 0.0);
+    }
+    assert!(
+        thrice.samples.iter().any(|x| x.iterations > 0),
+        "a row was active"
+    );
+    let m = metrics(&s, &thrice);
+    assert_eq!(m.timing_runs, 3);
+    assert!(m.tick_us_best.max <= m.tick_us.max && m.tick_us_best.median <= m.tick_us.median);
 }
 
 #[test]

@@ -8,6 +8,7 @@
 //! - `deviation_s`: time during which |p - p_nominal| > `DEVIATION_THRESHOLD` (s);
 //! - `mae_position`: mean |p - p_nominal| against the nominal, unperturbed run (m);
 //! - `min_h`, `violations` (samples closer than D_s - 1 mm), timing statistics,
+//!   and the same over the best of `timing_runs` identical runs,
 //!   `iterations_max`, `non_solved`, `soft_solved`, `faults` (ticks with any
 //!   fault) and `fault_ticks` per kind, `tau_max` (largest commanded joint
 //!   torque, N m) and `non_finite_outputs`.
@@ -57,6 +58,12 @@ pub struct Metrics {
     pub violations: usize,
     pub solve_us: Stats,
     pub tick_us: Stats,
+    /// Per control period the smallest time over `timing_runs` identical
+    /// runs, then the statistics: the cost of the code with the operating
+    /// system's interruptions filtered out (`tick_us` itself after one run).
+    pub solve_us_best: Stats,
+    pub tick_us_best: Stats,
+    pub timing_runs: usize,
     pub iterations_max: u32,
     pub non_solved: u64,
     pub soft_solved: u64,
@@ -107,6 +114,8 @@ pub fn compute(id: &str, run: &RunResult, dt: f64, radius: Option<f64>) -> Metri
         / samples.len().max(1) as f64;
     let mut solve: Vec<f64> = samples.iter().map(|s| s.solve_us).collect();
     let mut tick: Vec<f64> = samples.iter().map(|s| s.tick_us).collect();
+    let mut solve_best: Vec<f64> = samples.iter().map(|s| s.solve_us_best).collect();
+    let mut tick_best: Vec<f64> = samples.iter().map(|s| s.tick_us_best).collect();
     Metrics {
         id: id.to_owned(),
         d_min,
@@ -119,6 +128,9 @@ pub fn compute(id: &str, run: &RunResult, dt: f64, radius: Option<f64>) -> Metri
         violations,
         solve_us: Stats::of(&mut solve),
         tick_us: Stats::of(&mut tick),
+        solve_us_best: Stats::of(&mut solve_best),
+        tick_us_best: Stats::of(&mut tick_best),
+        timing_runs: run.timing_runs,
         iterations_max: samples.iter().map(|s| s.iterations).max().unwrap_or(0),
         non_solved: run.non_solved,
         soft_solved: run.soft_solved,

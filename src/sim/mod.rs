@@ -10,5 +10,5 @@ pub mod run;
 pub mod scenario;
 
 pub use plant::{Plant, PlantLimits, StepReport};
-pub use run::{run, RunResult, Sample};
+pub use run::{run, run_timed, RunResult, Sample};
 pub use scenario::Scenario;

@@ -21,7 +21,7 @@ fn fault_names(f: crate::controller::Faults) -> String {
 
 /// The CSV log, one row per control period.
 pub fn csv(samples: &[Sample]) -> String {
-    let mut out = String::from("time,x,y,z,x_ref,y_ref,z_ref,x_nominal,y_nominal,z_nominal,fx_cmd,fy_cmd,fz_cmd,fx_mod,fy_mod,fz_mod,fx_ext,fy_ext,fz_ext,h,distance,status,iterations,solve_us,tick_us,faults,tau_max\n");
+    let mut out = String::from("time,x,y,z,x_ref,y_ref,z_ref,x_nominal,y_nominal,z_nominal,fx_cmd,fy_cmd,fz_cmd,fx_mod,fy_mod,fz_mod,fx_ext,fy_ext,fz_ext,h,distance,status,iterations,solve_us,tick_us,faults,tau_max,solve_us_best,tick_us_best\n");
     for s in samples {
         let _ = write!(out, "{:.4}", s.t);
         for v in s
@@ -37,7 +37,7 @@ pub fn csv(samples: &[Sample]) -> String {
         }
         let _ = writeln!(
             out,
-            ",{:.6e},{:.6e},{},{},{:.2},{:.2},{},{:.3}",
+            ",{:.6e},{:.6e},{},{},{:.2},{:.2},{},{:.3},{:.2},{:.2}",
             s.h,
             s.distance,
             s.status,
@@ -45,7 +45,9 @@ pub fn csv(samples: &[Sample]) -> String {
             s.solve_us,
             s.tick_us,
             fault_names(s.faults),
-            s.tau_max
+            s.tau_max,
+            s.solve_us_best,
+            s.tick_us_best
         );
     }
     out

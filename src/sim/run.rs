@@ -30,6 +30,11 @@ pub struct Sample {
     pub iterations: u32,
     pub solve_us: f64,
     pub tick_us: f64,
+    /// The smallest `solve_us` of this control period over the timing runs
+    /// of [`run_timed`] (`solve_us` itself after one run).
+    pub solve_us_best: f64,
+    /// The same for `tick_us`.
+    pub tick_us_best: f64,
     pub faults: Faults,
     /// Largest commanded joint torque magnitude (N m; 0 for the double integrator).
     pub tau_max: f64,
@@ -43,6 +48,8 @@ pub struct RunResult {
     pub non_solved: u64,
     /// Ticks planned by the soft-row QP.
     pub soft_solved: u64,
+    /// Controlled runs behind `solve_us_best` and `tick_us_best`.
+    pub timing_runs: usize,
 }
 
 fn pad<const D: usize>(v: &SVector<f64, D>) -> [f64; 3] {
@@ -228,6 +235,8 @@ fn simulate_panda<S: MpcQp + Default>(
             iterations: tick.record.iterations,
             solve_us: tick.record.solve_us,
             tick_us,
+            solve_us_best: tick.record.solve_us,
+            tick_us_best: tick_us,
             faults: tick.record.faults,
             tau_max: tick.tau.amax(),
             output_finite: tick.tau.iter().all(|v| v.is_finite()),
@@ -242,6 +251,7 @@ fn simulate_panda<S: MpcQp + Default>(
         samples,
         non_solved: controller.mpc.non_solved,
         soft_solved: controller.mpc.soft_solved,
+        timing_runs: 1,
     })
 }
 
@@ -301,6 +311,8 @@ fn simulate_di2d(s: &Scenario, with_obstacles: bool) -> Result<RunResult, String
             iterations: r.iterations,
             solve_us: r.solve_us,
             tick_us,
+            solve_us_best: r.solve_us,
+            tick_us_best: tick_us,
             faults: r.faults,
             tau_max: 0.0,
             output_finite: r.f_mod.iter().all(|v| v.is_finite()),
@@ -313,6 +325,7 @@ fn simulate_di2d(s: &Scenario, with_obstacles: bool) -> Result<RunResult, String
         samples,
         non_solved: mpc.non_solved,
         soft_solved: mpc.soft_solved,
+        timing_runs: 1,
     })
 }
 
@@ -328,10 +341,47 @@ fn simulate(s: &Scenario, with_obstacles: bool) -> Result<RunResult, String> {
 
 /// Runs the scenario and its nominal (no-barrier) twin.
 pub fn run(s: &Scenario) -> Result<RunResult, String> {
+    run_timed(s, 1)
+}
+
+/// [`run`], with the controlled run repeated until there are `timing_runs`
+/// of them (at least one). The simulation is deterministic (seeded noise,
+/// no wall-clock input), so every repeat must reproduce the first run's
+/// samples bit for bit, and each control period's `solve_us_best` and
+/// `tick_us_best` are its smallest times over the runs. A preemption by
+/// the operating system lands on one run's tick, not on the same tick of
+/// every run; what the code itself costs in its worst control period
+/// shows in every run, so it survives the minimum.
+pub fn run_timed(s: &Scenario, timing_runs: usize) -> Result<RunResult, String> {
     let nominal = simulate(s, false)?;
     let mut result = simulate(s, true)?;
     for (a, b) in result.samples.iter_mut().zip(&nominal.samples) {
         a.nominal = b.position;
     }
+    for run in 2..=timing_runs {
+        let repeat = simulate(s, true)?;
+        for (a, b) in result.samples.iter_mut().zip(&repeat.samples) {
+            if !same_motion(a, b) {
+                return Err(format!(
+                    "{}: timing run {run} left the first run's path at t = {:.3} s (the simulation should be deterministic)",
+                    s.id, a.t
+                ));
+            }
+            a.solve_us_best = a.solve_us_best.min(b.solve_us);
+            a.tick_us_best = a.tick_us_best.min(b.tick_us);
+        }
+        result.timing_runs = run;
+    }
     Ok(result)
+}
+
+/// The two samples record the same motion and the same solver outcome (bit
+/// for bit: the same inputs must give the same floating-point results).
+fn same_motion(a: &Sample, b: &Sample) -> bool {
+    let bits = |v: &[f64; 3]| v.map(f64::to_bits);
+    a.t == b.t
+        && bits(&a.position) == bits(&b.position)
+        && bits(&a.f_mod) == bits(&b.f_mod)
+        && a.status == b.status
+        && a.iterations == b.iterations
 }
