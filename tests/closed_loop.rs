@@ -3,7 +3,7 @@
 
 use pvi::sim::report::metrics;
 use pvi::sim::scenario::BUILT_IN;
-use pvi::sim::{run, run_timed, Scenario};
+use pvi::sim::{run, run_timed, Pace, Scenario};
 
 fn run_metrics(id: &str) -> pvi::sim::metrics::Metrics {
     let s = Scenario::load(id).expect("built-in scenario");
@@ -88,7 +88,7 @@ fn timing_runs_repeat_the_motion_and_keep_the_smallest_times() {
     let mut s = Scenario::load("free-gamma-5").unwrap();
     s.duration = 2.0;
     let once = run(&s).unwrap();
-    let thrice = run_timed(&s, 3).expect("the repeats reproduce the first run");
+    let thrice = run_timed(&s, 3, Pace::Free).expect("the repeats reproduce the first run");
     assert_eq!((once.timing_runs, thrice.timing_runs), (1, 3));
     assert_eq!(once.samples.len(), thrice.samples.len());
     for (a, b) in once.samples.iter().zip(&thrice.samples) {
@@ -106,6 +106,24 @@ fn timing_runs_repeat_the_motion_and_keep_the_smallest_times() {
     let m = metrics(&s, &thrice);
     assert_eq!(m.timing_runs, 3);
     assert!(m.tick_us_best.max <= m.tick_us.max && m.tick_us_best.median <= m.tick_us.median);
+}
+
+#[test]
+fn a_paced_run_takes_its_duration_and_moves_as_a_free_one() {
+    let mut s = Scenario::load("free-gamma-5").unwrap();
+    s.duration = 0.3;
+    let free = run(&s).unwrap();
+    for pace in [Pace::Sleep, Pace::Spin] {
+        let start = std::time::Instant::now();
+        let paced = run_timed(&s, 1, pace).unwrap();
+        let wall = start.elapsed().as_secs_f64();
+        // the last of 300 ticks is due 299 periods after the first
+        assert!(wall >= 0.299, "{pace:?}: 0.3 s simulated in {wall} s");
+        assert_eq!(paced.pace, pace);
+        for (a, b) in free.samples.iter().zip(&paced.samples) {
+            assert_eq!(a.position, b.position, "{pace:?}, t = {}", a.t);
+        }
+    }
 }
 
 #[test]

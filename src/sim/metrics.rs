@@ -64,6 +64,8 @@ pub struct Metrics {
     pub solve_us_best: Stats,
     pub tick_us_best: Stats,
     pub timing_runs: usize,
+    /// How the controlled runs spaced their ticks (`sim::pace`).
+    pub pace: &'static str,
     pub iterations_max: u32,
     pub non_solved: u64,
     pub soft_solved: u64,
@@ -131,6 +133,7 @@ pub fn compute(id: &str, run: &RunResult, dt: f64, radius: Option<f64>) -> Metri
         solve_us_best: Stats::of(&mut solve_best),
         tick_us_best: Stats::of(&mut tick_best),
         timing_runs: run.timing_runs,
+        pace: run.pace.name(),
         iterations_max: samples.iter().map(|s| s.iterations).max().unwrap_or(0),
         non_solved: run.non_solved,
         soft_solved: run.soft_solved,

@@ -4,11 +4,13 @@
 pub mod figures;
 pub mod friction;
 pub mod metrics;
+pub mod pace;
 pub mod plant;
 pub mod report;
 pub mod run;
 pub mod scenario;
 
+pub use pace::Pace;
 pub use plant::{Plant, PlantLimits, StepReport};
 pub use run::{run, run_timed, RunResult, Sample};
 pub use scenario::Scenario;

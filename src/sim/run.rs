@@ -8,6 +8,7 @@ use crate::impedance::{continuous_model, discretise, Gains};
 use crate::panda::{ik, Panda, PandaParams};
 use crate::qp::{Di2dQp, MpcQp, PandaOneStepQp, PandaPviSafeQp};
 use crate::robot::{PandaController, RotationalGains};
+use crate::sim::pace::{Clock, Pace};
 use crate::sim::Plant;
 use nalgebra::{Matrix2, SVector, Vector3, Vector6};
 use std::time::Instant;
@@ -50,6 +51,8 @@ pub struct RunResult {
     pub soft_solved: u64,
     /// Controlled runs behind `solve_us_best` and `tick_us_best`.
     pub timing_runs: usize,
+    /// How the controlled runs spaced their ticks (the nominal run is free).
+    pub pace: Pace,
 }
 
 fn pad<const D: usize>(v: &SVector<f64, D>) -> [f64; 3] {
@@ -151,6 +154,7 @@ fn jumps_at<const D: usize>(
 fn simulate_panda<S: MpcQp + Default>(
     s: &Scenario,
     with_obstacles: bool,
+    pace: Pace,
 ) -> Result<RunResult, String> {
     let reference = trajectory::<3>(s)?;
     let obstacles = if with_obstacles {
@@ -191,6 +195,7 @@ fn simulate_panda<S: MpcQp + Default>(
     let mut samples = Vec::with_capacity(steps);
     let faults = &s.faults;
     let mut held_force = None;
+    let clock = Clock::start(pace, s.control_period);
     for k in 0..steps {
         let t = k as f64 * s.control_period;
         if with_obstacles {
@@ -210,6 +215,7 @@ fn simulate_panda<S: MpcQp + Default>(
             plant.q + SVector::<f64, 6>::from_fn(|_, _| noise.normal()) * faults.joint_noise;
         let qd_meas = plant.qd
             + SVector::<f64, 6>::from_fn(|_, _| noise.normal()) * faults.joint_velocity_noise;
+        clock.wait_for(k);
         let start = Instant::now();
         let tick = controller.step(t, &q_meas, &qd_meas, &f_meas);
         let tick_us = start.elapsed().as_secs_f64() * 1e6;
@@ -252,12 +258,13 @@ fn simulate_panda<S: MpcQp + Default>(
         non_solved: controller.mpc.non_solved,
         soft_solved: controller.mpc.soft_solved,
         timing_runs: 1,
+        pace,
     })
 }
 
 /// The double integrator: unit mass, Lambda_inv = I, Xi = 0, plant stepped
 /// exactly by the same zero-order hold as the controller's model.
-fn simulate_di2d(s: &Scenario, with_obstacles: bool) -> Result<RunResult, String> {
+fn simulate_di2d(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunResult, String> {
     let reference = trajectory::<2>(s)?;
     let obstacles = if with_obstacles {
         obstacles::<2>(s)
@@ -276,6 +283,7 @@ fn simulate_di2d(s: &Scenario, with_obstacles: bool) -> Result<RunResult, String
     let mut x = SVector::<f64, 4>::new(0.0, 0.0, v0[0], v0[1]);
     let steps = (s.duration / s.control_period).round() as usize;
     let mut samples = Vec::with_capacity(steps);
+    let clock = Clock::start(pace, s.control_period);
     for k in 0..steps {
         let t = k as f64 * s.control_period;
         if with_obstacles {
@@ -287,6 +295,7 @@ fn simulate_di2d(s: &Scenario, with_obstacles: bool) -> Result<RunResult, String
         let p = p_d - SVector::<f64, 2>::new(x[0], x[1]);
         let v = v_d - SVector::<f64, 2>::new(x[2], x[3]);
         let f_ext = push_force::<2>(s, t);
+        clock.wait_for(k);
         let start = Instant::now();
         let r = mpc.step(t, &p, &v, &Matrix2::identity(), &Matrix2::zeros(), &f_ext);
         let tick_us = start.elapsed().as_secs_f64() * 1e6;
@@ -326,22 +335,25 @@ fn simulate_di2d(s: &Scenario, with_obstacles: bool) -> Result<RunResult, String
         non_solved: mpc.non_solved,
         soft_solved: mpc.soft_solved,
         timing_runs: 1,
+        pace,
     })
 }
 
-fn simulate(s: &Scenario, with_obstacles: bool) -> Result<RunResult, String> {
+fn simulate(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunResult, String> {
     match (s.robot, s.controller) {
-        (Robot::DoubleIntegrator, _) => simulate_di2d(s, with_obstacles),
-        (Robot::Panda, ControllerKind::Pvi) => simulate_panda::<PandaPviSafeQp>(s, with_obstacles),
+        (Robot::DoubleIntegrator, _) => simulate_di2d(s, with_obstacles, pace),
+        (Robot::Panda, ControllerKind::Pvi) => {
+            simulate_panda::<PandaPviSafeQp>(s, with_obstacles, pace)
+        }
         (Robot::Panda, ControllerKind::OneStep) => {
-            simulate_panda::<PandaOneStepQp>(s, with_obstacles)
+            simulate_panda::<PandaOneStepQp>(s, with_obstacles, pace)
         }
     }
 }
 
 /// Runs the scenario and its nominal (no-barrier) twin.
 pub fn run(s: &Scenario) -> Result<RunResult, String> {
-    run_timed(s, 1)
+    run_timed(s, 1, Pace::Free)
 }
 
 /// [`run`], with the controlled run repeated until there are `timing_runs`
@@ -351,15 +363,16 @@ pub fn run(s: &Scenario) -> Result<RunResult, String> {
 /// `tick_us_best` are its smallest times over the runs. A preemption by
 /// the operating system lands on one run's tick, not on the same tick of
 /// every run; what the code itself costs in its worst control period
-/// shows in every run, so it survives the minimum.
-pub fn run_timed(s: &Scenario, timing_runs: usize) -> Result<RunResult, String> {
-    let nominal = simulate(s, false)?;
-    let mut result = simulate(s, true)?;
+/// shows in every run, so it survives the minimum. The controlled runs
+/// are paced by `pace`, the nominal one is not (its times are not reported).
+pub fn run_timed(s: &Scenario, timing_runs: usize, pace: Pace) -> Result<RunResult, String> {
+    let nominal = simulate(s, false, Pace::Free)?;
+    let mut result = simulate(s, true, pace)?;
     for (a, b) in result.samples.iter_mut().zip(&nominal.samples) {
         a.nominal = b.position;
     }
     for run in 2..=timing_runs {
-        let repeat = simulate(s, true)?;
+        let repeat = simulate(s, true, pace)?;
         for (a, b) in result.samples.iter_mut().zip(&repeat.samples) {
             if !same_motion(a, b) {
                 return Err(format!(
