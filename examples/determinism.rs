@@ -2,6 +2,9 @@
 //! median, p99, p99.9 and max over many seeded instances (each timed on its
 //! own), the iteration histogram, and the worst instances timed again, so
 //! that an operating-system interruption is told apart from a slow solve.
+//! Last, the cost of cold caches: an active solve after a sweep of 64 MB
+//! (the caches evicted), and after a run of inactive solves (the active
+//! path's code left unused, as when an arm approaches an obstacle).
 //!
 //! `cargo run --release --example determinism [SOLVES]` (default 100000)
 
@@ -110,4 +113,56 @@ fn main() {
         worst_own / median,
         pvi_generated::panda_pvi::MAX_ITERATIONS
     );
+    cold_caches(solver, &params);
+}
+
+/// An active solve timed cold: after a 64 MB sweep, and after `idle`
+/// inactive solves in a row. 41 repeats each; the median and max.
+fn cold_caches(
+    solver: &mut pvi_generated::panda_pvi::Solver,
+    params: &[pvi_generated::panda_pvi::Params],
+) {
+    let is_active =
+        |solver: &mut pvi_generated::panda_pvi::Solver, p| solver.solve(p).info.iterations > 0;
+    let Some(busy) = params.iter().find(|p| is_active(solver, p)) else {
+        return;
+    };
+    let Some(idle) = params.iter().find(|p| !is_active(solver, p)) else {
+        return;
+    };
+    let mut sweep = vec![1u8; 64 << 20];
+    let mut report =
+        |label: &str, before: &mut dyn FnMut(&mut pvi_generated::panda_pvi::Solver)| {
+            let mut t: Vec<f64> = (0..41)
+                .map(|_| {
+                    before(solver);
+                    let start = Instant::now();
+                    std::hint::black_box(solver.solve(std::hint::black_box(busy)));
+                    start.elapsed().as_secs_f64() * 1e6
+                })
+                .collect();
+            t.sort_by(f64::total_cmp);
+            println!(
+                "  {label}: median {:.2} us, max {:.2} us",
+                quantile(&t, 0.5),
+                t[40]
+            );
+        };
+    println!("one active solve, cold (41 times each):");
+    report("warm (the same solve just before)", &mut |s| {
+        s.solve(busy);
+    });
+    report("after a 64 MB sweep", &mut |_| {
+        for i in (0..sweep.len()).step_by(64) {
+            sweep[i] = sweep[i].wrapping_add(1);
+        }
+        std::hint::black_box(&sweep);
+    });
+    for runs in [100usize, 1000, 5000] {
+        report(&format!("after {runs} inactive solves"), &mut |s| {
+            for _ in 0..runs {
+                std::hint::black_box(s.solve(std::hint::black_box(idle)));
+            }
+        });
+    }
 }
