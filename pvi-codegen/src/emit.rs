@@ -1129,9 +1129,20 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             None
         }
 
+        /// H's factor, unless this solve has it already: a guess that is the
+        /// optimum (the references of a controller that follow the dynamics,
+        /// every row satisfied) is checked by one product and needs no factor.
+        fn ensure_leading(&mut self, p: &Params) {
+            if !self.leading_factored {
+                self.factor_leading(p);
+                self.leading_factored = true;
+            }
+        }
+
         /// [z; nu] = H^-1 rhs (rhs in KKT order, lam part zero) into `step`,
         /// unrefined: the caller's `h_refine` checks it.
-        fn h_solve_step(&mut self) {
+        fn h_solve_step(&mut self, p: &Params) {
+            self.ensure_leading(p);
             Self::h_solve(&self.l, &self.dinv, &self.rhs, &mut self.step);
             for i in 0..NI { self.step[NZ + NE + i] = 0.0; }
         }
@@ -1147,6 +1158,7 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             for i in 0..NZ + NE { self.kres[i] = self.rhs[i] - self.kres[i]; }
             for i in 0..NI { self.kres[NZ + NE + i] = 0.0; }
             if norm_inf(&self.kres) <= self.refined_enough() { return true; }
+            self.ensure_leading(p);
             Self::h_solve(&self.l, &self.dinv, &self.kres, &mut self.corr);
             for i in 0..NZ + NE { self.step[i] += self.corr[i]; }
             false
@@ -1203,8 +1215,8 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
         /// factor is the trailing block of the KKT factor. Stationarity and
         /// the dynamics hold by construction; z is recovered at the end.
         fn solve_dual(&mut self, p: &Params) -> (Status, u32, Residuals) {
-            __pvi_comment!("H alone first: the inequality rows' part of the factor waits until some row is violated");
-            self.factor_leading(p);
+            __pvi_comment!("H alone first, and only once a solve with it is needed: the inequality rows' part of the factor waits until some row is violated");
+            self.leading_factored = false;
             __pvi_comment!("unconstrained optimum: H [z; nu] = [-q; d]");
             for i in 0..NZ { self.rhs[i] = -self.q[i]; }
             for i in 0..NE { self.rhs[NZ + i] = self.d[i]; }
@@ -1226,7 +1238,7 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
                 for i in NZ..NK { self.step[i] = 0.0; }
                 checked = self.h_refine(p);
             } else {
-                self.h_solve_step();
+                self.h_solve_step(p);
             }
             z_unc.copy_from_slice(&self.step[..NZ]);
             Self::g_mul(p, &self.a_s, &z_unc, &mut g_z);
@@ -1250,7 +1262,8 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
                     }
                 }
             }
-            __pvi_comment!("[z; nu] at lam = 0 (refined if the shortcut above was tried), for the recovery");
+            __pvi_comment!("[z; nu] at lam = 0 (refined if the shortcut above was tried), for the recovery; from here on every part needs H's factor");
+            self.ensure_leading(p);
             self.unconstrained.copy_from_slice(&self.step);
             let f_unc = objective(p, &z_unc);
             let objective_floor = (1.0f64).max(f_unc);
@@ -2009,6 +2022,8 @@ fn emit_module(
                 /// The active-set finish's last failed set, and its recoveries this solve.
                 finish_failed: [bool; NI],
                 finish_recoveries: u32,
+                /// The dual path: H's factor (`factor_leading`) is current for this solve.
+                leading_factored: bool,
                 /// The full path's finish: failed attempts in a row, solves since it was last tried in full.
                 finish_misses: u32,
                 finish_skipped: u32,
@@ -2106,6 +2121,7 @@ fn emit_module(
                         dual_scale: 1.0,
                         finish_failed: [false; NI],
                         finish_recoveries: 0,
+                        leading_factored: false,
                         finish_misses: 0,
                         finish_skipped: 0,
                         m_dense: [[0.0; NM]; NM],

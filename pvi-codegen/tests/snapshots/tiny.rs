@@ -257,6 +257,8 @@ pub mod tiny {
         /// The active-set finish's last failed set, and its recoveries this solve.
         finish_failed: [bool; NI],
         finish_recoveries: u32,
+        /// The dual path: H's factor (`factor_leading`) is current for this solve.
+        leading_factored: bool,
         /// The full path's finish: failed attempts in a row, solves since it was last tried in full.
         finish_misses: u32,
         finish_skipped: u32,
@@ -433,6 +435,7 @@ pub mod tiny {
                 dual_scale: 1.0,
                 finish_failed: [false; NI],
                 finish_recoveries: 0,
+                leading_factored: false,
                 finish_misses: 0,
                 finish_skipped: 0,
                 m_dense: [[0.0; NM]; NM],
