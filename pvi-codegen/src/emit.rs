@@ -887,7 +887,7 @@ fn full_finish_code() -> (TokenStream, TokenStream) {
                 __pvi_comment!("finite, too: with hostile parameters the scales of the test can be infinite");
                 if all_finite(self.z.iter()) && all_finite(self.nu.iter()) && all_finite(self.lam.iter()) {
                     let r = self.residuals(p);
-                    if self.converged(&r) && r.objective.is_finite() { return Some(r); }
+                    if self.converged(&r) { return Some(r); }
                 }
                 return None;
             }
@@ -1121,7 +1121,7 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             __pvi_comment!("finite, too: with hostile parameters the scales of the test can be infinite");
             if feasible && all_finite(self.z.iter()) && all_finite(self.nu.iter()) {
                 let r = if checked { self.residuals_checked(p, &g_z) } else { self.residuals(p) };
-                if self.converged(&r) && r.objective.is_finite() { return Some(r); }
+                if self.converged(&r) { return Some(r); }
             }
             self.finish_failed = active;
             self.s = iterate_s;
@@ -1137,14 +1137,6 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
                 self.factor_leading(p);
                 self.leading_factored = true;
             }
-        }
-
-        /// [z; nu] = H^-1 rhs (rhs in KKT order, lam part zero) into `step`,
-        /// unrefined: the caller's `h_refine` checks it.
-        fn h_solve_step(&mut self, p: &Params) {
-            self.ensure_leading(p);
-            Self::h_solve(&self.l, &self.dinv, &self.rhs, &mut self.step);
-            for i in 0..NI { self.step[NZ + NE + i] = 0.0; }
         }
 
         /// One refinement pass of `step` as the solution of H step = rhs,
@@ -1228,28 +1220,20 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
                 z_unc[u0..u0 + NU].copy_from_slice(&p.u_ref[j]);
                 z_unc[u0 + NU..u0 + NU + NX].copy_from_slice(&p.x_ref[j]);
             }
-            let mut g_z = [0.0; NI];
-            Self::g_mul(p, &self.a_s, &z_unc, &mut g_z);
-            let warm = (0..NI).all(|i| self.h[i] - g_z[i] >= 0.0);
-            let mut checked = false;
-            if warm {
-                __pvi_comment!("the guess satisfies every row: one refinement step from it (a product, and an H-solve unless the guess is the optimum already)");
-                self.step[..NZ].copy_from_slice(&z_unc);
-                for i in NZ..NK { self.step[i] = 0.0; }
-                checked = self.h_refine(p);
-            } else {
-                self.h_solve_step(p);
-            }
+            __pvi_comment!("one refinement step from the guess: a product, and an H-solve unless the guess is the optimum already (then it needs no factor)");
+            self.step[..NZ].copy_from_slice(&z_unc);
+            for i in NZ..NK { self.step[i] = 0.0; }
+            let mut checked = self.h_refine(p);
             z_unc.copy_from_slice(&self.step[..NZ]);
+            let mut g_z = [0.0; NI];
             Self::g_mul(p, &self.a_s, &z_unc, &mut g_z);
             for i in 0..NI { self.c_dual[i] = self.h[i] - g_z[i]; }
             if self.c_dual.iter().all(|&c| c >= 0.0) {
                 __pvi_comment!("the unconstrained optimum satisfies every row: with lam = 0 it is the solution, if the full test agrees");
                 self.lam = [0.0; NI];
-                __pvi_comment!("refined once from the guess, or solved then refined once; one more pass if the full test asks for it");
-                let passes = if warm { 2 } else { 1 };
-                for pass in 0..passes {
-                    if pass > 0 || !warm {
+                __pvi_comment!("refined once from the guess; one more pass if the full test asks for it");
+                for pass in 0..2 {
+                    if pass > 0 {
                         checked = self.h_refine(p);
                     }
                     self.z.copy_from_slice(&self.step[..NZ]);
@@ -2324,10 +2308,13 @@ fn emit_module(
 
                 /// The full test: primal residual, dual residual and gap, each
                 /// relative to its scale; the dual residual no tighter than
-                /// the rounding of its largest terms (see ROUNDING_FLOOR).
+                /// the rounding of its largest terms (see ROUNDING_FLOOR); and
+                /// a finite objective (with parameters near overflow the scales,
+                /// and so the bounds, can be huge while the objective is not a number).
                 fn converged(&self, r: &Residuals) -> bool {
                     let tol = TOLERANCE;
-                    r.primal <= tol * self.primal_scale
+                    r.objective.is_finite()
+                        && r.primal <= tol * self.primal_scale
                         && r.gap <= tol * (1.0f64).max(abs(r.objective))
                         && (r.dual <= tol * self.dual_scale || r.dual <= self.rounding_floor(r))
                 }

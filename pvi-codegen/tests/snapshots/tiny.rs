@@ -666,7 +666,7 @@ pub mod tiny {
                     && all_finite(self.lam.iter())
                 {
                     let r = self.residuals(p);
-                    if self.converged(&r) && r.objective.is_finite() {
+                    if self.converged(&r) {
                         return Some(r);
                     }
                 }
@@ -999,10 +999,12 @@ pub mod tiny {
         }
         /// The full test: primal residual, dual residual and gap, each
         /// relative to its scale; the dual residual no tighter than
-        /// the rounding of its largest terms (see ROUNDING_FLOOR).
+        /// the rounding of its largest terms (see ROUNDING_FLOOR); and
+        /// a finite objective (with parameters near overflow the scales,
+        /// and so the bounds, can be huge while the objective is not a number).
         fn converged(&self, r: &Residuals) -> bool {
             let tol = TOLERANCE;
-            r.primal <= tol * self.primal_scale
+            r.objective.is_finite() && r.primal <= tol * self.primal_scale
                 && r.gap <= tol * (1.0f64).max(abs(r.objective))
                 && (r.dual <= tol * self.dual_scale || r.dual <= self.rounding_floor(r))
         }
