@@ -1,5 +1,6 @@
 //! Simulation: the plant that stands in for the real robot, the paper's
-//! scenarios, their metrics, logs and figures.
+//! scenarios, their metrics, logs and figures, and the timing of the
+//! controller in them (repeated runs, and pacing on the control period).
 
 pub mod figures;
 pub mod friction;
