@@ -27,6 +27,8 @@ fn main() {
     let mut times = Vec::with_capacity(count);
     let mut histogram = BTreeMap::new();
     let (mut inactive, mut active) = (Vec::new(), Vec::new());
+    // [no row active, some row active] x [references on the dynamics, off them]
+    let mut by_case: [[Vec<f64>; 2]; 2] = Default::default();
     let mut statuses = BTreeMap::new();
     let mut params = Vec::with_capacity(count);
     for i in 0..count {
@@ -45,6 +47,7 @@ fn main() {
         } else {
             active.push(us);
         }
+        by_case[usize::from(info.iterations > 0)][usize::from(!on_dynamics(p))].push(us);
         *histogram.entry(info.iterations).or_insert(0usize) += 1;
         *statuses
             .entry(format!("{:?}", info.status))
@@ -74,6 +77,18 @@ fn main() {
                 quantile(v, 0.5),
                 quantile(v, 0.99)
             );
+        }
+    }
+    for (rows, cases) in ["no row", "some row"].iter().zip(by_case.iter_mut()) {
+        for (refs, v) in ["on", "off"].iter().zip(cases.iter_mut()) {
+            if !v.is_empty() {
+                v.sort_by(f64::total_cmp);
+                println!(
+                    "    {rows} active, references {refs} the dynamics: {} solves, median {:.2} us",
+                    v.len(),
+                    quantile(v, 0.5)
+                );
+            }
         }
     }
     println!("iterations (count): {histogram:?}");
@@ -165,4 +180,23 @@ fn cold_caches(
             }
         });
     }
+}
+
+/// The state references follow the dynamics from x0 (as a controller builds
+/// them), to rounding: then the guess (u_ref, x_ref) is the unconstrained
+/// optimum and, when it satisfies every row, the solve needs no factor of H.
+fn on_dynamics(p: &pvi_generated::panda_pvi::Params) -> bool {
+    let mut x = p.x0;
+    let mut worst = 0.0f64;
+    for (u, r) in p.u_ref.iter().zip(&p.x_ref) {
+        let next: [f64; 6] = std::array::from_fn(|i| {
+            (0..6).map(|c| p.phi[i][c] * x[c]).sum::<f64>()
+                + (0..3).map(|c| p.gamma[i][c] * u[c]).sum::<f64>()
+        });
+        for i in 0..6 {
+            worst = worst.max((next[i] - r[i]).abs() / (1.0 + r[i].abs()));
+        }
+        x = *r;
+    }
+    worst < 1e-9
 }
