@@ -143,7 +143,8 @@ fn panda_solves_end_in_the_active_set_finish() {
 /// The full path's finish (`full_finish`) on bounded_rows (input bounds and
 /// three rows per stage): a regression there shows as iteration counts.
 /// Measured on these 1000 seeded instances: of the 760 solved, 321 have no
-/// row active (0 steps) and 253 end in the finish (1 step); without the
+/// row active (0 steps) and 232 end in the finish (1 step; 253 in an older
+/// generator); without the
 /// finish every constrained solve took 9-16 interior-point iterations.
 #[test]
 fn bounded_rows_solves_end_in_the_full_path_finish() {

@@ -893,17 +893,25 @@ fn full_finish_code() -> (TokenStream, TokenStream) {
             }
             None
         }
+
+        /// The solves the finish may take in this solve, which it counts:
+        /// ACTIVE_SET_STEPS after the first solve, with no row held (which the
+        /// dual path gets from H alone); only that first solve while the finish
+        /// keeps missing, retried every FINISH_RETRY_PERIOD solves.
+        fn finish_steps(&mut self) -> usize {
+            /// Failed full attempts in a row after which only the first solve is
+            /// taken, and the solves between full retries.
+            const FINISH_MISSES_TOLERATED: u32 = 3;
+            const FINISH_RETRY_PERIOD: u32 = 4;
+            let retry = self.finish_skipped >= FINISH_RETRY_PERIOD;
+            let steps = if self.finish_misses < FINISH_MISSES_TOLERATED || retry { ACTIVE_SET_STEPS + 1 } else { 1 };
+            if steps > 1 { self.finish_skipped = 0; } else { self.finish_skipped += 1; }
+            steps
+        }
     };
     let first = quote! {
-        /// Failed full attempts in a row after which only the first solve is
-        /// taken, and the solves between full retries.
-        const FINISH_MISSES_TOLERATED: u32 = 3;
-        const FINISH_RETRY_PERIOD: u32 = 4;
         __pvi_comment!("the active-set finish from the unconstrained optimum (no row held), before any interior-point step: the rows it violates are held next");
-        __pvi_comment!("ACTIVE_SET_STEPS after the first solve, with no row held (which the dual path gets from H alone); only that first solve while the finish keeps missing, retried every FINISH_RETRY_PERIOD solves");
-        let retry = self.finish_skipped >= FINISH_RETRY_PERIOD;
-        let steps = if self.finish_misses < FINISH_MISSES_TOLERATED || retry { ACTIVE_SET_STEPS + 1 } else { 1 };
-        if steps > 1 { self.finish_skipped = 0; } else { self.finish_skipped += 1; }
+        let steps = self.finish_steps();
         let finished = self.full_finish(p, &[false; NI], steps);
         let held = self.lam.iter().any(|&v| v != 0.0);
         if let Some(r) = finished {
@@ -1453,6 +1461,49 @@ fn emit_module(
         (quote!(), quote!())
     } else {
         full_finish_code()
+    };
+    // the guess first on the full path (the dual path starts from it too);
+    // not with soft rows, whose slacks' linear cost leaves the guess a dual residual
+    let full_guess = if is_dual || p.soft_rows.is_some() {
+        quote!()
+    } else {
+        // a solve the guess ends counts for the finish's memory as one its first solve would have ended
+        let counted = if full_first_finish.is_empty() {
+            quote!()
+        } else {
+            quote!(self.finish_steps();)
+        };
+        quote! {
+            __pvi_comment!("the guess z = (u_ref, x_ref), nu = 0, lam = 0 first: the optimum when the references follow the dynamics and satisfy every row, which one product checks before any factorisation");
+            for j in 0..N {
+                let u0 = j * (NU + NX);
+                self.z[u0..u0 + NU].copy_from_slice(&p.u_ref[j]);
+                self.z[u0 + NU..u0 + NU + NX].copy_from_slice(&p.x_ref[j]);
+            }
+            self.tmp[..NZ].copy_from_slice(&self.z);
+            for i in NZ..NK { self.tmp[i] = 0.0; }
+            __pvi_comment!("res = K [z; 0; 0] + [q; -d; s - h] = (P z + q, E z - d, G z + s - h) with s = max(h - G z, 0)");
+            kkt_mul(p, &self.a_s, &self.tmp, &mut self.res);
+            self.nu = [0.0; NE];
+            self.lam = [0.0; NI];
+            let mut fits = true;
+            for i in 0..NZ { self.res[i] += self.q[i]; }
+            for i in 0..NE { self.res[NZ + i] -= self.d[i]; }
+            for i in 0..NI {
+                let slack = self.h[i] - self.res[NZ + NE + i];
+                fits &= slack >= 0.0;
+                self.s[i] = slack.max(0.0);
+                self.res[NZ + NE + i] += self.s[i] - self.h[i];
+            }
+            if fits {
+                let r = self.summarise(p);
+                if self.converged(&r) {
+                    #counted
+                    self.extract(p, Status::Solved, 0, &r);
+                    return &self.solution;
+                }
+            }
+        }
     };
     let dual_dispatch = if is_dual {
         quote! {
@@ -2140,6 +2191,7 @@ fn emit_module(
                     }
                     self.setup(p);
                     #dual_dispatch
+                    #full_guess
                     self.factor_static(p);
                     #full_first_finish
                     self.initialise(p);

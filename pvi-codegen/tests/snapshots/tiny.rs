@@ -480,24 +480,44 @@ pub mod tiny {
                 return &self.solution;
             }
             self.setup(p);
-            self.factor_static(p);
-            /// Failed full attempts in a row after which only the first solve is
-            /// taken, and the solves between full retries.
-            const FINISH_MISSES_TOLERATED: u32 = 3;
-            const FINISH_RETRY_PERIOD: u32 = 4;
-            // the active-set finish from the unconstrained optimum (no row held), before any interior-point step: the rows it violates are held next
-            // ACTIVE_SET_STEPS after the first solve, with no row held (which the dual path gets from H alone); only that first solve while the finish keeps missing, retried every FINISH_RETRY_PERIOD solves
-            let retry = self.finish_skipped >= FINISH_RETRY_PERIOD;
-            let steps = if self.finish_misses < FINISH_MISSES_TOLERATED || retry {
-                ACTIVE_SET_STEPS + 1
-            } else {
-                1
-            };
-            if steps > 1 {
-                self.finish_skipped = 0;
-            } else {
-                self.finish_skipped += 1;
+            // the guess z = (u_ref, x_ref), nu = 0, lam = 0 first: the optimum when the references follow the dynamics and satisfy every row, which one product checks before any factorisation
+            for j in 0..N {
+                let u0 = j * (NU + NX);
+                self.z[u0..u0 + NU].copy_from_slice(&p.u_ref[j]);
+                self.z[u0 + NU..u0 + NU + NX].copy_from_slice(&p.x_ref[j]);
             }
+            self.tmp[..NZ].copy_from_slice(&self.z);
+            for i in NZ..NK {
+                self.tmp[i] = 0.0;
+            }
+            // res = K [z; 0; 0] + [q; -d; s - h] = (P z + q, E z - d, G z + s - h) with s = max(h - G z, 0)
+            kkt_mul(p, &self.a_s, &self.tmp, &mut self.res);
+            self.nu = [0.0; NE];
+            self.lam = [0.0; NI];
+            let mut fits = true;
+            for i in 0..NZ {
+                self.res[i] += self.q[i];
+            }
+            for i in 0..NE {
+                self.res[NZ + i] -= self.d[i];
+            }
+            for i in 0..NI {
+                let slack = self.h[i] - self.res[NZ + NE + i];
+                fits &= slack >= 0.0;
+                self.s[i] = slack.max(0.0);
+                self.res[NZ + NE + i] += self.s[i] - self.h[i];
+            }
+            if fits {
+                let r = self.summarise(p);
+                if self.converged(&r) {
+                    self.finish_steps();
+                    self.extract(p, Status::Solved, 0, &r);
+                    return &self.solution;
+                }
+            }
+            self.factor_static(p);
+            // the active-set finish from the unconstrained optimum (no row held), before any interior-point step: the rows it violates are held next
+            let steps = self.finish_steps();
             let finished = self.full_finish(p, &[false; NI], steps);
             let held = self.lam.iter().any(|&v| v != 0.0);
             if let Some(r) = finished {
@@ -673,6 +693,28 @@ pub mod tiny {
                 return None;
             }
             None
+        }
+        /// The solves the finish may take in this solve, which it counts:
+        /// ACTIVE_SET_STEPS after the first solve, with no row held (which the
+        /// dual path gets from H alone); only that first solve while the finish
+        /// keeps missing, retried every FINISH_RETRY_PERIOD solves.
+        fn finish_steps(&mut self) -> usize {
+            /// Failed full attempts in a row after which only the first solve is
+            /// taken, and the solves between full retries.
+            const FINISH_MISSES_TOLERATED: u32 = 3;
+            const FINISH_RETRY_PERIOD: u32 = 4;
+            let retry = self.finish_skipped >= FINISH_RETRY_PERIOD;
+            let steps = if self.finish_misses < FINISH_MISSES_TOLERATED || retry {
+                ACTIVE_SET_STEPS + 1
+            } else {
+                1
+            };
+            if steps > 1 {
+                self.finish_skipped = 0;
+            } else {
+                self.finish_skipped += 1;
+            }
+            steps
         }
         /// The part of the LDL' factorisation that does not depend on W:
         /// once per solve.
