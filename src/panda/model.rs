@@ -177,16 +177,29 @@ impl<const N: usize> Panda<N> {
             }
         }
         // Coriolis matrix (Echeandia & Wensing 2021): C = sum_k J_k' (I_k dJ_k + B_k J_k),
-        // with J_k = [S_1 .. S_min(k, N)], dJ_k its derivative.
+        // with J_k = [S_1 .. S_min(k, N)], dJ_k its derivative. Summed over the bodies
+        // k >= m = max(i, j) that both joints move, as the mass matrix is (composites
+        // Ic_m and Bc_m = sum_{k >= m} B_k): C_ij = S_i' (Ic_m dS_j + Bc_m S_j).
+        let mut coriolis_composite = [Matrix6::zeros(); 7];
+        let mut acc = Matrix6::zeros();
+        for k in (0..7).rev() {
+            acc += body_coriolis(&inertias[k], &velocities[k]);
+            coriolis_composite[k] = acc;
+        }
         let mut coriolis_matrix = SMatrix::<f64, N, N>::zeros();
-        for k in 0..7 {
-            let b = body_coriolis(&inertias[k], &velocities[k]);
-            let active = (k + 1).min(N);
-            for j in 0..active {
-                let col = inertias[k] * axes_dot[j] + b * axes[j];
-                for i in 0..active {
-                    coriolis_matrix[(i, j)] += axes[i].dot(&col);
-                }
+        for j in 0..N {
+            // i <= j: m = j, one vector per column
+            let w = composite[j] * axes_dot[j] + coriolis_composite[j] * axes[j];
+            for i in 0..=j {
+                coriolis_matrix[(i, j)] = axes[i].dot(&w);
+            }
+            // i > j: m = i, C_ij = (Ic_i S_i)' dS_j + (Bc_i' S_i)' S_j (Ic_i symmetric)
+        }
+        for i in 1..N {
+            let u = composite[i] * axes[i];
+            let v = coriolis_composite[i].transpose() * axes[i];
+            for j in 0..i {
+                coriolis_matrix[(i, j)] = u.dot(&axes_dot[j]) + v.dot(&axes[j]);
             }
         }
         // Gravity: G_j = -S_j' sum_{k >= j} I_k a_g, a_g = [0; g].
