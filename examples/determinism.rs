@@ -186,14 +186,15 @@ fn cold_caches(
 /// them), to rounding: then the guess (u_ref, x_ref) is the unconstrained
 /// optimum and, when it satisfies every row, the solve needs no factor of H.
 fn on_dynamics(p: &pvi_generated::panda_pvi::Params) -> bool {
+    use pvi_generated::panda_pvi::{NU, NX};
     let mut x = p.x0;
     let mut worst = 0.0f64;
     for (u, r) in p.u_ref.iter().zip(&p.x_ref) {
-        let next: [f64; 6] = std::array::from_fn(|i| {
-            (0..6).map(|c| p.phi[i][c] * x[c]).sum::<f64>()
-                + (0..3).map(|c| p.gamma[i][c] * u[c]).sum::<f64>()
+        let next: [f64; NX] = std::array::from_fn(|i| {
+            (0..NX).map(|c| p.phi[i][c] * x[c]).sum::<f64>()
+                + (0..NU).map(|c| p.gamma[i][c] * u[c]).sum::<f64>()
         });
-        for i in 0..6 {
+        for i in 0..NX {
             worst = worst.max((next[i] - r[i]).abs() / (1.0 + r[i].abs()));
         }
         x = *r;

@@ -1222,12 +1222,7 @@ fn dual_solver_code(k: &DualKernels) -> TokenStream {
             for i in 0..NE { self.rhs[NZ + i] = self.d[i]; }
             for i in 0..NI { self.rhs[NZ + NE + i] = 0.0; }
             __pvi_comment!("first guess: the references with nu = 0, the optimum itself when they follow the dynamics (as the controller builds them)");
-            let mut z_unc = [0.0; NZ];
-            for j in 0..N {
-                let u0 = j * (NU + NX);
-                z_unc[u0..u0 + NU].copy_from_slice(&p.u_ref[j]);
-                z_unc[u0 + NU..u0 + NU + NX].copy_from_slice(&p.x_ref[j]);
-            }
+            let mut z_unc = reference_guess(p);
             __pvi_comment!("one refinement step from the guess: a product, and an H-solve unless the guess is the optimum already (then it needs no factor)");
             self.step[..NZ].copy_from_slice(&z_unc);
             for i in NZ..NK { self.step[i] = 0.0; }
@@ -1475,25 +1470,18 @@ fn emit_module(
         };
         quote! {
             __pvi_comment!("the guess z = (u_ref, x_ref), nu = 0, lam = 0 first: the optimum when the references follow the dynamics and satisfy every row, which one product checks before any factorisation");
-            for j in 0..N {
-                let u0 = j * (NU + NX);
-                self.z[u0..u0 + NU].copy_from_slice(&p.u_ref[j]);
-                self.z[u0 + NU..u0 + NU + NX].copy_from_slice(&p.x_ref[j]);
-            }
-            self.tmp[..NZ].copy_from_slice(&self.z);
-            for i in NZ..NK { self.tmp[i] = 0.0; }
-            __pvi_comment!("res = K [z; 0; 0] + [q; -d; s - h] = (P z + q, E z - d, G z + s - h) with s = max(h - G z, 0)");
-            kkt_mul(p, &self.a_s, &self.tmp, &mut self.res);
+            self.z = reference_guess(p);
             self.nu = [0.0; NE];
             self.lam = [0.0; NI];
+            self.s = [0.0; NI];
+            __pvi_comment!("with s = 0 the rows' residual is G z - h; then s = max(h - G z, 0)");
+            self.fill_residuals(p);
             let mut fits = true;
-            for i in 0..NZ { self.res[i] += self.q[i]; }
-            for i in 0..NE { self.res[NZ + i] -= self.d[i]; }
             for i in 0..NI {
-                let slack = self.h[i] - self.res[NZ + NE + i];
+                let slack = -self.res[NZ + NE + i];
                 fits &= slack >= 0.0;
                 self.s[i] = slack.max(0.0);
-                self.res[NZ + NE + i] += self.s[i] - self.h[i];
+                self.res[NZ + NE + i] += self.s[i];
             }
             if fits {
                 let r = self.summarise(p);
@@ -2332,8 +2320,15 @@ fn emit_module(
                     }
                 }
 
-                /// res = (r_z, r_nu, r_lam) = (Pz + q + E'nu + G'lam, Ez - d, Gz + s - h).
+                /// res = (r_z, r_nu, r_lam) = (Pz + q + E'nu + G'lam, Ez - d, Gz + s - h),
+                /// and its norms.
                 fn residuals(&mut self, p: &Params) -> Residuals {
+                    self.fill_residuals(p);
+                    self.summarise(p)
+                }
+
+                /// `res` of `residuals`, without the norms.
+                fn fill_residuals(&mut self, p: &Params) {
                     self.tmp[..NZ].copy_from_slice(&self.z);
                     self.tmp[NZ..NZ + NE].copy_from_slice(&self.nu);
                     self.tmp[NZ + NE..].copy_from_slice(&self.lam);
@@ -2341,7 +2336,6 @@ fn emit_module(
                     for i in 0..NZ { self.res[i] += self.q[i]; }
                     for i in 0..NE { self.res[NZ + i] -= self.d[i]; }
                     for i in 0..NI { self.res[NZ + NE + i] += self.s[i] - self.h[i]; }
-                    self.summarise(p)
                 }
 
                 /// The norms of `res` (filled by `residuals`), the gap and the objective.
@@ -2477,6 +2471,19 @@ fn emit_module(
                     sol.objective = r.objective;
                     sol.info = Info { status, iterations, primal_residual: r.primal, dual_residual: r.dual, gap: r.gap };
                 }
+            }
+
+            /// The solver's first guess: z = (u_0, x_1, ..., u_{N-1}, x_N) at the
+            /// references (slacks, if any, at 0). With references that follow the
+            /// dynamics it is the unconstrained optimum, with nu = 0.
+            fn reference_guess(p: &Params) -> [f64; NZ] {
+                let mut z = [0.0; NZ];
+                for j in 0..N {
+                    let u0 = j * (NU + NX);
+                    z[u0..u0 + NU].copy_from_slice(&p.u_ref[j]);
+                    z[u0 + NU..u0 + NU + NX].copy_from_slice(&p.x_ref[j]);
+                }
+                z
             }
 
             /// The cost of the contract at z, constants included.
