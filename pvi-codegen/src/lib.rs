@@ -223,6 +223,8 @@ pub fn generate(p: &Problem) -> Generated {
 }
 
 /// The code mode of `p.settings.code`, and for `auto` the choice:
+/// - for the Schur strategy whose once-per-solve factorisation exceeds
+///   `AUTO_SCHUR_LOOP_FLOPS`, looped (see there);
 /// - unrolled up to `AUTO_LOOP_LINES` lines;
 /// - above that, looped if rolling at least halves the file (stages repeat
 ///   in the stage-wise order and in the Schur strategy's order for looped
@@ -254,6 +256,17 @@ fn choose_code(
             (sym, e, "looped")
         }
         ir::CodeChoice::Auto => {
+            if sym.strategy == symbolic::Strategy::Schur
+                && sym.flops_static > ir::AUTO_SCHUR_LOOP_FLOPS
+            {
+                let rolled = rolling(p, kkt, sym);
+                let e = emit::emit(p, kkt, &rolled, true);
+                return (
+                    rolled,
+                    e,
+                    "looped (auto: H's unrolled factor would not fit the instruction cache)",
+                );
+            }
             let first = emit::emit(p, kkt, &sym, false);
             let lines = count_lines(&first.tokens);
             if lines <= ir::AUTO_LOOP_LINES {
