@@ -97,3 +97,35 @@ fn looped_code_is_shorter_and_has_loops() {
     assert_eq!(looped.summary.code, "looped");
     assert_eq!(unrolled.summary.code, "unrolled");
 }
+
+/// `code = "auto"` with the Schur strategy: unrolled while the once-per-solve
+/// factorisation is small, looped past `AUTO_SCHUR_LOOP_FLOPS` (the Panda's
+/// own spec, N = 10: 17,332 flops), whatever the file's length.
+#[test]
+fn auto_rolls_the_schur_strategy_past_the_instruction_cache() {
+    let path = format!(
+        "{}/generated/specs/panda_pvi.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(&path).expect("the Panda spec");
+    let at = |horizon: usize| {
+        let spec = text.replace("horizon = 10", &format!("horizon = {horizon}"));
+        let problem = pvi_codegen::parse_spec(&spec, "panda_pvi.toml").expect("valid");
+        assert_eq!(problem.settings.code, pvi_codegen::ir::CodeChoice::Auto);
+        pvi_codegen::generate(&problem).summary
+    };
+    let (short, long) = (at(5), at(10));
+    assert_eq!((short.strategy, long.strategy), ("schur", "schur"));
+    assert!(
+        short.flops_setup < long.flops_setup,
+        "{} against {}",
+        short.flops_setup,
+        long.flops_setup
+    );
+    assert_eq!(short.code, "unrolled", "N = 5");
+    assert!(
+        long.code.starts_with("looped (auto"),
+        "N = 10: {}",
+        long.code
+    );
+}

@@ -223,8 +223,8 @@ pub fn generate(p: &Problem) -> Generated {
 }
 
 /// The code mode of `p.settings.code`, and for `auto` the choice:
-/// - for the Schur strategy whose once-per-solve factorisation exceeds
-///   `AUTO_SCHUR_LOOP_FLOPS`, looped (see there);
+/// - for the Schur strategy whose once-per-solve factorisation (H and the
+///   rows' coupling) exceeds `AUTO_SCHUR_LOOP_FLOPS`, looped (see there);
 /// - unrolled up to `AUTO_LOOP_LINES` lines;
 /// - above that, looped if rolling at least halves the file (stages repeat
 ///   in the stage-wise order and in the Schur strategy's order for looped
@@ -264,7 +264,7 @@ fn choose_code(
                 return (
                     rolled,
                     e,
-                    "looped (auto: H's unrolled factor would not fit the instruction cache)",
+                    "looped (auto: the unrolled factorisation would not fit the instruction cache)",
                 );
             }
             let first = emit::emit(p, kkt, &sym, false);
