@@ -4,7 +4,7 @@ pub mod panda;
 pub mod simulate;
 
 /// Usage, printed for `--help` and on a bad command.
-pub const USAGE: &str = "usage: pvi simulate SCENARIO|--all [--out DIR] [--timing-runs K] [--pace free|sleep|spin] [--plant-inertials primary|alternative] [--plant-friction] | pvi panda --q q1,...,q7 [--qd ...] [--qdd ...] [--locked]";
+pub const USAGE: &str = "usage: pvi simulate SCENARIO|--all [--out DIR] [--timing-runs K] [--pace free|sleep|spin] [--plant-inertials primary|alternative] [--plant-friction | --plant-stiction] | pvi panda --q q1,...,q7 [--qd ...] [--qdd ...] [--locked]";
 
 /// Dispatches `args` (without the program name).
 pub fn run(args: &[String]) -> Result<String, String> {

@@ -5,6 +5,7 @@
 
 use crate::panda::InertialSet;
 use crate::prediction::{ForcePredictor, Predictor};
+use crate::sim::friction::Friction;
 use crate::sim::metrics::Metrics;
 use crate::sim::scenario::{Robot, BUILT_IN};
 use crate::sim::{report, run_timed, Pace, RunResult, Scenario};
@@ -133,12 +134,12 @@ fn summary(rows: &[(Scenario, Metrics)]) -> String {
 }
 
 /// The scenario with its plant's inertial set and friction overridden (Panda only).
-fn with_plant(mut s: Scenario, plant: Option<InertialSet>, friction: bool) -> Scenario {
+fn with_plant(mut s: Scenario, plant: Option<InertialSet>, friction: Option<Friction>) -> Scenario {
     if let (Some(set), Robot::Panda) = (plant, s.robot) {
         s.inertials = set;
     }
-    if friction && s.robot == Robot::Panda {
-        s.plant_friction = true;
+    if let (Some(friction), Robot::Panda) = (friction, s.robot) {
+        s.plant_friction = friction;
     }
     s
 }
@@ -152,7 +153,7 @@ const MAX_TIMING_RUNS: usize = 100;
 /// Runs the command; text to print on success, a one-line message on error.
 pub fn run_command(args: &[String]) -> Result<String, String> {
     let (mut scenario, mut out, mut all, mut plant) = (None, None, false, None);
-    let mut friction = false;
+    let mut friction = None;
     let mut timing_runs = DEFAULT_TIMING_RUNS;
     let mut pace = Pace::Free;
     let mut it = args.iter();
@@ -160,7 +161,8 @@ pub fn run_command(args: &[String]) -> Result<String, String> {
         match a.as_str() {
             "--out" => out = Some(PathBuf::from(it.next().ok_or("--out needs a directory")?)),
             "--all" => all = true,
-            "--plant-friction" => friction = true,
+            "--plant-friction" => friction = Some(Friction::Smooth),
+            "--plant-stiction" => friction = Some(Friction::Sticking),
             "--pace" => {
                 let value = it.next().map(String::as_str).unwrap_or("");
                 pace = Pace::parse(value).ok_or_else(|| {
@@ -192,7 +194,7 @@ pub fn run_command(args: &[String]) -> Result<String, String> {
             }
             flag if flag.starts_with("--") => {
                 return Err(format!(
-                    "unknown argument `{flag}` (expected SCENARIO, --out DIR, --all, --plant-inertials SET, --plant-friction, --timing-runs K, --pace free|sleep|spin)"
+                    "unknown argument `{flag}` (expected SCENARIO, --out DIR, --all, --plant-inertials SET, --plant-friction, --plant-stiction, --timing-runs K, --pace free|sleep|spin)"
                 ))
             }
             name if scenario.is_none() => scenario = Some(name.to_owned()),

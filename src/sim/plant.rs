@@ -9,8 +9,12 @@
 //! torque held constant over the step (zero-order hold, as a real 1 kHz
 //! torque interface does). Torque limits from panda.toml are enforced
 //! (saturation); position and velocity limits are reported. Joint friction
-//! tau_f (`friction.rs`) is off unless `friction` is set.
+//! (`friction.rs`) is off unless `friction` is set: the smooth model enters
+//! tau_f above, the sticking one acts after the frictionless RK4 step as an
+//! impulse on the velocity (`friction::coulomb_step`), the position moved by
+//! half the velocity change over the step (the change builds up over it).
 
+use super::friction::Friction;
 use crate::panda::Panda;
 use nalgebra::{Cholesky, SVector, Vector6};
 
@@ -51,7 +55,7 @@ pub struct Plant<const N: usize> {
     pub time: f64,
     pub limits: PlantLimits,
     /// Joint friction of the real arm (Gaz et al. 2019), unknown to the controller.
-    pub friction: bool,
+    pub friction: Friction,
 }
 
 impl<const N: usize> Plant<N> {
@@ -62,7 +66,7 @@ impl<const N: usize> Plant<N> {
             qd: SVector::zeros(),
             time: 0.0,
             limits: PlantLimits::default(),
-            friction: false,
+            friction: Friction::None,
         }
     }
 
@@ -76,7 +80,7 @@ impl<const N: usize> Plant<N> {
     ) -> Option<SVector<f64, N>> {
         let s = self.model.evaluate(q, qd);
         let mut rhs = tau + s.jacobian.transpose() * f_ext - s.coriolis_matrix * qd - s.gravity;
-        if self.friction {
+        if self.friction == Friction::Smooth {
             rhs -= super::friction::joint_friction(qd);
         }
         let qdd = Cholesky::new(s.mass_matrix)?.solve(&rhs);
@@ -120,8 +124,14 @@ impl<const N: usize> Plant<N> {
             let k3q = qd + k2v * (dt / 2.0);
             let k4v = f(&(q + k3q * dt), &(qd + k3v * dt))?;
             let k4q = qd + k3v * dt;
-            let q_next = q + (k1q + 2.0 * k2q + 2.0 * k3q + k4q) * (dt / 6.0);
-            let qd_next = qd + (k1v + 2.0 * k2v + 2.0 * k3v + k4v) * (dt / 6.0);
+            let mut q_next = q + (k1q + 2.0 * k2q + 2.0 * k3q + k4q) * (dt / 6.0);
+            let mut qd_next = qd + (k1v + 2.0 * k2v + 2.0 * k3v + k4v) * (dt / 6.0);
+            if self.friction == Friction::Sticking {
+                let m = self.model.evaluate(&q_next, &qd_next).mass_matrix;
+                let held = super::friction::coulomb_step(&m, &qd_next, dt);
+                q_next += (held - qd_next) * (dt / 2.0);
+                qd_next = held;
+            }
             Some((q_next, qd_next))
         })();
         match result {

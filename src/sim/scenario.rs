@@ -4,6 +4,7 @@
 
 use crate::panda::InertialSet;
 use crate::prediction::Predictor;
+use crate::sim::friction::Friction;
 use serde::Deserialize;
 
 /// Which plant and controller dimension.
@@ -130,8 +131,9 @@ struct File {
     force_noise: Option<f64>,
     seed: Option<u64>,
     inertials: Option<String>,
-    /// Joint friction in the plant (Panda only; the controller does not model it).
-    plant_friction: Option<bool>,
+    /// Joint friction in the plant (Panda only; the controller does not model
+    /// it): false / "none", true / "smooth" or "sticking".
+    plant_friction: Option<toml::Value>,
     f_mod_limit: Option<f64>,
     planning_margin: Option<f64>,
     /// "velocity_error" (default: D acts on v_d - pdot) or "velocity" (the paper's -D pdot).
@@ -164,8 +166,8 @@ pub struct Scenario {
     pub force_noise: f64,
     pub seed: u64,
     pub inertials: InertialSet,
-    /// The plant has the real arm's joint friction (`sim::friction`).
-    pub plant_friction: bool,
+    /// The plant's joint friction (`sim::friction`).
+    pub plant_friction: Friction,
     pub f_mod_limit: f64,
     /// Margin added to D_s in the controller's rows (m, default 0.002).
     pub planning_margin: f64,
@@ -335,6 +337,18 @@ impl Scenario {
                 )))
             }
         };
+        let plant_friction = match &f.plant_friction {
+            None | Some(toml::Value::Boolean(false)) => Friction::None,
+            Some(toml::Value::Boolean(true)) => Friction::Smooth,
+            Some(toml::Value::String(name)) if Friction::parse(name).is_some() => {
+                Friction::parse(name).unwrap_or_default()
+            }
+            Some(other) => {
+                return Err(err(format!(
+                    "plant_friction: expected true, false, \"none\", \"smooth\" or \"sticking\", found {other:?}"
+                )))
+            }
+        };
         let faults = f.faults.unwrap_or_default();
         let noise_ok = |v: f64| v.is_finite() && v >= 0.0;
         if !noise_ok(faults.joint_noise) || !noise_ok(faults.joint_velocity_noise) {
@@ -374,7 +388,7 @@ impl Scenario {
             force_noise: f.force_noise.unwrap_or(0.0),
             seed: f.seed.unwrap_or(1),
             inertials,
-            plant_friction: f.plant_friction.unwrap_or(false),
+            plant_friction,
             f_mod_limit: f.f_mod_limit.unwrap_or(100.0),
             planning_margin: f.planning_margin.unwrap_or(0.002),
             absolute_damping,
@@ -385,5 +399,44 @@ impl Scenario {
             faults,
             paper: f.paper.unwrap_or_default(),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Friction, Scenario, BUILT_IN};
+
+    fn with_friction(value: &str) -> Result<Scenario, String> {
+        let (_, text) = BUILT_IN
+            .iter()
+            .find(|(id, _)| *id == "free-gamma-5")
+            .expect("built in");
+        let text = text.replace(
+            "robot = \"panda\"",
+            &format!("robot = \"panda\"\nplant_friction = {value}"),
+        );
+        Scenario::parse(&text, "s.toml")
+    }
+
+    #[test]
+    fn plant_friction_takes_a_flag_or_a_model_name() {
+        for (value, friction) in [
+            ("false", Friction::None),
+            ("true", Friction::Smooth),
+            ("\"none\"", Friction::None),
+            ("\"smooth\"", Friction::Smooth),
+            ("\"sticking\"", Friction::Sticking),
+        ] {
+            assert_eq!(
+                with_friction(value).unwrap().plant_friction,
+                friction,
+                "{value}"
+            );
+        }
+        for bad in ["\"sticky\"", "1"] {
+            let e = with_friction(bad).unwrap_err();
+            assert!(e.starts_with("s.toml: plant_friction: expected"), "{e}");
+            assert!(!e.contains('\n'), "{e}");
+        }
     }
 }
