@@ -910,9 +910,9 @@ fn full_finish_code() -> (TokenStream, TokenStream) {
         }
     };
     let first = quote! {
-        __pvi_comment!("the active-set finish from the unconstrained optimum (no row held), before any interior-point step: the rows it violates are held next");
+        __pvi_comment!("the active-set finish from the unconstrained optimum (no row held, unless the guess was that optimum), before any interior-point step: the rows it violates are held next");
         let steps = self.finish_steps();
-        let finished = self.full_finish(p, &[false; NI], steps);
+        let finished = self.full_finish(p, &held_first, steps - first_solved as usize);
         let held = self.lam.iter().any(|&v| v != 0.0);
         if let Some(r) = finished {
             if held { self.finish_misses = 0; }
@@ -1463,12 +1463,32 @@ fn emit_module(
         quote!()
     } else {
         // a solve the guess ends counts for the finish's memory as one its first solve would have ended
-        let counted = if full_first_finish.is_empty() {
-            quote!()
+        let (declare, counted, start) = if full_first_finish.is_empty() {
+            (quote!(), quote!(), quote!())
         } else {
-            quote!(self.finish_steps();)
+            (
+                quote! {
+                    let mut held_first = [false; NI];
+                    let mut first_solved = false;
+                },
+                quote!(self.finish_steps();),
+                quote! {
+                    __pvi_comment!("the guess is the unconstrained optimum when stationarity and the dynamics hold at it; the finish's first solve would find it again, so the rows it violates are held from the start");
+                    let r = self.summarise(p);
+                    if r.objective.is_finite()
+                        && r.dual <= TOLERANCE * self.dual_scale
+                        && norm_inf(&self.res[NZ..NZ + NE]) <= TOLERANCE * self.primal_scale
+                    {
+                        for i in 0..NI {
+                            held_first[i] = self.res[NZ + NE + i] > TOLERANCE * self.primal_scale;
+                        }
+                        first_solved = true;
+                    }
+                },
+            )
         };
         quote! {
+            #declare
             __pvi_comment!("the guess z = (u_ref, x_ref), nu = 0, lam = 0 first: the optimum when the references follow the dynamics and satisfy every row, which one product checks before any factorisation");
             self.z = reference_guess(p);
             self.nu = [0.0; NE];
@@ -1491,6 +1511,7 @@ fn emit_module(
                     return &self.solution;
                 }
             }
+            #start
         }
     };
     let dual_dispatch = if is_dual {
