@@ -94,6 +94,11 @@ fn with_sticking_friction_the_one_step_arm_stalls_at_the_sphere_and_pvi_does_not
         let r = pvi::sim::run(&s).expect("runs");
         let m = pvi::sim::report::metrics(&s, &r);
         let stall = stalled_at_the_sphere(&r, s.obstacles[0].radius);
+        // metrics.json says which plant the run had
+        let dir = std::env::temp_dir().join(format!("pvi-plant-stiction-{id}"));
+        pvi::sim::report::write(&dir, &s, &r, None).expect("writes");
+        let json = std::fs::read_to_string(dir.join("metrics.json")).expect("metrics.json");
+        assert!(json.contains("\"plant_friction\": \"sticking\""), "{json}");
         println!(
             "{id}: stalled {stall:.3} s, mae {:.4} m, d_min {:.4} m",
             m.mae_position, m.d_min

@@ -17,7 +17,7 @@
 //! (phi2 -> infinity): Coulomb friction at the sigmoid's two saturation
 //! levels, c+_i = phi1_i (1 - s_i) against positive and c-_i = phi1_i s_i
 //! against negative motion, s_i = 1 / (1 + exp(-phi2_i phi3_i)), and a joint
-//! at rest stays at rest while the torque on it is within [-c+_i, c-_i]
+//! at rest stays at rest while the torque on it is within [-c-_i, c+_i]
 //! (stiction at the Coulomb level: the identification gives no separate
 //! breakaway torque). It is time-stepped as an impulse (Moreau): over a
 //! step dt the velocity v* of the frictionless step becomes

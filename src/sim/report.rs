@@ -196,8 +196,10 @@ pub fn write(
     put("log.csv", &csv(&r.samples))?;
     let m = metrics(s, r);
     let mut json = serde_json::to_value(&m).map_err(|e| e.to_string())?;
-    if let (Some(extra), Some(obj)) = (extra, json.as_object_mut()) {
-        if let Some(e) = extra.as_object() {
+    if let Some(obj) = json.as_object_mut() {
+        // the plant the run was simulated with (the controller's model has no friction)
+        obj.insert("plant_friction".into(), s.plant_friction.name().into());
+        if let Some(e) = extra.as_ref().and_then(|e| e.as_object()) {
             obj.extend(e.clone());
         }
     }
