@@ -118,10 +118,11 @@ pub const AUTO_LOOP_LINES: usize = 20_000;
 /// the Schur candidate), `code = "auto"` takes the Schur strategy's looped
 /// code whatever the file's length. Unrolled, each flop is about 5 bytes of
 /// x86-64 code, so past this line that code (which every constrained solve
-/// runs) no longer fits a 64 KB L1 instruction cache. Measured on the Panda family (`scaling --code looped|unrolled`,
-/// 2026-12-15): unrolled was faster at N = 5 (7,031 flops; 2.43 against
-/// 2.95 us) and N = 7 (10,879; 3.54 against 5.04 us), looped at N = 8
-/// (12,902; 3.95 against 4.33 us) and N = 10 (17,332; 4.90 against 6.73 us).
+/// runs) no longer fits a 64 KB L1 instruction cache. Measured on the Panda
+/// family (`scaling --code looped|unrolled`, 2026-12-15): unrolled was
+/// faster at N = 5 (7,031 flops; 2.43 against 2.95 us) and N = 7 (10,879;
+/// 3.54 against 5.04 us), looped at N = 8 (12,902; 3.95 against 4.33 us)
+/// and N = 10 (17,332; 4.90 against 6.73 us).
 pub const AUTO_SCHUR_LOOP_FLOPS: u64 = 12_000;
 
 impl CodeChoice {

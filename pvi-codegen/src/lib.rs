@@ -251,18 +251,16 @@ fn choose_code(
             (sym, e, "unrolled")
         }
         ir::CodeChoice::Looped => {
-            let sym = rolling(p, kkt, sym);
-            let e = emit::emit(p, kkt, &sym, true);
+            let (sym, e) = looped(p, kkt, sym);
             (sym, e, "looped")
         }
         ir::CodeChoice::Auto => {
             if sym.strategy == symbolic::Strategy::Schur
                 && sym.flops_static > ir::AUTO_SCHUR_LOOP_FLOPS
             {
-                let rolled = rolling(p, kkt, sym);
-                let e = emit::emit(p, kkt, &rolled, true);
+                let (sym, e) = looped(p, kkt, sym);
                 return (
-                    rolled,
+                    sym,
                     e,
                     "looped (auto: the unrolled factorisation would not fit the instruction cache)",
                 );
@@ -272,8 +270,7 @@ fn choose_code(
             if lines <= ir::AUTO_LOOP_LINES {
                 return (sym, first, "unrolled");
             }
-            let rolled = rolling(p, kkt, sym.clone());
-            let second = emit::emit(p, kkt, &rolled, true);
+            let (rolled, second) = looped(p, kkt, sym.clone());
             let rolled_lines = count_lines(&second.tokens);
             if 2 * rolled_lines <= lines {
                 return (rolled, second, "looped (auto: the unrolled file is long)");
@@ -311,6 +308,17 @@ fn choose_code(
             )
         }
     }
+}
+
+/// Looped code for `sym`, in the order that rolls ([`rolling`]).
+fn looped(
+    p: &Problem,
+    kkt: &kkt::Kkt,
+    sym: symbolic::Symbolic,
+) -> (symbolic::Symbolic, emit::Emitted) {
+    let sym = rolling(p, kkt, sym);
+    let e = emit::emit(p, kkt, &sym, true);
+    (sym, e)
 }
 
 /// The symbolic factorisation for looped code: the Schur strategy in its

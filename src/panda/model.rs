@@ -193,8 +193,8 @@ impl<const N: usize> Panda<N> {
             for i in 0..=j {
                 coriolis_matrix[(i, j)] = axes[i].dot(&w);
             }
-            // i > j: m = i, C_ij = (Ic_i S_i)' dS_j + (Bc_i' S_i)' S_j (Ic_i symmetric)
         }
+        // i > j: m = i, C_ij = (Ic_i S_i)' dS_j + (Bc_i' S_i)' S_j (Ic_i symmetric)
         for i in 1..N {
             let u = composite[i] * axes[i];
             let v = coriolis_composite[i].transpose() * axes[i];

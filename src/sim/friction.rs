@@ -45,14 +45,11 @@ pub enum Friction {
 }
 
 impl Friction {
+    pub const ALL: [Friction; 3] = [Friction::None, Friction::Smooth, Friction::Sticking];
+
     /// `none`, `smooth` or `sticking`.
-    pub fn parse(s: &str) -> Option<Self> {
-        match s {
-            "none" => Some(Self::None),
-            "smooth" => Some(Self::Smooth),
-            "sticking" => Some(Self::Sticking),
-            _ => None,
-        }
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|f| f.name() == name)
     }
 
     pub fn name(self) -> &'static str {

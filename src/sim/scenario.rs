@@ -338,17 +338,18 @@ impl Scenario {
             }
         };
         let plant_friction = match &f.plant_friction {
-            None | Some(toml::Value::Boolean(false)) => Friction::None,
-            Some(toml::Value::Boolean(true)) => Friction::Smooth,
-            Some(toml::Value::String(name)) if Friction::parse(name).is_some() => {
-                Friction::parse(name).unwrap_or_default()
-            }
-            Some(other) => {
-                return Err(err(format!(
-                    "plant_friction: expected true, false, \"none\", \"smooth\" or \"sticking\", found {other:?}"
-                )))
-            }
-        };
+            None | Some(toml::Value::Boolean(false)) => Some(Friction::None),
+            Some(toml::Value::Boolean(true)) => Some(Friction::Smooth),
+            Some(toml::Value::String(name)) => Friction::parse(name),
+            Some(_) => None,
+        }
+        .ok_or_else(|| {
+            let found = f.plant_friction.as_ref().map(|v| format!("{v:?}"));
+            err(format!(
+                "plant_friction: expected true, false, \"none\", \"smooth\" or \"sticking\", found {}",
+                found.unwrap_or_default()
+            ))
+        })?;
         let faults = f.faults.unwrap_or_default();
         let noise_ok = |v: f64| v.is_finite() && v >= 0.0;
         if !noise_ok(faults.joint_noise) || !noise_ok(faults.joint_velocity_noise) {
