@@ -507,7 +507,7 @@ fn check_settings(s: &spec::SolverSection, report: &mut Report) -> Settings {
                 "solver.ordering",
                 span(v),
                 format!(
-                    "expected \"auto\", \"min_degree\", \"stagewise\" or \"schur\", found \"{}\"",
+                    "expected \"auto\", \"min_degree\", \"stagewise\", \"schur\" or \"range_space\", found \"{}\"",
                     v.get_ref()
                 ),
             ),

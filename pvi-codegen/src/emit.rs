@@ -833,8 +833,19 @@ fn emit_hessian_product(p: &Problem, kkt: &Kkt, looped: bool) -> TokenStream {
 /// inside the interior-point loop (at each new predicted active set, as the
 /// dual path does for the price of a k x k solve) ended 6 of 760 bounded_rows
 /// solves for up to six factorisations each.
-fn full_finish_code() -> (TokenStream, TokenStream) {
+///
+/// `held_row_weight` is the W of a held row in the factorisation: 0 when
+/// every row is pivoted after its variables
+/// ([`Symbolic::rows_follow_their_variables`]), so that the factor is
+/// exact and the refinement usually stops at its first residual; else a
+/// small positive weight, refined away.
+fn full_finish_code(held_row_weight: f64, rows_mul: &TokenStream) -> (TokenStream, TokenStream) {
     let method = quote! {
+        /// out = G v[..NZ]: the inequality rows on the primal part of a KKT vector.
+        fn rows_mul(p: &Params, a_s: &[[[f64; NX]; NC]; NA], v: &[f64; NK], out: &mut [f64; NI]) {
+            #rows_mul
+        }
+
         /// The active-set finish on the full KKT system (the crossover of
         /// interior-point practice). With the rows A held as equalities
         /// (W_A = 0) and the others dropped (W_I = DROPPED_ROW_WEIGHT, so that
@@ -851,38 +862,44 @@ fn full_finish_code() -> (TokenStream, TokenStream) {
             /// W of a dropped row: lam_i = (G_i z - h_i) / W_i.
             const DROPPED_ROW_WEIGHT: f64 = 1e12;
             /// W of a held row in the factorisation (the refinement is against W = 0).
-            const HELD_ROW_WEIGHT: f64 = 1e-8;
+            const HELD_ROW_WEIGHT: f64 = #held_row_weight;
             /// Refinement passes per solve, at most (they stop at `refined_enough`).
             const FINISH_REFINEMENT_STEPS: u32 = 3;
             let primal_scale = self.primal_scale;
             let mut active = *guess;
             for _ in 0..steps {
-                __pvi_comment!("factorised with W_A = HELD_ROW_WEIGHT (a pivot of exactly 0 would be clamped to DELTA where a row goes before its variables), refined against W_A = 0");
+                __pvi_comment!("factorised with W_A = HELD_ROW_WEIGHT, refined against W_A = 0");
                 for i in 0..NI { self.w[i] = if active[i] { HELD_ROW_WEIGHT } else { DROPPED_ROW_WEIGHT }; }
                 self.factor_dynamic();
                 for i in 0..NI { if active[i] { self.w[i] = 0.0; } }
                 self.qp_rhs();
                 ldl_solve(&self.l, &self.dinv, &self.rhs, &mut self.step);
-                self.refine(p, FINISH_REFINEMENT_STEPS, self.refined_enough());
-                __pvi_comment!("G z from the structural product of [z; 0; 0]");
-                self.tmp[..NZ].copy_from_slice(&self.step[..NZ]);
-                for i in NZ..NK { self.tmp[i] = 0.0; }
-                kkt_mul(p, &self.a_s, &self.tmp, &mut self.kres);
-                let mut changed = false;
-                for i in 0..NI {
-                    let excess = self.kres[NZ + NE + i] - self.h[i];
-                    let keeps = if active[i] { self.step[NZ + NE + i] >= 0.0 } else { excess <= TOLERANCE * primal_scale };
-                    if !keeps {
-                        active[i] = !active[i];
-                        changed = true;
+                __pvi_comment!("with W_A = 0 in the factor the plain solve is exact but for rounding: it judges the rows, and only the last active set's solve is refined (then judged again)");
+                let mut refined = HELD_ROW_WEIGHT != 0.0;
+                if refined { self.refine(p, FINISH_REFINEMENT_STEPS, self.refined_enough()); }
+                let mut gz = [0.0; NI];
+                let changed = loop {
+                    __pvi_comment!("G z: the rows' block of K_struct alone");
+                    Self::rows_mul(p, &self.a_s, &self.step, &mut gz);
+                    let mut changed = false;
+                    for i in 0..NI {
+                        let excess = gz[i] - self.h[i];
+                        let keeps = if active[i] { self.step[NZ + NE + i] >= 0.0 } else { excess <= TOLERANCE * primal_scale };
+                        if !keeps {
+                            active[i] = !active[i];
+                            changed = true;
+                        }
                     }
-                }
+                    if changed || refined { break changed; }
+                    self.refine(p, FINISH_REFINEMENT_STEPS, self.refined_enough());
+                    refined = true;
+                };
                 if changed { continue; }
                 self.z.copy_from_slice(&self.step[..NZ]);
                 self.nu.copy_from_slice(&self.step[NZ..NZ + NE]);
                 for i in 0..NI {
                     self.lam[i] = if active[i] { self.step[NZ + NE + i] } else { 0.0 };
-                    self.s[i] = (self.h[i] - self.kres[NZ + NE + i]).max(0.0);
+                    self.s[i] = (self.h[i] - gz[i]).max(0.0);
                 }
                 __pvi_comment!("finite, too: with hostile parameters the scales of the test can be infinite");
                 if all_finite(self.z.iter()) && all_finite(self.nu.iter()) && all_finite(self.lam.iter()) {
@@ -1385,16 +1402,38 @@ pub fn emit(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Emitted {
         product_flops,
         stored_l: factor.stored_l,
     };
-    let tokens = emit_module(
-        p,
-        kkt,
-        &factor,
-        solve_body,
-        product_body,
-        hessian_body,
-        dual.as_ref(),
-    );
+    let lam0 = kkt.num_primal + kkt.num_equalities;
+    let kernels = Kernels {
+        solve: solve_body,
+        product: product_body,
+        hessian: hessian_body,
+        rows: emit_block_product(p, kkt, lam0..kkt.size, 0..kkt.num_primal, looped).0,
+        held_row_weight: if sym.rows_follow_their_variables(kkt) {
+            0.0
+        } else {
+            HELD_ROW_WEIGHT
+        },
+    };
+    let tokens = emit_module(p, kkt, &factor, &kernels, dual.as_ref());
     Emitted { tokens, stats }
+}
+
+/// W of a held row in the full path's finish when a row may be pivoted
+/// before its variables (a pivot of exactly 0 would then be clamped to DELTA).
+const HELD_ROW_WEIGHT: f64 = 1e-8;
+
+/// The emitted kernels every path uses.
+struct Kernels {
+    /// x = K^-1 b with the factor.
+    solve: TokenStream,
+    /// out = K_struct v.
+    product: TokenStream,
+    /// out = P v.
+    hessian: TokenStream,
+    /// out = G v[..NZ] (the full path's finish).
+    rows: TokenStream,
+    /// W of a held row in the full path's finish ([`full_finish_code`]).
+    held_row_weight: f64,
 }
 
 /// `&self.field[k]` when the field is per stage, else `&self.field` (`&mut` when `mutable`).
@@ -1441,11 +1480,11 @@ fn emit_module(
     p: &Problem,
     kkt: &Kkt,
     factor: &Factor,
-    solve_body: TokenStream,
-    product_body: TokenStream,
-    hessian_body: TokenStream,
+    kernels: &Kernels,
     dual: Option<&DualKernels>,
 ) -> TokenStream {
+    let (solve_body, product_body, hessian_body) =
+        (&kernels.solve, &kernels.product, &kernels.hessian);
     let dual_code = dual.map(dual_solver_code).unwrap_or_default();
     let is_dual = dual.is_some();
     let has_rows = kkt.num_inequalities > 0;
@@ -1455,7 +1494,7 @@ fn emit_module(
     let (full_code, full_first_finish) = if is_dual || !has_rows || p.soft_rows.is_some() {
         (quote!(), quote!())
     } else {
-        full_finish_code()
+        full_finish_code(kernels.held_row_weight, &kernels.rows)
     };
     // the guess first on the full path (the dual path starts from it too);
     // not with soft rows, whose slacks' linear cost leaves the guess a dual residual
@@ -1916,8 +1955,12 @@ fn emit_module(
             /// answer, and the solve says MaxIterations (that case: 340 times).
             const ROUNDING_CAP: f64 = 1e4;
             /// Primal-dual active-set steps of the full path's finish, per
-            /// attempt (each one a factorisation of the KKT matrix).
-            const ACTIVE_SET_STEPS: usize = 3;
+            /// attempt (each one a factorisation of the KKT matrix). With 3,
+            /// 5 of the 900 solved Panda instances of the equivalence suite
+            /// (range-space order) did not settle and took 12-15
+            /// interior-point iterations; with 6 none, and bounded_rows
+            /// ended 391 of its 760 solves in the finish instead of 253.
+            const ACTIVE_SET_STEPS: usize = 6;
             /// The same steps in the dual path's finish, which takes them in
             /// the multipliers' space (a k x k factor each, no H-solve). With 3
             /// the set of the rows the unconstrained optimum violates did not

@@ -223,8 +223,9 @@ pub fn generate(p: &Problem) -> Generated {
 }
 
 /// The code mode of `p.settings.code`, and for `auto` the choice:
-/// - for the Schur strategy whose once-per-solve factorisation (H and the
-///   rows' coupling) exceeds `AUTO_SCHUR_LOOP_FLOPS`, looped (see there);
+/// - when the factorisation every constrained solve runs (the Schur
+///   strategy's once-per-solve part, the range-space order's whole) exceeds
+///   `AUTO_LOOP_FLOPS`, looped (see there);
 /// - unrolled up to `AUTO_LOOP_LINES` lines;
 /// - above that, looped if rolling at least halves the file (stages repeat
 ///   in the stage-wise order and in the Schur strategy's order for looped
@@ -255,9 +256,12 @@ fn choose_code(
             (sym, e, "looped")
         }
         ir::CodeChoice::Auto => {
-            if sym.strategy == symbolic::Strategy::Schur
-                && sym.flops_static > ir::AUTO_SCHUR_LOOP_FLOPS
-            {
+            let hot_flops = match sym.strategy {
+                symbolic::Strategy::Schur => sym.flops_static,
+                symbolic::Strategy::RangeSpace => sym.flops_factor,
+                _ => 0,
+            };
+            if hot_flops > ir::AUTO_LOOP_FLOPS {
                 let (sym, e) = looped(p, kkt, sym);
                 return (
                     sym,

@@ -65,7 +65,7 @@ pub struct SolverSection {
     pub refinement_steps: Option<Spanned<i64>>,
     /// Static KKT regularisation epsilon (extension).
     pub regularisation: Option<Spanned<f64>>,
-    /// Elimination strategy: "auto" (default), "min_degree" or "stagewise" (extension).
+    /// Elimination strategy: "auto" (default), "min_degree", "stagewise", "schur" or "range_space" (extension).
     pub ordering: Option<Spanned<String>>,
     /// "auto" (default), "unrolled" or "looped" (extension).
     pub code: Option<Spanned<String>>,

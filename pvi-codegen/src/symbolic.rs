@@ -25,6 +25,15 @@ pub enum Strategy {
     /// factorised once per solve; each iteration refactorises only the small
     /// dense block -W - G H^-1 G'.
     Schur,
+    /// Every primal variable first, stage by stage (its pivots are the
+    /// spec's weights, constants), then the multipliers stage by stage:
+    /// input-bound rows of u_{j-1}, nu_{j-1}, the state rows of x_j and
+    /// their slacks' rows (a range-space method, Nocedal and Wright 16.2).
+    /// The primal pivots and their updates, -E P^-1 E' and the rows'
+    /// coupling to it, are once per solve; each iteration factorises the
+    /// block-bidiagonal chain of multipliers with W on the rows' diagonal,
+    /// so it is linear in the horizon for any active set.
+    RangeSpace,
 }
 
 impl Strategy {
@@ -33,6 +42,7 @@ impl Strategy {
             Strategy::MinDegree => "min_degree",
             Strategy::Stagewise => "stagewise",
             Strategy::Schur => "schur",
+            Strategy::RangeSpace => "range_space",
         }
     }
 }
@@ -105,24 +115,30 @@ impl Symbolic {
 /// Chooses and computes the symbolic factorisation for `p`'s KKT matrix.
 pub fn analyse(p: &Problem, kkt: &Kkt) -> (Symbolic, Vec<Candidate>) {
     let adj = kkt.adjacency();
-    let candidates: Vec<Symbolic> = [Strategy::MinDegree, Strategy::Stagewise, Strategy::Schur]
-        .into_iter()
-        .map(|s| {
-            let perm = match s {
-                Strategy::MinDegree => min_degree(&adj, &waits(p, kkt), &vec![false; kkt.size]),
-                Strategy::Stagewise => stagewise(p, kkt),
-                Strategy::Schur => {
-                    let last: Vec<bool> = kkt
-                        .kinds
-                        .iter()
-                        .map(|k| *k == NodeKind::Inequality)
-                        .collect();
-                    min_degree(&adj, &waits(p, kkt), &last)
-                }
-            };
-            factorise_symbolic(s, perm, &adj, &kkt.kinds)
-        })
-        .collect();
+    let candidates: Vec<Symbolic> = [
+        Strategy::MinDegree,
+        Strategy::Stagewise,
+        Strategy::Schur,
+        Strategy::RangeSpace,
+    ]
+    .into_iter()
+    .map(|s| {
+        let perm = match s {
+            Strategy::MinDegree => min_degree(&adj, &waits(p, kkt), &vec![false; kkt.size]),
+            Strategy::Stagewise => stagewise(p, kkt),
+            Strategy::Schur => {
+                let last: Vec<bool> = kkt
+                    .kinds
+                    .iter()
+                    .map(|k| *k == NodeKind::Inequality)
+                    .collect();
+                min_degree(&adj, &waits(p, kkt), &last)
+            }
+            Strategy::RangeSpace => range_space_order(p, kkt),
+        };
+        factorise_symbolic(s, perm, &adj, &kkt.kinds)
+    })
+    .collect();
     let summary = candidates
         .iter()
         .map(|c| Candidate {
@@ -134,16 +150,84 @@ pub fn analyse(p: &Problem, kkt: &Kkt) -> (Symbolic, Vec<Candidate>) {
             flops_estimate: c.flops_estimate(),
         })
         .collect();
+    let range_space_fits = range_space_suits(p);
     let chosen = match p.settings.ordering {
         OrderingChoice::MinDegree => candidates[0].clone(),
         OrderingChoice::Stagewise => candidates[1].clone(),
         OrderingChoice::Schur => candidates[2].clone(),
+        OrderingChoice::RangeSpace => candidates[3].clone(),
+        OrderingChoice::Auto if range_space_fits => candidates[3].clone(),
         OrderingChoice::Auto => candidates
             .into_iter()
+            .filter(|c| c.strategy != Strategy::RangeSpace)
             .min_by_key(|c| (c.flops_estimate(), c.nnz_l))
             .expect("three candidates"),
     };
     (chosen, summary)
+}
+
+/// Largest spread of the weights' eigenvalues for which `ordering = "auto"`
+/// takes the range-space order. That order inverts the weights (its first
+/// pivots are P's), so it loses about log10(spread) more digits than an
+/// order that eliminates through the dynamics: on `extreme_weights`
+/// (spread 1e12) its solutions differed from Clarabel's by 1e-5, while
+/// families up to a spread of about 100 agreed as closely as with the
+/// other orders.
+pub const RANGE_SPACE_MAX_WEIGHT_SPREAD: f64 = 1e4;
+
+/// Whether `auto` takes the range-space order: the family has inequality
+/// rows and no soft rows, so the full path's active-set finish runs and
+/// each of its steps is a linear-time factorisation whatever the active
+/// set; and the weights Q, R, Q_N together span at most
+/// RANGE_SPACE_MAX_WEIGHT_SPREAD (the ratio of the largest eigenvalue of
+/// any of them to the smallest of any).
+fn range_space_suits(p: &Problem) -> bool {
+    let rows = p.state_rows > 0 || p.input_bounds.is_some();
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for w in [&p.state_weight, &p.input_weight, &p.terminal_weight] {
+        for e in symmetric_eigenvalues(w) {
+            lo = lo.min(e);
+            hi = hi.max(e);
+        }
+    }
+    rows && p.soft_rows.is_none() && lo > 0.0 && hi <= RANGE_SPACE_MAX_WEIGHT_SPREAD * lo
+}
+
+/// Eigenvalues of a small symmetric matrix by cyclic Jacobi rotations.
+fn symmetric_eigenvalues(m: &[Vec<f64>]) -> Vec<f64> {
+    let n = m.len();
+    let mut a: Vec<Vec<f64>> = m.to_vec();
+    for _sweep in 0..50 {
+        let off: f64 = (0..n)
+            .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
+            .map(|(i, j)| a[i][j] * a[i][j])
+            .sum();
+        if off <= 1e-30 * (1.0 + (0..n).map(|i| a[i][i] * a[i][i]).sum::<f64>()) {
+            break;
+        }
+        for p in 0..n {
+            for q in p + 1..n {
+                if a[p][q] == 0.0 {
+                    continue;
+                }
+                // the rotation that zeroes a[p][q] (Golub and Van Loan, 8.5.2)
+                let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let (c, s) = (1.0 / (t * t + 1.0).sqrt(), t / (t * t + 1.0).sqrt());
+                for k in 0..n {
+                    let (akp, akq) = (a[k][p], a[k][q]);
+                    a[k][p] = c * akp - s * akq;
+                    a[k][q] = s * akp + c * akq;
+                }
+                for k in 0..n {
+                    let (apk, aqk) = (a[p][k], a[q][k]);
+                    a[p][k] = c * apk - s * aqk;
+                    a[q][k] = s * apk + c * aqk;
+                }
+            }
+        }
+    }
+    (0..n).map(|i| a[i][i]).collect()
 }
 
 /// Greedy minimum degree with explicit fill: eliminate the node with the
@@ -292,6 +376,44 @@ fn schur_order(p: &Problem, kkt: &Kkt) -> Vec<usize> {
         .collect()
 }
 
+/// The range-space order ([`Strategy::RangeSpace`]): the primal variables
+/// of stages 1..N (u_{j-1}, x_j, the slacks of stage j), then for each stage
+/// its multipliers: the bound rows of u_{j-1}, nu_{j-1}, the state rows of
+/// x_j, the rows sigma_j >= 0. After the primal pivots a multiplier of stage
+/// j is coupled only to those of stages j - 1 and j + 1, so the chain fills
+/// one stage ahead. A row's pivot comes after its variables, as
+/// [`min_degree`] requires: -W - g' P^-1 g (less the chain's part), bounded
+/// away from zero for any W >= 0 while the rows held are independent.
+fn range_space_order(p: &Problem, kkt: &Kkt) -> Vec<usize> {
+    let (n, nx, nu, nc) = (p.horizon, p.states, p.inputs, p.state_rows);
+    let nz = p.num_primal();
+    let lam0 = nz + p.num_equalities();
+    let hi0 = lam0 + n * nc;
+    let lo0 = hi0 + n * nu;
+    let sigma0 = lam0 + n * nc + p.num_bound_rows();
+    let mut perm = Vec::with_capacity(kkt.size);
+    for j in 1..=n {
+        perm.extend((0..nu).map(|i| p.u_index(j - 1) + i));
+        perm.extend((0..nx).map(|i| p.x_index(j) + i));
+        if p.soft_rows.is_some() {
+            perm.extend((0..nc).map(|i| p.slack_index(j, i)));
+        }
+    }
+    for j in 1..=n {
+        if p.input_bounds.is_some() {
+            perm.extend((0..nu).map(|i| hi0 + (j - 1) * nu + i));
+            perm.extend((0..nu).map(|i| lo0 + (j - 1) * nu + i));
+        }
+        perm.extend((0..nx).map(|i| nz + (j - 1) * nx + i));
+        perm.extend((0..nc).map(|i| lam0 + (j - 1) * nc + i));
+        if p.soft_rows.is_some() {
+            perm.extend((0..nc).map(|i| sigma0 + (j - 1) * nc + i));
+        }
+    }
+    debug_assert_eq!(perm.len(), kkt.size);
+    perm
+}
+
 /// The Schur strategy in [`schur_order`], for looped code.
 pub fn schur_rolling(p: &Problem, kkt: &Kkt) -> Symbolic {
     factorise_symbolic(
@@ -384,6 +506,24 @@ fn factorise_symbolic(
     }
 }
 
+impl Symbolic {
+    /// Every inequality row is pivoted after all of its primal variables.
+    /// Its pivot is then -W minus a definite form in the row (the Schur
+    /// complement of what came before is quasi-definite), nonzero at W = 0,
+    /// so the active-set finish may factorise held rows with W exactly 0.
+    pub fn rows_follow_their_variables(&self, kkt: &Kkt) -> bool {
+        let adj = kkt.adjacency();
+        (0..kkt.size)
+            .filter(|&v| kkt.kinds[v] == NodeKind::Inequality)
+            .all(|v| {
+                adj[v]
+                    .iter()
+                    .filter(|&&m| kkt.kinds[m] == NodeKind::Primal)
+                    .all(|&m| self.position[m] < self.position[v])
+            })
+    }
+}
+
 /// Pivot sign of a node: +1 for primal, -1 for multipliers.
 pub fn pivot_sign(kind: NodeKind) -> f64 {
     match kind {
@@ -395,6 +535,20 @@ pub fn pivot_sign(kind: NodeKind) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The Jacobi eigenvalues of a symmetric matrix: trace and determinant
+    /// of a 2 x 2 with known eigenvalues 1 and 3, and a diagonal unchanged.
+    #[test]
+    fn jacobi_finds_the_eigenvalues() {
+        let mut e = symmetric_eigenvalues(&[vec![2.0, 1.0], vec![1.0, 2.0]]);
+        e.sort_by(f64::total_cmp);
+        assert!(
+            (e[0] - 1.0).abs() < 1e-12 && (e[1] - 3.0).abs() < 1e-12,
+            "{e:?}"
+        );
+        let d = symmetric_eigenvalues(&[vec![5.0, 0.0], vec![0.0, 1e-6]]);
+        assert_eq!(d, vec![5.0, 1e-6]);
+    }
 
     /// Every dynamics multiplier nu_k[i] comes after x_{k+1}[i] in the
     /// minimum-degree orders (see [`min_degree`]): before it, its pivot is

@@ -244,7 +244,7 @@ fn random_valid_spec(rng: &mut Rng, k: usize) -> String {
             1 + rng.below(10)
         );
     }
-    let ordering = rng.pick(&["auto", "min_degree", "stagewise", "schur"]);
+    let ordering = rng.pick(&["auto", "min_degree", "stagewise", "schur", "range_space"]);
     let code = rng.pick(&["auto", "unrolled", "looped"]);
     s += &format!("\n[solver]\nmax_iterations = 60\ntolerance = 1e-9\nordering = \"{ordering}\"\ncode = \"{code}\"\n");
     s

@@ -5,7 +5,7 @@ use pvi_codegen::harness::{self, Mode};
 use std::process::{Command, ExitCode};
 use std::time::Instant;
 
-const USAGE: &str = "usage: pvi-codegen generate SPEC -o FILE | pvi-codegen check SPEC | pvi-codegen verify SPEC [--instances N] [--seed S] [--params FILE] [--out REPORT] | pvi-codegen scaling [--horizons 5,10,20,40] [--instances N] [--ordering auto|min_degree|stagewise|schur] [--code auto|unrolled|looped]";
+const USAGE: &str = "usage: pvi-codegen generate SPEC -o FILE | pvi-codegen check SPEC | pvi-codegen verify SPEC [--instances N] [--seed S] [--params FILE] [--out REPORT] | pvi-codegen scaling [--horizons 5,10,20,40] [--instances N] [--ordering auto|min_degree|stagewise|schur|range_space] [--code auto|unrolled|looped]";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -171,7 +171,7 @@ fn scaling(args: &[String]) -> Result<ExitCode, String> {
                 ordering = flag_value(args, &mut i, "--ordering")?.to_owned();
                 if pvi_codegen::ir::OrderingChoice::parse(&ordering).is_none() {
                     return Err(format!(
-                        "--ordering: `{ordering}` is not one of auto, min_degree, stagewise, schur"
+                        "--ordering: `{ordering}` is not one of auto, min_degree, stagewise, schur, range_space"
                     ));
                 }
             }
