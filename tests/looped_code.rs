@@ -98,13 +98,13 @@ fn looped_code_is_shorter_and_has_loops() {
     assert_eq!(unrolled.summary.code, "unrolled");
 }
 
-/// `code = "auto"`: unrolled while the factorisation every constrained
-/// solve runs is small, looped past `AUTO_LOOP_FLOPS`, whatever the file's
-/// length. The Panda's own spec takes the range-space order (N = 10:
-/// 13,802 flops); with `ordering = "schur"` the figure is that strategy's
-/// once-per-solve part (N = 10: 17,332 flops).
+/// `code = "auto"` with the Schur strategy: unrolled while the once-per-solve
+/// factorisation is small, looped past `AUTO_SCHUR_LOOP_FLOPS` (the Panda
+/// family, N = 10: 17,332 flops), whatever the file's length. With the
+/// range-space order, which the Panda's own spec takes, looped at any
+/// horizon.
 #[test]
-fn auto_rolls_the_hot_factorisation_past_the_instruction_cache() {
+fn auto_rolls_the_schur_strategy_past_the_instruction_cache() {
     let path = format!(
         "{}/generated/specs/panda_pvi.toml",
         env!("CARGO_MANIFEST_DIR")
@@ -118,20 +118,27 @@ fn auto_rolls_the_hot_factorisation_past_the_instruction_cache() {
         assert_eq!(problem.settings.code, pvi_codegen::ir::CodeChoice::Auto);
         pvi_codegen::generate(&problem).summary
     };
-    for (ordering, strategy) in [("auto", "range_space"), ("schur", "schur")] {
-        let (short, long) = (at(5, ordering), at(10, ordering));
-        assert_eq!((short.strategy, long.strategy), (strategy, strategy));
+    let (short, long) = (at(5, "schur"), at(10, "schur"));
+    assert_eq!((short.strategy, long.strategy), ("schur", "schur"));
+    assert!(
+        short.flops_setup < long.flops_setup,
+        "{} against {}",
+        short.flops_setup,
+        long.flops_setup
+    );
+    assert_eq!(short.code, "unrolled", "N = 5");
+    assert!(
+        long.code.starts_with("looped (auto"),
+        "N = 10: {}",
+        long.code
+    );
+    for horizon in [5, 10] {
+        let own = at(horizon, "auto");
+        assert_eq!(own.strategy, "range_space", "N = {horizon}");
         assert!(
-            short.flops_setup < long.flops_setup,
-            "{strategy}: {} against {}",
-            short.flops_setup,
-            long.flops_setup
-        );
-        assert_eq!(short.code, "unrolled", "{strategy}, N = 5");
-        assert!(
-            long.code.starts_with("looped (auto"),
-            "{strategy}, N = 10: {}",
-            long.code
+            own.code.starts_with("looped (auto"),
+            "N = {horizon}: {}",
+            own.code
         );
     }
 }

@@ -113,20 +113,17 @@ pub enum CodeChoice {
 /// Above this many lines of unrolled source, `code = "auto"` rolls the stages.
 pub const AUTO_LOOP_LINES: usize = 20_000;
 
-/// Above this many flops in the factorisation that every constrained solve
-/// runs, `code = "auto"` takes looped code whatever the file's length: for
-/// the Schur strategy its once-per-solve part (H's factor and the rows'
-/// coupling: `check`'s "once per solve" figure), for the range-space order
-/// the whole factorisation. Unrolled, each flop is about 5 bytes of x86-64
-/// code, so past this line that code no longer fits a 64 KB L1 instruction
-/// cache. Measured on the Panda family (`scaling --code looped|unrolled`,
-/// 2026-12-15), Schur strategy: unrolled was faster at N = 5 (7,031 flops;
-/// 2.43 against 2.95 us) and N = 7 (10,879; 3.54 against 5.04 us), looped
-/// at N = 8 (12,902; 3.95 against 4.33 us) and N = 10 (17,332; 4.90
-/// against 6.73 us). Range-space order: at N = 10 (13,802 flops) looped
-/// 3.60 against 5.61 us unrolled; at N = 5 (6,352) the two within the
-/// noise (2.5-3.6 us each, two runs).
-pub const AUTO_LOOP_FLOPS: u64 = 12_000;
+/// Above this many flops in the once-per-solve part of the factorisation
+/// (H's factor and the rows' coupling: `check`'s "once per solve" figure of
+/// the Schur candidate), `code = "auto"` takes the Schur strategy's looped
+/// code whatever the file's length. Unrolled, each flop is about 5 bytes of
+/// x86-64 code, so past this line that code (which every constrained solve
+/// runs) no longer fits a 64 KB L1 instruction cache. Measured on the Panda
+/// family (`scaling --code looped|unrolled`, 2026-12-15): unrolled was
+/// faster at N = 5 (7,031 flops; 2.43 against 2.95 us) and N = 7 (10,879;
+/// 3.54 against 5.04 us), looped at N = 8 (12,902; 3.95 against 4.33 us)
+/// and N = 10 (17,332; 4.90 against 6.73 us).
+pub const AUTO_SCHUR_LOOP_FLOPS: u64 = 12_000;
 
 impl CodeChoice {
     pub fn parse(s: &str) -> Option<Self> {

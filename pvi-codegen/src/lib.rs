@@ -223,9 +223,13 @@ pub fn generate(p: &Problem) -> Generated {
 }
 
 /// The code mode of `p.settings.code`, and for `auto` the choice:
-/// - when the factorisation every constrained solve runs (the Schur
-///   strategy's once-per-solve part, the range-space order's whole) exceeds
-///   `AUTO_LOOP_FLOPS`, looped (see there);
+/// - for the range-space order, looped: its stages repeat, and on the
+///   Panda family (`scaling --ordering range_space --code
+///   looped|unrolled`, 2026-12-15, two runs each) looped was as fast or
+///   faster at every horizon measured: N = 5 2.8-3.1 against 3.3-3.4 us,
+///   N = 10 3.60 against 5.61 us;
+/// - for the Schur strategy whose once-per-solve factorisation (H and the
+///   rows' coupling) exceeds `AUTO_SCHUR_LOOP_FLOPS`, looped (see there);
 /// - unrolled up to `AUTO_LOOP_LINES` lines;
 /// - above that, looped if rolling at least halves the file (stages repeat
 ///   in the stage-wise order and in the Schur strategy's order for looped
@@ -256,12 +260,17 @@ fn choose_code(
             (sym, e, "looped")
         }
         ir::CodeChoice::Auto => {
-            let hot_flops = match sym.strategy {
-                symbolic::Strategy::Schur => sym.flops_static,
-                symbolic::Strategy::RangeSpace => sym.flops_factor,
-                _ => 0,
-            };
-            if hot_flops > ir::AUTO_LOOP_FLOPS {
+            if sym.strategy == symbolic::Strategy::RangeSpace {
+                let (sym, e) = looped(p, kkt, sym);
+                return (
+                    sym,
+                    e,
+                    "looped (auto: the range-space order's stages roll, and its looped code measured faster)",
+                );
+            }
+            if sym.strategy == symbolic::Strategy::Schur
+                && sym.flops_static > ir::AUTO_SCHUR_LOOP_FLOPS
+            {
                 let (sym, e) = looped(p, kkt, sym);
                 return (
                     sym,

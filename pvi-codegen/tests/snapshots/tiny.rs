@@ -8,7 +8,7 @@
 //   candidate order schur: nnz(L) = 59, factorisation 466 flops (360 once per solve, 106 per iteration), about 4216 flops per solve
 //   candidate order range_space: nnz(L) = 42, factorisation 274 flops (138 once per solve, 136 per iteration), about 5178 flops per solve
 // elimination strategy: range_space (nnz(L) = 42, 34 runtime entries after folding constants)
-// code: unrolled
+// code: looped (auto: the range-space order's stages roll, and its looped code measured faster)
 // flops: once per solve 58, per iteration 1208 (factorisation part 142, LDL' solve 184, KKT product 58)
 // iteration bound: 30; workspace: 1992 bytes
 
@@ -346,64 +346,71 @@ pub mod tiny {
     }
     /// x = (L D L')^{-1} b with the factor of the regularised KKT matrix.
     fn ldl_solve(l: &[f64; NL], dinv: &[f64; NK], b: &[f64; NK], x: &mut [f64; NK]) {
+        let mut ys = [0.0f64; 16];
+        let mut xs = [0.0f64; 16];
         // forward: y_k = b_{perm k} - sum_j L_kj y_j
-        let y0 = b[0];
-        let y1 = b[1];
-        let y2 = b[2];
-        let y3 = b[3];
-        let y4 = b[4];
-        let y5 = b[5];
-        let y6 = b[12] - 0.99999999999999 * y0;
-        let y7 = b[14] + 0.99999999999999 * y0 - l[12] * y6;
-        let y8 = b[6] - l[0] * y0 - 0.49999999999999745 * y1 - l[13] * y6 - l[15] * y7;
-        let y9 = b[7] - l[1] * y0 - 0.2499999999999994 * y2 - l[14] * y6 - l[16] * y7
-            - l[17] * y8;
-        let y10 = b[10] - l[2] * y1 - l[5] * y2 - l[18] * y8 - l[21] * y9;
-        let y11 = b[13] - 0.99999999999999 * y3;
-        let y12 = b[15] + 0.99999999999999 * y3 - l[26] * y11;
-        let y13 = b[8] - l[3] * y1 - l[6] * y2 - l[8] * y3 - 0.49999999999999745 * y4
-            - l[19] * y8 - l[22] * y9 - l[24] * y10 - l[27] * y11 - l[29] * y12;
-        let y14 = b[9] - l[4] * y1 - l[7] * y2 - l[9] * y3 - 0.2499999999999994 * y5
-            - l[20] * y8 - l[23] * y9 - l[25] * y10 - l[28] * y11 - l[30] * y12
-            - l[31] * y13;
-        let y15 = b[11] - l[10] * y4 - l[11] * y5 - l[32] * y13 - l[33] * y14;
+        ys[0] = b[0];
+        ys[1] = b[1];
+        ys[2] = b[2];
+        ys[3] = b[3];
+        ys[4] = b[4];
+        ys[5] = b[5];
+        ys[6] = b[12] - 0.99999999999999 * ys[0];
+        ys[7] = b[14] + 0.99999999999999 * ys[0] - l[12] * ys[6];
+        ys[8] = b[6] - l[0] * ys[0] - 0.49999999999999745 * ys[1] - l[13] * ys[6]
+            - l[15] * ys[7];
+        ys[9] = b[7] - l[1] * ys[0] - 0.2499999999999994 * ys[2] - l[14] * ys[6]
+            - l[16] * ys[7] - l[17] * ys[8];
+        ys[10] = b[10] - l[2] * ys[1] - l[5] * ys[2] - l[18] * ys[8] - l[21] * ys[9];
+        ys[11] = b[13] - 0.99999999999999 * ys[3];
+        ys[12] = b[15] + 0.99999999999999 * ys[3] - l[26] * ys[11];
+        ys[13] = b[8] - l[3] * ys[1] - l[6] * ys[2] - l[8] * ys[3]
+            - 0.49999999999999745 * ys[4] - l[19] * ys[8] - l[22] * ys[9]
+            - l[24] * ys[10] - l[27] * ys[11] - l[29] * ys[12];
+        ys[14] = b[9] - l[4] * ys[1] - l[7] * ys[2] - l[9] * ys[3]
+            - 0.2499999999999994 * ys[5] - l[20] * ys[8] - l[23] * ys[9] - l[25] * ys[10]
+            - l[28] * ys[11] - l[30] * ys[12] - l[31] * ys[13];
+        ys[15] = b[11] - l[10] * ys[4] - l[11] * ys[5] - l[32] * ys[13] - l[33] * ys[14];
         // backward: x_k = y_k / D_k - sum_i L_ik x_i
-        let x15 = dinv[15] * y15;
-        x[11] = x15;
-        let x14 = dinv[14] * y14 - l[33] * x15;
-        x[9] = x14;
-        let x13 = dinv[13] * y13 - l[32] * x15 - l[31] * x14;
-        x[8] = x13;
-        let x12 = dinv[12] * y12 - l[30] * x14 - l[29] * x13;
-        x[15] = x12;
-        let x11 = dinv[11] * y11 - l[28] * x14 - l[27] * x13 - l[26] * x12;
-        x[13] = x11;
-        let x10 = dinv[10] * y10 - l[25] * x14 - l[24] * x13;
-        x[10] = x10;
-        let x9 = dinv[9] * y9 - l[23] * x14 - l[22] * x13 - l[21] * x10;
-        x[7] = x9;
-        let x8 = dinv[8] * y8 - l[20] * x14 - l[19] * x13 - l[18] * x10 - l[17] * x9;
-        x[6] = x8;
-        let x7 = dinv[7] * y7 - l[16] * x9 - l[15] * x8;
-        x[14] = x7;
-        let x6 = dinv[6] * y6 - l[14] * x9 - l[13] * x8 - l[12] * x7;
-        x[12] = x6;
-        let x5 = 0.2499999999999994 * y5 - l[11] * x15 - 0.2499999999999994 * x14;
-        x[5] = x5;
-        let x4 = 0.49999999999999745 * y4 - l[10] * x15 - 0.49999999999999745 * x13;
-        x[4] = x4;
-        let x3 = 0.99999999999999 * y3 - l[9] * x14 - l[8] * x13 + 0.99999999999999 * x12
-            - 0.99999999999999 * x11;
-        x[3] = x3;
-        let x2 = 0.2499999999999994 * y2 - l[7] * x14 - l[6] * x13 - l[5] * x10
-            - 0.2499999999999994 * x9;
-        x[2] = x2;
-        let x1 = 0.49999999999999745 * y1 - l[4] * x14 - l[3] * x13 - l[2] * x10
-            - 0.49999999999999745 * x8;
-        x[1] = x1;
-        let x0 = 0.99999999999999 * y0 - l[1] * x9 - l[0] * x8 + 0.99999999999999 * x7
-            - 0.99999999999999 * x6;
-        x[0] = x0;
+        xs[15] = dinv[15] * ys[15];
+        x[11] = xs[15];
+        xs[14] = dinv[14] * ys[14] - l[33] * xs[15];
+        x[9] = xs[14];
+        xs[13] = dinv[13] * ys[13] - l[32] * xs[15] - l[31] * xs[14];
+        x[8] = xs[13];
+        xs[12] = dinv[12] * ys[12] - l[30] * xs[14] - l[29] * xs[13];
+        x[15] = xs[12];
+        xs[11] = dinv[11] * ys[11] - l[28] * xs[14] - l[27] * xs[13] - l[26] * xs[12];
+        x[13] = xs[11];
+        xs[10] = dinv[10] * ys[10] - l[25] * xs[14] - l[24] * xs[13];
+        x[10] = xs[10];
+        xs[9] = dinv[9] * ys[9] - l[23] * xs[14] - l[22] * xs[13] - l[21] * xs[10];
+        x[7] = xs[9];
+        xs[8] = dinv[8] * ys[8] - l[20] * xs[14] - l[19] * xs[13] - l[18] * xs[10]
+            - l[17] * xs[9];
+        x[6] = xs[8];
+        xs[7] = dinv[7] * ys[7] - l[16] * xs[9] - l[15] * xs[8];
+        x[14] = xs[7];
+        xs[6] = dinv[6] * ys[6] - l[14] * xs[9] - l[13] * xs[8] - l[12] * xs[7];
+        x[12] = xs[6];
+        xs[5] = 0.2499999999999994 * ys[5] - l[11] * xs[15]
+            - 0.2499999999999994 * xs[14];
+        x[5] = xs[5];
+        xs[4] = 0.49999999999999745 * ys[4] - l[10] * xs[15]
+            - 0.49999999999999745 * xs[13];
+        x[4] = xs[4];
+        xs[3] = 0.99999999999999 * ys[3] - l[9] * xs[14] - l[8] * xs[13]
+            + 0.99999999999999 * xs[12] - 0.99999999999999 * xs[11];
+        x[3] = xs[3];
+        xs[2] = 0.2499999999999994 * ys[2] - l[7] * xs[14] - l[6] * xs[13]
+            - l[5] * xs[10] - 0.2499999999999994 * xs[9];
+        x[2] = xs[2];
+        xs[1] = 0.49999999999999745 * ys[1] - l[4] * xs[14] - l[3] * xs[13]
+            - l[2] * xs[10] - 0.49999999999999745 * xs[8];
+        x[1] = xs[1];
+        xs[0] = 0.99999999999999 * ys[0] - l[1] * xs[9] - l[0] * xs[8]
+            + 0.99999999999999 * xs[7] - 0.99999999999999 * xs[6];
+        x[0] = xs[0];
     }
     /// Residuals at the current iterate.
     struct Residuals {
