@@ -69,6 +69,8 @@ pub struct Summary {
     /// Entries of L that are runtime values (the rest are folded constants).
     pub factor_stored: usize,
     pub strategy: &'static str,
+    /// Why that strategy: the spec's `ordering`, or `auto`'s reason.
+    pub strategy_reason: String,
     /// "unrolled" or "looped" (stages rolled into loops), and why.
     pub code: &'static str,
     /// Every candidate order: (name, nnz(L), flops per factorisation, once per
@@ -112,6 +114,7 @@ impl std::fmt::Display for Summary {
             "elimination strategy: {} (nnz(L) = {}, {} runtime entries after folding constants)",
             self.strategy, self.factor_nonzeros, self.factor_stored
         )?;
+        writeln!(f, "  chosen by: {}", self.strategy_reason)?;
         writeln!(f, "code: {}", self.code)?;
         writeln!(
             f,
@@ -192,6 +195,7 @@ pub fn generate(p: &Problem) -> Generated {
         factor_nonzeros: sym.nnz_l,
         factor_stored: stats.stored_l,
         strategy: sym.strategy.name(),
+        strategy_reason: strategy_reason(p),
         code,
         candidates: candidates
             .iter()
@@ -219,6 +223,36 @@ pub fn generate(p: &Problem) -> Generated {
         tokens: emitted.tokens,
         source,
         summary,
+    }
+}
+
+/// Why `symbolic::analyse` took its strategy for `p`, for `check` and the header.
+fn strategy_reason(p: &Problem) -> String {
+    if p.settings.ordering != ir::OrderingChoice::Auto {
+        return "the spec's `ordering`".into();
+    }
+    let spread = match symbolic::weight_spread(p) {
+        s if s < 1e3 => format!("{s:.1}"),
+        s => format!("{s:.1e}"),
+    };
+    if symbolic::range_space_suits(p) {
+        format!(
+            "auto: the family has rows and no soft rows, and its weights' eigenvalues span a ratio of {spread}, at most {:.0e} (range-space order; its finish ends most solves in one to three factorisations, so the estimates above, which assume {} interior-point iterations, do not apply)",
+            symbolic::RANGE_SPACE_MAX_WEIGHT_SPREAD,
+            symbolic::ITERATIONS_ESTIMATE
+        )
+    } else {
+        let why = if p.state_rows == 0 && p.input_bounds.is_none() {
+            "the family has no rows".to_owned()
+        } else if p.soft_rows.is_some() {
+            "the rows are soft".to_owned()
+        } else {
+            format!(
+                "the weights' eigenvalues span a ratio of {spread}, more than {:.0e}",
+                symbolic::RANGE_SPACE_MAX_WEIGHT_SPREAD
+            )
+        };
+        format!("auto: not the range-space order ({why}), so the fewest estimated flops")
     }
 }
 

@@ -181,8 +181,14 @@ pub const RANGE_SPACE_MAX_WEIGHT_SPREAD: f64 = 1e4;
 /// set; and the weights Q, R, Q_N together span at most
 /// RANGE_SPACE_MAX_WEIGHT_SPREAD (the ratio of the largest eigenvalue of
 /// any of them to the smallest of any).
-fn range_space_suits(p: &Problem) -> bool {
+pub fn range_space_suits(p: &Problem) -> bool {
     let rows = p.state_rows > 0 || p.input_bounds.is_some();
+    rows && p.soft_rows.is_none() && weight_spread(p) <= RANGE_SPACE_MAX_WEIGHT_SPREAD
+}
+
+/// The largest eigenvalue of Q, R and Q_N over the smallest (infinite when
+/// a weight is not positive definite, which `check` rejects).
+pub fn weight_spread(p: &Problem) -> f64 {
     let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
     for w in [&p.state_weight, &p.input_weight, &p.terminal_weight] {
         for e in symmetric_eigenvalues(w) {
@@ -190,7 +196,11 @@ fn range_space_suits(p: &Problem) -> bool {
             hi = hi.max(e);
         }
     }
-    rows && p.soft_rows.is_none() && lo > 0.0 && hi <= RANGE_SPACE_MAX_WEIGHT_SPREAD * lo
+    if lo > 0.0 {
+        hi / lo
+    } else {
+        f64::INFINITY
+    }
 }
 
 /// Eigenvalues of a small symmetric matrix by cyclic Jacobi rotations.

@@ -8,6 +8,7 @@
 //   candidate order schur: nnz(L) = 59, factorisation 466 flops (360 once per solve, 106 per iteration), about 4216 flops per solve
 //   candidate order range_space: nnz(L) = 42, factorisation 274 flops (138 once per solve, 136 per iteration), about 5178 flops per solve
 // elimination strategy: range_space (nnz(L) = 42, 34 runtime entries after folding constants)
+//   chosen by: auto: the family has rows and no soft rows, and its weights' eigenvalues span a ratio of 4.0, at most 1e4 (range-space order; its finish ends most solves in one to three factorisations, so the estimates above, which assume 10 interior-point iterations, do not apply)
 // code: looped (auto: the range-space order's stages roll, and its looped code measured faster)
 // flops: once per solve 58, per iteration 1208 (factorisation part 142, LDL' solve 184, KKT product 58)
 // iteration bound: 30; workspace: 1992 bytes
