@@ -1408,7 +1408,7 @@ pub fn emit(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Emitted {
         product: product_body,
         hessian: hessian_body,
         rows: emit_block_product(p, kkt, lam0..kkt.size, 0..kkt.num_primal, looped).0,
-        held_row_weight: if sym.rows_follow_their_variables(kkt) {
+        held_row_weight: if sym.rows_follow_their_variables {
             0.0
         } else {
             HELD_ROW_WEIGHT

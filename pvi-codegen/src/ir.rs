@@ -139,10 +139,10 @@ impl CodeChoice {
 /// Which elimination order the generator uses for the KKT factorisation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum OrderingChoice {
-    /// The range-space order where it suits the family
-    /// (`symbolic::range_space_suits`: rows, no soft rows, weights within
-    /// `symbolic::RANGE_SPACE_MAX_WEIGHT_SPREAD`), else the candidate with the
-    /// fewest estimated flops per solve.
+    /// The candidate with the fewest estimated flops per solve
+    /// (`symbolic::Symbolic::flops_estimate`), the range-space order only
+    /// while the weights' spread is within
+    /// `symbolic::RANGE_SPACE_MAX_WEIGHT_SPREAD`.
     Auto,
     /// Greedy minimum degree on the KKT graph.
     MinDegree,

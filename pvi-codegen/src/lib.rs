@@ -231,29 +231,28 @@ fn strategy_reason(p: &Problem) -> String {
     if p.settings.ordering != ir::OrderingChoice::Auto {
         return "the spec's `ordering`".into();
     }
-    let spread = match symbolic::weight_spread(p) {
-        s if s < 1e3 => format!("{s:.1}"),
-        s => format!("{s:.1e}"),
-    };
-    if symbolic::range_space_suits(p) {
+    let model = if symbolic::finishes(p) {
         format!(
-            "auto: the family has rows and no soft rows, and its weights' eigenvalues span a ratio of {spread}, at most {:.0e} (range-space order; its finish ends most solves in one to three factorisations, so the estimates above, which assume {} interior-point iterations, do not apply)",
-            symbolic::RANGE_SPACE_MAX_WEIGHT_SPREAD,
-            symbolic::ITERATIONS_ESTIMATE
+            "the active-set finish ends most solves: {} factorisations and solves on the full path, {} H-solves on the dual path",
+            symbolic::FINISH_FACTORISATIONS_ESTIMATE,
+            symbolic::DUAL_H_SOLVES_ESTIMATE
         )
     } else {
-        let why = if p.state_rows == 0 && p.input_bounds.is_none() {
-            "the family has no rows".to_owned()
-        } else if p.soft_rows.is_some() {
-            "the rows are soft".to_owned()
-        } else {
-            format!(
-                "the weights' eigenvalues span a ratio of {spread}, more than {:.0e}",
-                symbolic::RANGE_SPACE_MAX_WEIGHT_SPREAD
-            )
-        };
-        format!("auto: not the range-space order ({why}), so the fewest estimated flops")
-    }
+        format!(
+            "no active-set finish (no rows, or soft rows), so {} interior-point iterations",
+            symbolic::ITERATIONS_ESTIMATE
+        )
+    };
+    let spread = symbolic::weight_spread(p);
+    let range = if spread <= symbolic::RANGE_SPACE_MAX_WEIGHT_SPREAD {
+        String::new()
+    } else {
+        format!(
+            "; not the range-space order, the weights' eigenvalues span a ratio of {spread:.1e}, more than {:.0e}",
+            symbolic::RANGE_SPACE_MAX_WEIGHT_SPREAD
+        )
+    };
+    format!("auto: the fewest estimated flops per solve ({model}){range}")
 }
 
 /// The code mode of `p.settings.code`, and for `auto` the choice:
@@ -335,8 +334,9 @@ fn choose_code(
                 let mut forced = p.clone();
                 forced.settings.ordering = ir::OrderingChoice::Stagewise;
                 let (stagewise, _) = symbolic::analyse(&forced, kkt);
-                let affordable = stagewise.flops_estimate() as f64
-                    <= AUTO_STAGEWISE_FLOPS * sym.flops_estimate() as f64;
+                let finishes = symbolic::finishes(p);
+                let affordable = stagewise.flops_estimate(finishes) as f64
+                    <= AUTO_STAGEWISE_FLOPS * sym.flops_estimate(finishes) as f64;
                 if affordable {
                     let third = emit::emit(p, kkt, &stagewise, true);
                     if 2 * count_lines(&third.tokens) <= lines {

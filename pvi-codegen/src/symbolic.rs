@@ -76,6 +76,12 @@ pub struct Symbolic {
     pub trailing_nnz: usize,
     /// Floating-point operations of one solve with the factor.
     pub flops_solve: u64,
+    /// Every inequality row is pivoted after all of its primal variables.
+    /// Its pivot is then -W minus a definite form in the row (the Schur
+    /// complement of what came before is quasi-definite), nonzero at W = 0,
+    /// so the active-set finish factorises held rows with W exactly 0 and
+    /// its plain solves need no refinement.
+    pub rows_follow_their_variables: bool,
 }
 
 /// Every candidate order's cost, for `check` to report.
@@ -91,23 +97,65 @@ pub struct Candidate {
     pub flops_estimate: u64,
 }
 
-/// Iterations assumed when comparing orders (the Panda family's median is about 10).
+/// Iterations assumed when comparing orders for a family the active-set
+/// finish does not end (no rows, or soft rows: the interior point runs;
+/// the Panda family's median was about 10).
 pub const ITERATIONS_ESTIMATE: u64 = 10;
 
+/// Factorisations of the full KKT system that the full path's active-set
+/// finish takes per solve, assumed when comparing orders for a family with
+/// hard rows. Measured on the Panda family (range-space order, the first
+/// solve of 900 instances): mean 1.5 at N = 10 and 1.9 at N = 40, median 1
+/// and 2; every solved instance of the equivalence suite ended in the finish.
+pub const FINISH_FACTORISATIONS_ESTIMATE: u64 = 2;
+
+/// H-solves per solve on the dual path: the unconstrained optimum, the
+/// recovery of z and its refinement.
+pub const DUAL_H_SOLVES_ESTIMATE: u64 = 3;
+
+/// Whether the active-set finish ends most solves of `p`'s family: it has
+/// hard rows (state rows or input bounds) and no soft rows.
+pub fn finishes(p: &Problem) -> bool {
+    (p.state_rows > 0 || p.input_bounds.is_some()) && p.soft_rows.is_none()
+}
+
 impl Symbolic {
-    /// With the inequality rows last the emitted solver iterates on the
-    /// multipliers alone (two solves with the trailing block and one product
-    /// with M per iteration, three H-solves per solve); otherwise every
-    /// iteration refactorises the dynamic part and makes two full solves.
-    pub fn flops_estimate(&self) -> u64 {
-        if self.dual {
-            let ni = (self.perm.len() - self.static_columns) as u64;
-            let trailing = self.trailing_nnz as u64;
-            self.flops_static
-                + 3 * self.flops_solve
-                + ITERATIONS_ESTIMATE * (self.flops_dynamic + 2 * (4 * trailing + ni) + 2 * ni * ni)
-        } else {
-            self.flops_static + ITERATIONS_ESTIMATE * (self.flops_dynamic + 2 * self.flops_solve)
+    /// Flops per solve, to compare orders by. With the finish (`finishes`),
+    /// the dual path costs its once-per-solve factorisation and
+    /// DUAL_H_SOLVES_ESTIMATE H-solves; the full path its once-per-solve
+    /// part and FINISH_FACTORISATIONS_ESTIMATE factorisations and solves,
+    /// each solve refined once more where a held row is factorised with
+    /// W > 0 (`rows_follow_their_variables`).
+    /// Without it, ITERATIONS_ESTIMATE interior-point iterations: on the
+    /// dual path two solves with the trailing block and one product with M
+    /// each, plus three H-solves per solve; on the full path a
+    /// refactorisation of the dynamic part and two full solves each.
+    pub fn flops_estimate(&self, finishes: bool) -> u64 {
+        match (self.dual, finishes) {
+            (true, true) => self.flops_static + DUAL_H_SOLVES_ESTIMATE * self.flops_solve,
+            (false, true) => {
+                // with W_A > 0 in the factor each step's solve is refined: a second solve
+                let solves = if self.rows_follow_their_variables {
+                    1
+                } else {
+                    2
+                };
+                self.flops_static
+                    + FINISH_FACTORISATIONS_ESTIMATE
+                        * (self.flops_dynamic + solves * self.flops_solve)
+            }
+            (true, false) => {
+                let ni = (self.perm.len() - self.static_columns) as u64;
+                let trailing = self.trailing_nnz as u64;
+                self.flops_static
+                    + 3 * self.flops_solve
+                    + ITERATIONS_ESTIMATE
+                        * (self.flops_dynamic + 2 * (4 * trailing + ni) + 2 * ni * ni)
+            }
+            (false, false) => {
+                self.flops_static
+                    + ITERATIONS_ESTIMATE * (self.flops_dynamic + 2 * self.flops_solve)
+            }
         }
     }
 }
@@ -147,44 +195,32 @@ pub fn analyse(p: &Problem, kkt: &Kkt) -> (Symbolic, Vec<Candidate>) {
             flops_factor: c.flops_factor,
             flops_static: c.flops_static,
             flops_dynamic: c.flops_dynamic,
-            flops_estimate: c.flops_estimate(),
+            flops_estimate: c.flops_estimate(finishes(p)),
         })
         .collect();
-    let range_space_fits = range_space_suits(p);
+    let conditioned = weight_spread(p) <= RANGE_SPACE_MAX_WEIGHT_SPREAD;
     let chosen = match p.settings.ordering {
         OrderingChoice::MinDegree => candidates[0].clone(),
         OrderingChoice::Stagewise => candidates[1].clone(),
         OrderingChoice::Schur => candidates[2].clone(),
         OrderingChoice::RangeSpace => candidates[3].clone(),
-        OrderingChoice::Auto if range_space_fits => candidates[3].clone(),
         OrderingChoice::Auto => candidates
             .into_iter()
-            .filter(|c| c.strategy != Strategy::RangeSpace)
-            .min_by_key(|c| (c.flops_estimate(), c.nnz_l))
-            .expect("three candidates"),
+            .filter(|c| c.strategy != Strategy::RangeSpace || conditioned)
+            .min_by_key(|c| (c.flops_estimate(finishes(p)), c.nnz_l))
+            .expect("three candidates at least"),
     };
     (chosen, summary)
 }
 
-/// Largest spread of the weights' eigenvalues for which `ordering = "auto"`
-/// takes the range-space order. That order inverts the weights (its first
+/// Largest spread of the weights' eigenvalues (`weight_spread`) for which
+/// `ordering = "auto"` considers the range-space order. That order inverts the weights (its first
 /// pivots are P's), so it loses about log10(spread) more digits than an
 /// order that eliminates through the dynamics: on `extreme_weights`
 /// (spread 1e12) its solutions differed from Clarabel's by 1e-5, while
 /// families up to a spread of about 100 agreed as closely as with the
 /// other orders.
 pub const RANGE_SPACE_MAX_WEIGHT_SPREAD: f64 = 1e4;
-
-/// Whether `auto` takes the range-space order: the family has inequality
-/// rows and no soft rows, so the full path's active-set finish runs and
-/// each of its steps is a linear-time factorisation whatever the active
-/// set; and the weights Q, R, Q_N together span at most
-/// RANGE_SPACE_MAX_WEIGHT_SPREAD (the ratio of the largest eigenvalue of
-/// any of them to the smallest of any).
-pub fn range_space_suits(p: &Problem) -> bool {
-    let rows = p.state_rows > 0 || p.input_bounds.is_some();
-    rows && p.soft_rows.is_none() && weight_spread(p) <= RANGE_SPACE_MAX_WEIGHT_SPREAD
-}
 
 /// The largest eigenvalue of Q, R and Q_N over the smallest (infinite when
 /// a weight is not positive definite, which `check` rejects).
@@ -499,7 +535,17 @@ fn factorise_symbolic(
             .iter()
             .all(|&v| kinds[v] == NodeKind::Inequality);
     let trailing_nnz = columns[static_columns..].iter().map(Vec::len).sum();
+    let rows_follow_their_variables =
+        (0..n)
+            .filter(|&v| kinds[v] == NodeKind::Inequality)
+            .all(|v| {
+                adj[v]
+                    .iter()
+                    .filter(|&&m| kinds[m] == NodeKind::Primal)
+                    .all(|&m| position[m] < position[v])
+            });
     Symbolic {
+        rows_follow_their_variables,
         static_columns,
         flops_static,
         flops_dynamic,
@@ -513,24 +559,6 @@ fn factorise_symbolic(
         nnz_l,
         flops_factor,
         flops_solve,
-    }
-}
-
-impl Symbolic {
-    /// Every inequality row is pivoted after all of its primal variables.
-    /// Its pivot is then -W minus a definite form in the row (the Schur
-    /// complement of what came before is quasi-definite), nonzero at W = 0,
-    /// so the active-set finish may factorise held rows with W exactly 0.
-    pub fn rows_follow_their_variables(&self, kkt: &Kkt) -> bool {
-        let adj = kkt.adjacency();
-        (0..kkt.size)
-            .filter(|&v| kkt.kinds[v] == NodeKind::Inequality)
-            .all(|v| {
-                adj[v]
-                    .iter()
-                    .filter(|&&m| kkt.kinds[m] == NodeKind::Primal)
-                    .all(|&m| self.position[m] < self.position[v])
-            })
     }
 }
 

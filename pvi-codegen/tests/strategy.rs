@@ -1,0 +1,61 @@
+//! The generator's choice of elimination strategy (`ordering = "auto"`) and
+//! the reason `check` gives for it.
+
+fn summary(path: &str, edit: impl Fn(String) -> String) -> pvi_codegen::Summary {
+    let path = format!("{}/../generated/specs/{path}", env!("CARGO_MANIFEST_DIR"));
+    let text = edit(std::fs::read_to_string(&path).expect("spec"));
+    let problem = pvi_codegen::parse_spec(&text, &path).expect("valid spec");
+    pvi_codegen::generate(&problem).summary
+}
+
+/// The Panda's spec: the range-space order has the fewest estimated flops
+/// once the finish's two factorisations are counted, and `check` says so.
+#[test]
+fn the_panda_takes_the_range_space_order_by_its_flops() {
+    let s = summary("panda_pvi.toml", |t| t);
+    assert_eq!(s.strategy, "range_space");
+    assert!(
+        s.strategy_reason.contains("fewest estimated flops")
+            && s.strategy_reason.contains("2 factorisations"),
+        "{}",
+        s.strategy_reason
+    );
+    let range = s.candidates.iter().find(|c| c.0 == "range_space").unwrap();
+    assert!(
+        s.candidates.iter().all(|c| c.5 >= range.5),
+        "{:?}",
+        s.candidates
+    );
+    assert!(s.to_string().contains("chosen by: auto"));
+}
+
+/// Weights spanning 1e12: the range-space order, which inverts them, is
+/// left out of `auto` (its solutions lost five digits there), and `check`
+/// names the spread; the spec may still ask for it.
+#[test]
+fn ill_conditioned_weights_keep_auto_off_the_range_space_order() {
+    let s = summary("tests/extreme_weights.toml", |t| t);
+    assert_ne!(s.strategy, "range_space");
+    assert!(
+        s.strategy_reason.contains("a ratio of 1.0e12"),
+        "{}",
+        s.strategy_reason
+    );
+    let forced = summary("tests/extreme_weights.toml", |t| {
+        t.replace("[solver]", "[solver]\nordering = \"range_space\"")
+    });
+    assert_eq!(forced.strategy, "range_space");
+    assert_eq!(forced.strategy_reason, "the spec's `ordering`");
+}
+
+/// Soft rows: no active-set finish, so the estimates count interior-point
+/// iterations, and `check` says that model applied.
+#[test]
+fn soft_rows_are_estimated_by_interior_point_iterations() {
+    let s = summary("panda_pvi_soft.toml", |t| t);
+    assert!(
+        s.strategy_reason.contains("interior-point iterations"),
+        "{}",
+        s.strategy_reason
+    );
+}
