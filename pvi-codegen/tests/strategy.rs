@@ -30,7 +30,7 @@ fn the_panda_takes_the_range_space_order_by_its_flops() {
 }
 
 /// Weights spanning 1e12: the range-space order, which inverts them, is
-/// left out of `auto` (its solutions lost five digits there), and `check`
+/// left out of `auto` (its solutions differed from Clarabel by 1e-5 there), and `check`
 /// names the spread; the spec may still ask for it.
 #[test]
 fn ill_conditioned_weights_keep_auto_off_the_range_space_order() {
