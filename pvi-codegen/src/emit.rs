@@ -840,6 +840,10 @@ fn emit_hessian_product(p: &Problem, kkt: &Kkt, looped: bool) -> TokenStream {
 /// exact and the refinement usually stops at its first residual; else a
 /// small positive weight, refined away.
 fn full_finish_code(held_row_weight: f64, rows_mul: &TokenStream) -> (TokenStream, TokenStream) {
+    // Debug writes 0.0 and 1e-8 where Display would write 0.00000001
+    let held_row_weight: proc_macro2::Literal = format!("{held_row_weight:?}")
+        .parse()
+        .expect("a float's Debug form is a Rust literal");
     let method = quote! {
         /// out = G v[..NZ]: the inequality rows on the primal part of a KKT vector.
         fn rows_mul(p: &Params, a_s: &[[[f64; NX]; NC]; NA], v: &[f64; NK], out: &mut [f64; NI]) {
@@ -861,7 +865,8 @@ fn full_finish_code(held_row_weight: f64, rows_mul: &TokenStream) -> (TokenStrea
         fn full_finish(&mut self, p: &Params, guess: &[bool; NI], steps: usize) -> Option<Residuals> {
             /// W of a dropped row: lam_i = (G_i z - h_i) / W_i.
             const DROPPED_ROW_WEIGHT: f64 = 1e12;
-            /// W of a held row in the factorisation (the refinement is against W = 0).
+            /// W of a held row in the factorisation (the refinement is against W = 0):
+            /// 0 when every row is pivoted after its variables (its pivot is then nonzero).
             const HELD_ROW_WEIGHT: f64 = #held_row_weight;
             /// Refinement passes per solve, at most (they stop at `refined_enough`).
             const FINISH_REFINEMENT_STEPS: u32 = 3;

@@ -665,8 +665,9 @@ pub mod tiny {
         ) -> Option<Residuals> {
             /// W of a dropped row: lam_i = (G_i z - h_i) / W_i.
             const DROPPED_ROW_WEIGHT: f64 = 1e12;
-            /// W of a held row in the factorisation (the refinement is against W = 0).
-            const HELD_ROW_WEIGHT: f64 = 0f64;
+            /// W of a held row in the factorisation (the refinement is against W = 0):
+            /// 0 when every row is pivoted after its variables (its pivot is then nonzero).
+            const HELD_ROW_WEIGHT: f64 = 0.0;
             /// Refinement passes per solve, at most (they stop at `refined_enough`).
             const FINISH_REFINEMENT_STEPS: u32 = 3;
             let primal_scale = self.primal_scale;
