@@ -841,6 +841,8 @@ fn emit_hessian_product(p: &Problem, kkt: &Kkt, looped: bool) -> TokenStream {
 /// small positive weight, refined away.
 fn full_finish_code(held_row_weight: f64, rows_mul: &TokenStream) -> (TokenStream, TokenStream) {
     // Debug writes 0.0 and 1e-8 where Display would write 0.00000001
+    // the generator's estimates count the same bound (`symbolic::FINISH_REFINEMENT_PASSES`)
+    let passes = proc_macro2::Literal::u64_unsuffixed(crate::symbolic::FINISH_REFINEMENT_PASSES);
     let held_row_weight: proc_macro2::Literal = format!("{held_row_weight:?}")
         .parse()
         .expect("a float's Debug form is a Rust literal");
@@ -869,7 +871,7 @@ fn full_finish_code(held_row_weight: f64, rows_mul: &TokenStream) -> (TokenStrea
             /// 0 when every row is pivoted after its variables (its pivot is then nonzero).
             const HELD_ROW_WEIGHT: f64 = #held_row_weight;
             /// Refinement passes per solve, at most (they stop at `refined_enough`).
-            const FINISH_REFINEMENT_STEPS: u32 = 3;
+            const FINISH_REFINEMENT_STEPS: u32 = #passes;
             let primal_scale = self.primal_scale;
             let mut active = *guess;
             for _ in 0..steps {

@@ -252,7 +252,10 @@ fn strategy_reason(p: &Problem) -> String {
             symbolic::RANGE_SPACE_MAX_WEIGHT_SPREAD
         )
     };
-    format!("auto: the fewest estimated flops per solve ({model}){range}")
+    format!(
+        "auto: the fewest estimated flops per solve, the range-space order within {} times them ({model}){range}",
+        symbolic::AUTO_RANGE_SPACE_SLACK
+    )
 }
 
 /// The code mode of `p.settings.code`, and for `auto` the choice:

@@ -109,6 +109,21 @@ pub const ITERATIONS_ESTIMATE: u64 = 10;
 /// and 2; every solved instance of the equivalence suite ended in the finish.
 pub const FINISH_FACTORISATIONS_ESTIMATE: u64 = 2;
 
+/// Refinement passes the full path's finish allows a solve
+/// (FINISH_REFINEMENT_STEPS in the emitted code), all counted where held
+/// rows are factorised with W > 0.
+pub const FINISH_REFINEMENT_PASSES: u64 = 3;
+
+/// `auto` takes the range-space order while its estimate is at most this
+/// many times the fewest. The flop counts do not see the code mode, and
+/// that order's code is always looped, which measured faster than the
+/// unrolled code of the orders that beat it on flops by a little: on
+/// full_weights_terminal (estimates within 4 %) the minimum-degree order
+/// ran at 3.1 / 35.1 us median / p99 against 2.0 / 4.4 us (`cargo bench
+/// --bench solvers`, 2026-12-15), the stage-wise order at 2.9-3.7 us
+/// against 1.9 us (`verify`, two runs each).
+pub const AUTO_RANGE_SPACE_SLACK: f64 = 1.25;
+
 /// H-solves per solve on the dual path: the unconstrained optimum, the
 /// recovery of z and its refinement.
 pub const DUAL_H_SOLVES_ESTIMATE: u64 = 3;
@@ -124,7 +139,7 @@ impl Symbolic {
     /// the dual path costs its once-per-solve factorisation and
     /// DUAL_H_SOLVES_ESTIMATE H-solves; the full path its once-per-solve
     /// part and FINISH_FACTORISATIONS_ESTIMATE factorisations and solves,
-    /// each solve refined once more where a held row is factorised with
+    /// each solve refined FINISH_REFINEMENT_PASSES more times where a held row is factorised with
     /// W > 0 (`rows_follow_their_variables`).
     /// Without it, ITERATIONS_ESTIMATE interior-point iterations: on the
     /// dual path two solves with the trailing block and one product with M
@@ -134,11 +149,12 @@ impl Symbolic {
         match (self.dual, finishes) {
             (true, true) => self.flops_static + DUAL_H_SOLVES_ESTIMATE * self.flops_solve,
             (false, true) => {
-                // with W_A > 0 in the factor each step's solve is refined: a second solve
+                // with W_A > 0 in the factor each step's solve is refined, by up to
+                // FINISH_REFINEMENT_PASSES more solves
                 let solves = if self.rows_follow_their_variables {
                     1
                 } else {
-                    2
+                    1 + FINISH_REFINEMENT_PASSES
                 };
                 self.flops_static
                     + FINISH_FACTORISATIONS_ESTIMATE
@@ -204,11 +220,22 @@ pub fn analyse(p: &Problem, kkt: &Kkt) -> (Symbolic, Vec<Candidate>) {
         OrderingChoice::Stagewise => candidates[1].clone(),
         OrderingChoice::Schur => candidates[2].clone(),
         OrderingChoice::RangeSpace => candidates[3].clone(),
-        OrderingChoice::Auto => candidates
-            .into_iter()
-            .filter(|c| c.strategy != Strategy::RangeSpace || conditioned)
-            .min_by_key(|c| (c.flops_estimate(finishes(p)), c.nnz_l))
-            .expect("three candidates at least"),
+        OrderingChoice::Auto => {
+            let estimate = |c: &Symbolic| c.flops_estimate(finishes(p));
+            let fewest = candidates
+                .iter()
+                .filter(|c| c.strategy != Strategy::RangeSpace || conditioned)
+                .min_by_key(|c| (estimate(c), c.nnz_l))
+                .expect("three candidates at least");
+            let range = &candidates[3];
+            if conditioned
+                && estimate(range) as f64 <= AUTO_RANGE_SPACE_SLACK * estimate(fewest) as f64
+            {
+                range.clone()
+            } else {
+                fewest.clone()
+            }
+        }
     };
     (chosen, summary)
 }

@@ -3,12 +3,12 @@
 // spec `tiny`: N = 2, NX = 2, NU = 1, NC = 1
 // variables: 6 primal, 4 equality rows, 6 inequality rows
 // KKT: 16 x 16, 36 nonzeros (lower triangle)
-//   candidate order min_degree: nnz(L) = 27, factorisation 152 flops (0 once per solve, 152 per iteration), about 800 flops per solve
-//   candidate order stagewise: nnz(L) = 30, factorisation 178 flops (22 once per solve, 156 per iteration), about 878 flops per solve
+//   candidate order min_degree: nnz(L) = 27, factorisation 152 flops (0 once per solve, 152 per iteration), about 1296 flops per solve
+//   candidate order stagewise: nnz(L) = 30, factorisation 178 flops (22 once per solve, 156 per iteration), about 1422 flops per solve
 //   candidate order schur: nnz(L) = 59, factorisation 466 flops (360 once per solve, 106 per iteration), about 1116 flops per solve
 //   candidate order range_space: nnz(L) = 42, factorisation 274 flops (138 once per solve, 136 per iteration), about 778 flops per solve
 // elimination strategy: range_space (nnz(L) = 42, 34 runtime entries after folding constants)
-//   chosen by: auto: the fewest estimated flops per solve (the active-set finish ends most solves: 2 factorisations and solves on the full path, 3 H-solves on the dual path)
+//   chosen by: auto: the fewest estimated flops per solve, the range-space order within 1.25 times them (the active-set finish ends most solves: 2 factorisations and solves on the full path, 3 H-solves on the dual path)
 // code: looped (auto: the range-space order's stages roll, and its looped code measured faster)
 // flops: once per solve 58, per iteration 1208 (factorisation part 142, LDL' solve 184, KKT product 58)
 // iteration bound: 30; workspace: 1992 bytes
