@@ -29,7 +29,12 @@ fn the_panda_takes_the_range_space_order_by_its_flops() {
     // full_weights_terminal: within AUTO_RANGE_SPACE_SLACK of the fewest, not the fewest
     let f = summary("tests/full_weights_terminal.toml", |t| t);
     let fewest = f.candidates.iter().map(|c| c.5).min().unwrap();
-    let range = f.candidates.iter().find(|c| c.0 == "range_space").unwrap().5;
+    let range = f
+        .candidates
+        .iter()
+        .find(|c| c.0 == "range_space")
+        .unwrap()
+        .5;
     assert!(range > fewest, "{:?}", f.candidates);
     assert_eq!(f.strategy, "range_space");
     assert!(s.to_string().contains("chosen by: auto"));
