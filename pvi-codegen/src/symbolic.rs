@@ -105,8 +105,9 @@ pub const ITERATIONS_ESTIMATE: u64 = 10;
 /// Factorisations of the full KKT system that the full path's active-set
 /// finish takes per solve, assumed when comparing orders for a family with
 /// hard rows. Measured on the Panda family (range-space order, the first
-/// solve of 900 instances): mean 1.5 at N = 10 and 1.9 at N = 40, median 1
-/// and 2; every solved instance of the equivalence suite ended in the finish.
+/// solve of 900 instances, a third each with no row, some rows and every
+/// row cut): mean 1.5 at N = 10 and 1.9 at N = 40, median 1 and 2; every
+/// solved Panda instance of the equivalence suite ended in the finish.
 pub const FINISH_FACTORISATIONS_ESTIMATE: u64 = 2;
 
 /// Refinement passes the full path's finish allows a solve
@@ -139,8 +140,8 @@ impl Symbolic {
     /// the dual path costs its once-per-solve factorisation and
     /// DUAL_H_SOLVES_ESTIMATE H-solves; the full path its once-per-solve
     /// part and FINISH_FACTORISATIONS_ESTIMATE factorisations and solves,
-    /// each solve refined FINISH_REFINEMENT_PASSES more times where a held row is factorised with
-    /// W > 0 (`rows_follow_their_variables`).
+    /// each solve refined FINISH_REFINEMENT_PASSES more times where a held
+    /// row is factorised with W > 0 (`rows_follow_their_variables`).
     /// Without it, ITERATIONS_ESTIMATE interior-point iterations: on the
     /// dual path two solves with the trailing block and one product with M
     /// each, plus three H-solves per solve; on the full path a
