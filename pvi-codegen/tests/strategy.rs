@@ -70,3 +70,51 @@ fn soft_rows_are_estimated_by_interior_point_iterations() {
         s.strategy_reason
     );
 }
+
+/// The range-space order is linear in the horizon: every stage added to the
+/// Panda family adds the same factorisation flops per step (792 at the time
+/// of writing) and the same nonzeros of L, whatever the active set, since
+/// the pattern does not depend on it.
+#[test]
+fn the_range_space_factorisation_grows_by_a_fixed_cost_per_stage() {
+    let at = |horizon: usize| {
+        summary("panda_pvi.toml", |t| {
+            t.replace("horizon = 10", &format!("horizon = {horizon}"))
+                .replace("[solver]", "[solver]\nordering = \"range_space\"")
+        })
+    };
+    let (a, b, c) = (at(10), at(20), at(40));
+    assert_eq!(
+        (b.flops_factor - a.flops_factor) * 2,
+        c.flops_factor - b.flops_factor,
+        "{} / {} / {}",
+        a.flops_factor,
+        b.flops_factor,
+        c.flops_factor
+    );
+    assert_eq!(
+        (b.factor_nonzeros - a.factor_nonzeros) * 2,
+        c.factor_nonzeros - b.factor_nonzeros
+    );
+}
+
+/// Held rows are factorised with W = 0 where every row is pivoted after its
+/// variables (the range-space order), and with a small W where a row comes
+/// first (the stage-wise order puts the input-bound rows of u_{j-1} before
+/// u_{j-1}). bounded_rows has both kinds of row.
+#[test]
+fn held_rows_are_exact_where_rows_follow_their_variables() {
+    let source = |ordering: &str| {
+        let path = format!(
+            "{}/../generated/specs/tests/bounded_rows.toml",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let text = std::fs::read_to_string(&path)
+            .expect("spec")
+            .replace("[solver]", &format!("[solver]\nordering = \"{ordering}\""));
+        let problem = pvi_codegen::parse_spec(&text, &path).expect("valid spec");
+        pvi_codegen::generate(&problem).source
+    };
+    assert!(source("range_space").contains("const HELD_ROW_WEIGHT: f64 = 0.0;"));
+    assert!(source("stagewise").contains("const HELD_ROW_WEIGHT: f64 = 1e-8;"));
+}
