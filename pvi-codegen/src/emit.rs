@@ -749,8 +749,7 @@ struct DualKernels {
     m_mul: TokenStream,
     /// m[a][b] = M_ab for the structurally nonzero entries (the rest stay zero).
     m_fill: TokenStream,
-    /// G z and G' lam: the blocks of K_struct between z and lam.
-    g_mul: TokenStream,
+    /// G' lam: the block of K_struct between lam and z (G z is `Kernels::rows`).
     gt_mul: TokenStream,
     /// Flops of one dual iteration's kernels (two trailing solves, one M product).
     flops: usize,
@@ -799,7 +798,6 @@ fn emit_dual_kernels(
         m_mul.extend(quote!(out[#a] = #e;));
     }
     let nz = kkt.num_primal;
-    let (g_mul, _) = emit_block_product(p, kkt, lam0..n, 0..nz, looped);
     let (gt_mul, _) = emit_block_product(p, kkt, 0..nz, lam0..n, looped);
     DualKernels {
         h_solve,
@@ -807,7 +805,6 @@ fn emit_dual_kernels(
         lam_solve,
         m_mul,
         m_fill,
-        g_mul,
         gt_mul,
         flops,
     }
@@ -840,9 +837,9 @@ fn emit_hessian_product(p: &Problem, kkt: &Kkt, looped: bool) -> TokenStream {
 /// exact and the refinement usually stops at its first residual; else a
 /// small positive weight, refined away.
 fn full_finish_code(held_row_weight: f64, rows_mul: &TokenStream) -> (TokenStream, TokenStream) {
-    // Debug writes 0.0 and 1e-8 where Display would write 0.00000001
     // the generator's estimates count the same bound (`symbolic::FINISH_REFINEMENT_PASSES`)
     let passes = proc_macro2::Literal::u64_unsuffixed(crate::symbolic::FINISH_REFINEMENT_PASSES);
+    // Debug writes 0.0 and 1e-8 where Display would write 0.00000001
     let held_row_weight: proc_macro2::Literal = format!("{held_row_weight:?}")
         .parse()
         .expect("a float's Debug form is a Rust literal");
@@ -949,10 +946,11 @@ fn full_finish_code(held_row_weight: f64, rows_mul: &TokenStream) -> (TokenStrea
 }
 
 /// The solver methods of the dual path (only emitted with the Schur order).
-fn dual_solver_code(k: &DualKernels) -> TokenStream {
+/// `g_mul` is the rows' block product shared with the full path (`Kernels::rows`).
+fn dual_solver_code(k: &DualKernels, g_mul: &TokenStream) -> TokenStream {
     let (h_solve, lam_solve, m_mul, m_fill) = (&k.h_solve, &k.lam_solve, &k.m_mul, &k.m_fill);
     let h_solve_gt = &k.h_solve_gt;
-    let (g_mul, gt_mul) = (&k.g_mul, &k.gt_mul);
+    let gt_mul = &k.gt_mul;
     quote! {
         /// x = H^-1 b on the cost-and-dynamics block (b, x in KKT order; lam part ignored).
         fn h_solve(l: &[f64; NL], dinv: &[f64; NK], b: &[f64; NK], x: &mut [f64; NK]) {
@@ -1437,7 +1435,7 @@ struct Kernels {
     product: TokenStream,
     /// out = P v.
     hessian: TokenStream,
-    /// out = G v[..NZ] (the full path's finish).
+    /// out = G v over the primal part of v (the full path's finish, the dual path's `g_mul`).
     rows: TokenStream,
     /// W of a held row in the full path's finish ([`full_finish_code`]).
     held_row_weight: f64,
@@ -1492,7 +1490,9 @@ fn emit_module(
 ) -> TokenStream {
     let (solve_body, product_body, hessian_body) =
         (&kernels.solve, &kernels.product, &kernels.hessian);
-    let dual_code = dual.map(dual_solver_code).unwrap_or_default();
+    let dual_code = dual
+        .map(|d| dual_solver_code(d, &kernels.rows))
+        .unwrap_or_default();
     let is_dual = dual.is_some();
     let has_rows = kkt.num_inequalities > 0;
     // the active-set finish of the full path (the dual path has its own)

@@ -222,16 +222,15 @@ pub fn analyse(p: &Problem, kkt: &Kkt) -> (Symbolic, Vec<Candidate>) {
         OrderingChoice::Schur => candidates[2].clone(),
         OrderingChoice::RangeSpace => candidates[3].clone(),
         OrderingChoice::Auto => {
+            // within the slack of the others' fewest is within it of all candidates' fewest
             let estimate = |c: &Symbolic| c.flops_estimate(finishes(p));
-            let fewest = candidates
+            let (others, range) = (&candidates[..3], &candidates[3]);
+            let fewest = others
                 .iter()
-                .filter(|c| c.strategy != Strategy::RangeSpace || conditioned)
                 .min_by_key(|c| (estimate(c), c.nnz_l))
-                .expect("three candidates at least");
-            let range = &candidates[3];
-            if conditioned
-                && estimate(range) as f64 <= AUTO_RANGE_SPACE_SLACK * estimate(fewest) as f64
-            {
+                .expect("three candidates");
+            let slack = AUTO_RANGE_SPACE_SLACK * estimate(fewest) as f64;
+            if conditioned && estimate(range) as f64 <= slack {
                 range.clone()
             } else {
                 fewest.clone()
@@ -242,9 +241,9 @@ pub fn analyse(p: &Problem, kkt: &Kkt) -> (Symbolic, Vec<Candidate>) {
 }
 
 /// Largest spread of the weights' eigenvalues (`weight_spread`) for which
-/// `ordering = "auto"` considers the range-space order. That order inverts the weights (its first
-/// pivots are P's), so it loses about log10(spread) more digits than an
-/// order that eliminates through the dynamics: on `extreme_weights`
+/// `ordering = "auto"` considers the range-space order. That order inverts
+/// the weights (its first pivots are P's), so it loses about log10(spread)
+/// more digits than an order that eliminates through the dynamics: on `extreme_weights`
 /// (spread 1e12) its solutions differed from Clarabel's by 1e-5, while
 /// families up to a spread of about 100 agreed as closely as with the
 /// other orders.
