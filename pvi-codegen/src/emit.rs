@@ -183,17 +183,94 @@ struct Factor {
     flops_dynamic: usize,
 }
 
-/// A partial sum folded to a constant, or emitted into `partial[idx]`.
-fn settle(sum: &Sum, body: &mut TokenStream, stored: &mut usize, flops: &mut usize) -> Mono {
+/// A partial sum folded to a constant, or emitted into `partial[idx]`;
+/// with `numbering`, a sum whose value an earlier slot already holds
+/// reuses it.
+fn settle(
+    sum: &Sum,
+    body: &mut TokenStream,
+    stored: &mut usize,
+    flops: &mut usize,
+    numbering: Option<&mut ValueNumbering>,
+) -> Mono {
     match sum.value() {
         Some(v) => Mono::constant(v),
         None => {
+            let e = sum.to_tokens();
+            let key = numbering.as_ref().map(|n| n.key(&e));
+            if let (Some(n), Some(key)) = (numbering.as_ref(), key.as_ref()) {
+                if let Some(&at) = n.partial.get(key) {
+                    let at = ix(at);
+                    return Mono::atom(1.0, quote!(partial[#at]));
+                }
+            }
+            if let (Some(n), Some(key)) = (numbering, key) {
+                n.partial.insert(key, *stored);
+            }
             let at = ix(*stored);
             *stored += 1;
             *flops += sum.flops();
-            let e = sum.to_tokens();
             body.extend(quote!(partial[#at] = #e;));
             Mono::atom(1.0, quote!(partial[#at]))
+        }
+    }
+}
+
+/// Value numbering of the once-per-solve slots: an entry of L or a partial
+/// sum whose expression, with the column's temporaries written out, is the
+/// text of an earlier one holds the same value (the same operations on the
+/// same slots and parameters, in the same order), so it reuses that slot.
+/// On a time-invariant spec the interior stages' static columns repeat one
+/// stage's values: they are computed once and stored once, which keeps the
+/// factor of a long horizon in the L1 cache.
+#[derive(Default)]
+struct ValueNumbering {
+    l: HashMap<String, usize>,
+    partial: HashMap<String, usize>,
+    /// The current column's temporaries t_k, by name: their expressions.
+    temporaries: HashMap<String, String>,
+}
+
+impl ValueNumbering {
+    /// The expression's text with the column's temporaries substituted.
+    fn key(&self, e: &TokenStream) -> String {
+        let mut out = String::new();
+        self.expand(e, &mut out);
+        out
+    }
+
+    fn expand(&self, e: &TokenStream, out: &mut String) {
+        for tt in e.clone() {
+            match tt {
+                proc_macro2::TokenTree::Group(g) => {
+                    out.push_str(&format!("{:?}<", g.delimiter()));
+                    self.expand(&g.stream(), out);
+                    out.push('>');
+                }
+                proc_macro2::TokenTree::Ident(i) => match self.temporaries.get(&i.to_string()) {
+                    Some(definition) => {
+                        out.push('(');
+                        out.push_str(definition);
+                        out.push(')');
+                    }
+                    None => out.push_str(&i.to_string()),
+                },
+                other => out.push_str(&other.to_string()),
+            }
+            out.push(' ');
+        }
+    }
+}
+
+/// The identifiers an expression names, at any depth.
+fn names_in(e: &TokenStream, out: &mut std::collections::HashSet<String>) {
+    for tt in e.clone() {
+        match tt {
+            proc_macro2::TokenTree::Group(g) => names_in(&g.stream(), out),
+            proc_macro2::TokenTree::Ident(i) => {
+                out.insert(i.to_string());
+            }
+            _ => {}
         }
     }
 }
@@ -276,6 +353,8 @@ fn emit_factor_at(
     let (mut flops_static, mut flops_dynamic) = (0usize, 0usize);
     let l_arr = quote!(l);
     let lam0 = kkt.num_primal + kkt.num_equalities;
+    // the dual path keeps one slot per entry: its L21 has a range of its own
+    let mut numbering = (!dual).then(ValueNumbering::default);
     for j in 0..n {
         let node = sym.perm[j];
         let kind = kkt.kinds[node];
@@ -286,6 +365,11 @@ fn emit_factor_at(
             stored = stored_l21;
         }
         let (mut s_col, mut d_col) = (TokenStream::new(), TokenStream::new());
+        // the static temporaries, kept apart so that those no statement uses can be left out
+        let mut s_temporaries: Vec<(String, TokenStream, usize)> = Vec::new();
+        if let Some(n) = numbering.as_mut() {
+            n.temporaries.clear();
+        }
         // L21 entries of this column, and the t_k they need (restated: `s_col`'s are out of scope)
         let (mut c_col, mut c_ts) = (TokenStream::new(), TokenStream::new());
         let mut t_code: HashMap<usize, TokenStream> = HashMap::new();
@@ -301,9 +385,12 @@ fn emit_factor_at(
                     let name = format_ident!("t{}", position + 1);
                     let e = prod.to_tokens();
                     if k < split {
-                        flops_static += prod.flops();
                         let definition = quote!(let #name = #e;);
-                        s_col.extend(definition.clone());
+                        if let Some(n) = numbering.as_mut() {
+                            let text = n.key(&e);
+                            n.temporaries.insert(name.to_string(), text);
+                        }
+                        s_temporaries.push((name.to_string(), definition.clone(), prod.flops()));
                         t_code.insert(k, definition);
                     } else {
                         flops_dynamic += prod.flops();
@@ -342,6 +429,7 @@ fn emit_factor_at(
                 &mut s_col,
                 &mut stored_partial,
                 &mut flops_static,
+                numbering.as_mut(),
             );
             schur.insert((j, j), settled.clone());
             let mut full = Sum::from(settled);
@@ -420,7 +508,13 @@ fn emit_factor_at(
             let sum = if is_static {
                 s_sum
             } else {
-                let settled = settle(&s_sum, &mut s_col, &mut stored_partial, &mut flops_static);
+                let settled = settle(
+                    &s_sum,
+                    &mut s_col,
+                    &mut stored_partial,
+                    &mut flops_static,
+                    numbering.as_mut(),
+                );
                 schur.insert((i, j), settled.clone());
                 let mut full = Sum::from(settled);
                 full.add_sum(&d_sum);
@@ -436,6 +530,26 @@ fn emit_factor_at(
                 }
                 None => {
                     let coupling = is_static && dual && i >= split;
+                    let e = sum.to_factor_tokens();
+                    let factor = match dinv[j] {
+                        Slot::Const(di) => lit(di),
+                        Slot::Stored(k) => {
+                            let k = ix(k);
+                            quote!(dinv[#k])
+                        }
+                    };
+                    // a static entry whose value an earlier slot holds
+                    let key = match numbering.as_ref() {
+                        Some(n) if is_static => Some(format!("{} * {}", n.key(&e), factor)),
+                        _ => None,
+                    };
+                    let known = key
+                        .as_ref()
+                        .and_then(|key| numbering.as_ref().and_then(|n| n.l.get(key)));
+                    if let Some(&idx) = known {
+                        l.insert((i, j), Slot::Stored(idx));
+                        continue;
+                    }
                     let idx = match l21_base {
                         Some(_) if coupling => {
                             stored_l21 += 1;
@@ -449,14 +563,9 @@ fn emit_factor_at(
                     if is_static && !coupling {
                         stored_leading += 1;
                     }
-                    let e = sum.to_factor_tokens();
-                    let factor = match dinv[j] {
-                        Slot::Const(di) => lit(di),
-                        Slot::Stored(k) => {
-                            let k = ix(k);
-                            quote!(dinv[#k])
-                        }
-                    };
+                    if let (Some(n), Some(key)) = (numbering.as_mut(), key) {
+                        n.l.insert(key, idx);
+                    }
                     let at = ix(idx);
                     let code = quote!(l[#at] = #e * #factor;);
                     if coupling {
@@ -491,9 +600,19 @@ fn emit_factor_at(
             code.extend(quote!({ #c_ts #c_col }));
             coupling_chunks.push(stage, code);
         }
+        // with value numbering a temporary may have lost its every use
+        let mut used = std::collections::HashSet::new();
+        names_in(&s_col, &mut used);
+        let mut temporaries = TokenStream::new();
+        for (name, definition, flops) in &s_temporaries {
+            if numbering.is_none() || used.contains(name) {
+                temporaries.extend(definition.clone());
+                flops_static += flops;
+            }
+        }
         if !s_col.is_empty() {
             let mut code = comment(&note);
-            code.extend(quote!({ #s_col }));
+            code.extend(quote!({ #temporaries #s_col }));
             if dual && !is_static {
                 coupling_chunks.push(stage, code);
             } else {
@@ -528,8 +647,10 @@ fn emit_factor_at(
 /// of L outside the block left out. `offset` is subtracted from node indices
 /// to index `b` and `x` (0 for KKT-ordered vectors).
 /// Where a sweep keeps its intermediate values. Unrolled, they are locals
-/// (y3, x3), which the compiler keeps in registers; looped, they live in two
-/// arrays so that a stage's body can be indexed.
+/// (y3, x3), which the compiler keeps in registers; looped, they live in one
+/// array so that a stage's body can be indexed: the backward sweep
+/// overwrites y_k with x_k in place (x_k needs y_k and the x_i after it
+/// only), which keeps a long horizon's solve within the L1 cache.
 struct SweepValues {
     looped: bool,
     start: usize,
@@ -539,7 +660,7 @@ impl SweepValues {
     fn declare(&self, len: usize) -> TokenStream {
         if self.looped {
             let len = ix(len);
-            quote!(let mut ys = [0.0f64; #len]; let mut xs = [0.0f64; #len];)
+            quote!(let mut vs = [0.0f64; #len];)
         } else {
             TokenStream::new()
         }
@@ -547,8 +668,8 @@ impl SweepValues {
 
     fn value(&self, name: &str, k: usize) -> TokenStream {
         if self.looped {
-            let (arr, i) = (format_ident!("{}s", name), ix(k - self.start));
-            quote!(#arr[#i])
+            let i = ix(k - self.start);
+            quote!(vs[#i])
         } else {
             let id = format_ident!("{}{}", name, k);
             quote!(#id)
@@ -655,12 +776,7 @@ fn emit_h_solve_gt(kkt: &Kkt, sym: &Symbolic, f: &Factor, looped: bool) -> Token
     let split = sym.static_columns;
     let lam0 = kkt.num_primal + kkt.num_equalities;
     let values = SweepValues { looped, start: 0 };
-    let mut body = if looped {
-        let len = ix(split);
-        quote!(let mut xs = [0.0f64; #len];)
-    } else {
-        TokenStream::new()
-    };
+    let mut body = values.declare(split);
     body.extend(comment(
         "backward: x_k = (L_21' lam)_k - sum_i L_ik x_i, the sum over the H block",
     ));

@@ -66,7 +66,8 @@ pub struct Summary {
     pub kkt_nonzeros: usize,
     /// Strictly lower nonzeros of the factor L.
     pub factor_nonzeros: usize,
-    /// Entries of L that are runtime values (the rest are folded constants).
+    /// Stored entries of L: runtime values, one slot per distinct value (the
+    /// rest are folded constants or repeat an earlier entry's value).
     pub factor_stored: usize,
     pub strategy: &'static str,
     /// Why that strategy: the spec's `ordering`, or `auto`'s reason.
@@ -111,7 +112,7 @@ impl std::fmt::Display for Summary {
         }
         writeln!(
             f,
-            "elimination strategy: {} (nnz(L) = {}, {} runtime entries after folding constants)",
+            "elimination strategy: {} (nnz(L) = {}, {} stored entries after folding constants and sharing repeated values)",
             self.strategy, self.factor_nonzeros, self.factor_stored
         )?;
         writeln!(f, "  chosen by: {}", self.strategy_reason)?;

@@ -98,6 +98,42 @@ fn the_range_space_factorisation_grows_by_a_fixed_cost_per_stage() {
     );
 }
 
+/// Value numbering: on the Panda's time-invariant spec every interior
+/// stage's static columns repeat one stage's values, so the once-per-solve
+/// part of the factorisation costs the same at every horizon and the stored
+/// factor grows by the dynamic part's fixed count per stage. On a
+/// time-varying spec (each stage its own Phi and Gamma) nothing repeats
+/// and the once-per-solve part grows with the horizon.
+#[test]
+fn repeated_stages_are_factorised_once_per_solve() {
+    let panda = |horizon: usize| {
+        summary("panda_pvi.toml", |t| {
+            t.replace("horizon = 10", &format!("horizon = {horizon}"))
+                .replace("[solver]", "[solver]\nordering = \"range_space\"")
+        })
+    };
+    let (a, b, c) = (panda(10), panda(20), panda(40));
+    assert_eq!(a.flops_setup, b.flops_setup);
+    assert_eq!(b.flops_setup, c.flops_setup);
+    assert_eq!(
+        (b.factor_stored - a.factor_stored) * 2,
+        c.factor_stored - b.factor_stored
+    );
+    // far fewer slots than entries: the static columns' repeats share slots
+    assert!(c.factor_stored * 3 < c.factor_nonzeros * 2, "{c}");
+    let varying = |horizon: usize| {
+        summary("tests/time_varying_affine.toml", |t| {
+            let n = t
+                .lines()
+                .find_map(|l| l.strip_prefix("horizon = "))
+                .expect("a horizon")
+                .to_string();
+            t.replace(&format!("horizon = {n}"), &format!("horizon = {horizon}"))
+        })
+    };
+    assert!(varying(10).flops_setup < varying(20).flops_setup);
+}
+
 /// Held rows are factorised with W = 0 where every row is pivoted after its
 /// variables (the range-space order), and with a small W where a row comes
 /// first (the stage-wise order puts the input-bound rows of u_{j-1} before
