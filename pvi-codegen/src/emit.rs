@@ -721,6 +721,16 @@ fn emit_backward(
     (backward.finish(values.looped), flops)
 }
 
+/// Where the forward sweep starts.
+#[derive(Clone, Copy)]
+enum Forward {
+    /// From b: y_k = b_{perm k} - sum_j L_kj y_j.
+    Plain,
+    /// From [`emit_forward_static`]'s cache of b, which holds y_k for the
+    /// static columns k and b_{perm k} - sum_{j static} L_kj y_j for the rest.
+    Cached,
+}
+
 fn emit_triangular(
     kkt: &Kkt,
     sym: &Symbolic,
@@ -728,21 +738,33 @@ fn emit_triangular(
     range: std::ops::Range<usize>,
     offset: usize,
     looped: bool,
+    from: Forward,
 ) -> (TokenStream, usize) {
     let l_arr = quote!(l);
+    let split = sym.static_columns;
     let inside = |i: &usize| range.contains(i);
     let values = SweepValues {
         looped,
         start: range.start,
     };
     let mut body = values.declare(range.len());
-    body.extend(comment("forward: y_k = b_{perm k} - sum_j L_kj y_j"));
+    body.extend(comment(match from {
+        Forward::Plain => "forward: y_k = b_{perm k} - sum_j L_kj y_j",
+        Forward::Cached => "forward: y_k = cache_k - sum_{j dynamic} L_kj y_j (cache_k is y_k itself for a static k)",
+    }));
     let mut flops = 0;
     let mut forward = StageChunks::default();
     for k in range.clone() {
         let src = ix(sym.perm[k] - offset);
-        let mut s = Sum::from(Mono::atom(1.0, quote!(b[#src])));
-        for &j in sym.rows[k].iter().filter(|j| inside(j)) {
+        let (mut s, first) = match from {
+            Forward::Plain => (Sum::from(Mono::atom(1.0, quote!(b[#src]))), range.start),
+            Forward::Cached => {
+                let at = ix(k);
+                let first = if k < split { k } else { split };
+                (Sum::from(Mono::atom(1.0, quote!(cache[#at]))), first)
+            }
+        };
+        for &j in sym.rows[k].iter().filter(|j| inside(j) && **j >= first) {
             s.sub(
                 f.l[&(k, j)]
                     .mono(&l_arr)
@@ -798,7 +820,33 @@ fn emit_h_solve_gt(kkt: &Kkt, sym: &Symbolic, f: &Factor, looped: bool) -> Token
 
 /// The full solve with the factor.
 fn emit_solve(kkt: &Kkt, sym: &Symbolic, f: &Factor, looped: bool) -> (TokenStream, usize) {
-    emit_triangular(kkt, sym, f, 0..kkt.size, 0, looped)
+    emit_triangular(kkt, sym, f, 0..kkt.size, 0, looped, Forward::Plain)
+}
+
+/// The part of the forward sweep L y = P b that sees only the static
+/// columns, for a right-hand side that several factorisations share (the
+/// finish's steps change W alone): cache_k = y_k for a static column k, and
+/// cache_k = b_{perm k} - sum_{j static} L_kj y_j for the others. The sums
+/// run in the plain sweep's order, so a solve from the cache gives the plain
+/// solve's result bit for bit.
+fn emit_forward_static(kkt: &Kkt, sym: &Symbolic, f: &Factor, looped: bool) -> TokenStream {
+    let split = sym.static_columns;
+    let mut forward = StageChunks::default();
+    for k in 0..kkt.size {
+        let (src, at) = (ix(sym.perm[k]), ix(k));
+        let mut s = Sum::from(Mono::atom(1.0, quote!(b[#src])));
+        for &j in sym.rows[k].iter().filter(|&&j| j < split) {
+            let y = ix(j);
+            s.sub(
+                f.l[&(k, j)]
+                    .mono(&quote!(l))
+                    .mul(&Mono::atom(1.0, quote!(cache[#y]))),
+            );
+        }
+        let e = s.to_tokens();
+        forward.push(kkt.stage[sym.perm[k]], quote!(cache[#at] = #e;));
+    }
+    forward.finish(looped)
 }
 
 /// Straight-line product out = K_struct v (both triangles, no -W, no regularisation).
@@ -881,8 +929,9 @@ fn emit_dual_kernels(
     let (n, split) = (kkt.size, sym.static_columns);
     let lam0 = kkt.num_primal + kkt.num_equalities;
     // H^-1 b on the leading block; (-W - M)^-1 b on the trailing one, indexed by inequality row.
-    let (h_solve, _) = emit_triangular(kkt, sym, f, 0..split, 0, looped);
-    let (lam_solve, mut flops) = emit_triangular(kkt, sym, f, split..n, lam0, looped);
+    let (h_solve, _) = emit_triangular(kkt, sym, f, 0..split, 0, looped, Forward::Plain);
+    let (lam_solve, mut flops) =
+        emit_triangular(kkt, sym, f, split..n, lam0, looped, Forward::Plain);
     // out = M v, M_ab = -(partial sum of the pair), symmetric.
     let ni = n - split;
     let mut rows: Vec<Vec<(usize, Mono)>> = vec![Vec::new(); ni];
@@ -952,17 +1001,36 @@ fn emit_hessian_product(p: &Problem, kkt: &Kkt, looped: bool) -> TokenStream {
 /// ([`Symbolic::rows_follow_their_variables`]), so that the factor is
 /// exact and the refinement usually stops at its first residual; else a
 /// small positive weight, refined away.
-fn full_finish_code(held_row_weight: f64, rows_mul: &TokenStream) -> (TokenStream, TokenStream) {
+fn full_finish_code(kernels: &Kernels) -> (TokenStream, TokenStream) {
+    let (rows_mul, forward_static, solve_cached) = (
+        &kernels.rows,
+        &kernels.forward_static,
+        &kernels.solve_cached,
+    );
     // the generator's estimates count the same bound (`symbolic::FINISH_REFINEMENT_PASSES`)
     let passes = proc_macro2::Literal::u64_unsuffixed(crate::symbolic::FINISH_REFINEMENT_PASSES);
     // Debug writes 0.0 and 1e-8 where Display would write 0.00000001
-    let held_row_weight: proc_macro2::Literal = format!("{held_row_weight:?}")
+    let held_row_weight: proc_macro2::Literal = format!("{:?}", kernels.held_row_weight)
         .parse()
         .expect("a float's Debug form is a Rust literal");
     let method = quote! {
         /// out = G v[..NZ]: the inequality rows on the primal part of a KKT vector.
         fn rows_mul(p: &Params, a_s: &[[[f64; NX]; NC]; NA], v: &[f64; NK], out: &mut [f64; NI]) {
             #rows_mul
+        }
+
+        /// The forward sweep of b over the static columns, which the
+        /// finish's factorisations share: cache_k = y_k for a static k, and
+        /// b_{perm k} - sum_{j static} L_kj y_j for the others (by permuted position).
+        fn forward_static(l: &[f64; NL], b: &[f64; NK], cache: &mut [f64; NK]) {
+            #forward_static
+        }
+
+        /// x = K^-1 b from `forward_static`'s cache of b: the dynamic
+        /// columns' forward sweep and the backward sweep (the plain solve's
+        /// result, bit for bit, with less work).
+        fn solve_cached(l: &[f64; NL], dinv: &[f64; NK], cache: &[f64; NK], x: &mut [f64; NK]) {
+            #solve_cached
         }
 
         /// The active-set finish on the full KKT system (the crossover of
@@ -987,13 +1055,15 @@ fn full_finish_code(held_row_weight: f64, rows_mul: &TokenStream) -> (TokenStrea
             const FINISH_REFINEMENT_STEPS: u32 = #passes;
             let primal_scale = self.primal_scale;
             let mut active = *guess;
+            __pvi_comment!("the right-hand side does not change with W: its sweep over the static columns is shared by every step");
+            self.qp_rhs();
+            Self::forward_static(&self.l, &self.rhs, &mut self.forward);
             for _ in 0..steps {
                 __pvi_comment!("factorised with W_A = HELD_ROW_WEIGHT, refined against W_A = 0");
                 for i in 0..NI { self.w[i] = if active[i] { HELD_ROW_WEIGHT } else { DROPPED_ROW_WEIGHT }; }
                 self.factor_dynamic();
                 for i in 0..NI { if active[i] { self.w[i] = 0.0; } }
-                self.qp_rhs();
-                ldl_solve(&self.l, &self.dinv, &self.rhs, &mut self.step);
+                Self::solve_cached(&self.l, &self.dinv, &self.forward, &mut self.step);
                 __pvi_comment!("with W_A = 0 in the factor the plain solve is exact but for rounding: it judges the rows, and only the last active set's solve is refined (then judged again)");
                 let mut refined = HELD_ROW_WEIGHT != 0.0;
                 if refined { self.refine(p, FINISH_REFINEMENT_STEPS, self.refined_enough()); }
@@ -1529,6 +1599,8 @@ pub fn emit(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Emitted {
         product: product_body,
         hessian: hessian_body,
         rows: emit_block_product(p, kkt, lam0..kkt.size, 0..kkt.num_primal, looped).0,
+        forward_static: emit_forward_static(kkt, sym, &factor, looped),
+        solve_cached: emit_triangular(kkt, sym, &factor, 0..kkt.size, 0, looped, Forward::Cached).0,
         held_row_weight: if sym.rows_follow_their_variables {
             0.0
         } else {
@@ -1553,6 +1625,11 @@ struct Kernels {
     hessian: TokenStream,
     /// out = G v over the primal part of v (the full path's finish, the dual path's `g_mul`).
     rows: TokenStream,
+    /// The full path's finish: the static columns' part of the forward
+    /// sweep, once per right-hand side ([`emit_forward_static`]), and the
+    /// solve from it.
+    forward_static: TokenStream,
+    solve_cached: TokenStream,
     /// W of a held row in the full path's finish ([`full_finish_code`]).
     held_row_weight: f64,
 }
@@ -1617,7 +1694,7 @@ fn emit_module(
     let (full_code, full_first_finish) = if is_dual || !has_rows || p.soft_rows.is_some() {
         (quote!(), quote!())
     } else {
-        full_finish_code(kernels.held_row_weight, &kernels.rows)
+        full_finish_code(kernels)
     };
     // the guess first on the full path (the dual path starts from it too);
     // not with soft rows, whose slacks' linear cost leaves the guess a dual residual
@@ -2217,6 +2294,8 @@ fn emit_module(
                 kres: [f64; NK],
                 corr: [f64; NK],
                 tmp: [f64; NK],
+                /// The finish's right-hand side, swept over the static columns (`forward_static`).
+                forward: [f64; NK],
                 /// [z; nu] at lam = 0 (the dual path's recovery starts from it).
                 unconstrained: [f64; NK],
                 ds_aff: [f64; NI],
@@ -2319,6 +2398,7 @@ fn emit_module(
                         kres: [0.0; NK],
                         corr: [0.0; NK],
                         tmp: [0.0; NK],
+                        forward: [0.0; NK],
                         unconstrained: [0.0; NK],
                         ds_aff: [0.0; NI],
                         dlam_aff: [0.0; NI],

@@ -248,6 +248,8 @@ pub mod tiny {
         kres: [f64; NK],
         corr: [f64; NK],
         tmp: [f64; NK],
+        /// The finish's right-hand side, swept over the static columns (`forward_static`).
+        forward: [f64; NK],
         /// [z; nu] at lam = 0 (the dual path's recovery starts from it).
         unconstrained: [f64; NK],
         ds_aff: [f64; NI],
@@ -442,6 +444,7 @@ pub mod tiny {
                 kres: [0.0; NK],
                 corr: [0.0; NK],
                 tmp: [0.0; NK],
+                forward: [0.0; NK],
                 unconstrained: [0.0; NK],
                 ds_aff: [0.0; NI],
                 dlam_aff: [0.0; NI],
@@ -643,6 +646,100 @@ pub mod tiny {
             out[4] = -v[0];
             out[5] = -v[3];
         }
+        /// The forward sweep of b over the static columns, which the
+        /// finish's factorisations share: cache_k = y_k for a static k, and
+        /// b_{perm k} - sum_{j static} L_kj y_j for the others (by permuted position).
+        fn forward_static(l: &[f64; NL], b: &[f64; NK], cache: &mut [f64; NK]) {
+            cache[0] = b[0];
+            cache[1] = b[1];
+            cache[2] = b[2];
+            cache[3] = b[3];
+            cache[4] = b[4];
+            cache[5] = b[5];
+            cache[6] = b[12] - 0.99999999999999 * cache[0];
+            cache[7] = b[14] + 0.99999999999999 * cache[0];
+            cache[8] = b[6] - l[0] * cache[0] - 0.49999999999999745 * cache[1];
+            cache[9] = b[7] - l[1] * cache[0] - 0.2499999999999994 * cache[2];
+            cache[10] = b[10] - l[2] * cache[1] - l[5] * cache[2];
+            cache[11] = b[13] - 0.99999999999999 * cache[3];
+            cache[12] = b[15] + 0.99999999999999 * cache[3];
+            cache[13] = b[8] - l[3] * cache[1] - l[6] * cache[2] - l[0] * cache[3]
+                - 0.49999999999999745 * cache[4];
+            cache[14] = b[9] - l[4] * cache[1] - l[7] * cache[2] - l[1] * cache[3]
+                - 0.2499999999999994 * cache[5];
+            cache[15] = b[11] - l[2] * cache[4] - l[5] * cache[5];
+        }
+        /// x = K^-1 b from `forward_static`'s cache of b: the dynamic
+        /// columns' forward sweep and the backward sweep (the plain solve's
+        /// result, bit for bit, with less work).
+        fn solve_cached(
+            l: &[f64; NL],
+            dinv: &[f64; NK],
+            cache: &[f64; NK],
+            x: &mut [f64; NK],
+        ) {
+            let mut vs = [0.0f64; 16];
+            // forward: y_k = cache_k - sum_{j dynamic} L_kj y_j (cache_k is y_k itself for a static k)
+            vs[0] = cache[0];
+            vs[1] = cache[1];
+            vs[2] = cache[2];
+            vs[3] = cache[3];
+            vs[4] = cache[4];
+            vs[5] = cache[5];
+            vs[6] = cache[6];
+            vs[7] = cache[7] - l[8] * vs[6];
+            vs[8] = cache[8] - l[9] * vs[6] - l[11] * vs[7];
+            vs[9] = cache[9] - l[10] * vs[6] - l[12] * vs[7] - l[13] * vs[8];
+            vs[10] = cache[10] - l[14] * vs[8] - l[17] * vs[9];
+            vs[11] = cache[11];
+            vs[12] = cache[12] - l[22] * vs[11];
+            vs[13] = cache[13] - l[15] * vs[8] - l[18] * vs[9] - l[20] * vs[10]
+                - l[23] * vs[11] - l[25] * vs[12];
+            vs[14] = cache[14] - l[16] * vs[8] - l[19] * vs[9] - l[21] * vs[10]
+                - l[24] * vs[11] - l[26] * vs[12] - l[27] * vs[13];
+            vs[15] = cache[15] - l[28] * vs[13] - l[29] * vs[14];
+            // backward: x_k = y_k / D_k - sum_i L_ik x_i
+            vs[15] = dinv[15] * vs[15];
+            x[11] = vs[15];
+            vs[14] = dinv[14] * vs[14] - l[29] * vs[15];
+            x[9] = vs[14];
+            vs[13] = dinv[13] * vs[13] - l[28] * vs[15] - l[27] * vs[14];
+            x[8] = vs[13];
+            vs[12] = dinv[12] * vs[12] - l[26] * vs[14] - l[25] * vs[13];
+            x[15] = vs[12];
+            vs[11] = dinv[11] * vs[11] - l[24] * vs[14] - l[23] * vs[13]
+                - l[22] * vs[12];
+            x[13] = vs[11];
+            vs[10] = dinv[10] * vs[10] - l[21] * vs[14] - l[20] * vs[13];
+            x[10] = vs[10];
+            vs[9] = dinv[9] * vs[9] - l[19] * vs[14] - l[18] * vs[13] - l[17] * vs[10];
+            x[7] = vs[9];
+            vs[8] = dinv[8] * vs[8] - l[16] * vs[14] - l[15] * vs[13] - l[14] * vs[10]
+                - l[13] * vs[9];
+            x[6] = vs[8];
+            vs[7] = dinv[7] * vs[7] - l[12] * vs[9] - l[11] * vs[8];
+            x[14] = vs[7];
+            vs[6] = dinv[6] * vs[6] - l[10] * vs[9] - l[9] * vs[8] - l[8] * vs[7];
+            x[12] = vs[6];
+            vs[5] = 0.2499999999999994 * vs[5] - l[5] * vs[15]
+                - 0.2499999999999994 * vs[14];
+            x[5] = vs[5];
+            vs[4] = 0.49999999999999745 * vs[4] - l[2] * vs[15]
+                - 0.49999999999999745 * vs[13];
+            x[4] = vs[4];
+            vs[3] = 0.99999999999999 * vs[3] - l[1] * vs[14] - l[0] * vs[13]
+                + 0.99999999999999 * vs[12] - 0.99999999999999 * vs[11];
+            x[3] = vs[3];
+            vs[2] = 0.2499999999999994 * vs[2] - l[7] * vs[14] - l[6] * vs[13]
+                - l[5] * vs[10] - 0.2499999999999994 * vs[9];
+            x[2] = vs[2];
+            vs[1] = 0.49999999999999745 * vs[1] - l[4] * vs[14] - l[3] * vs[13]
+                - l[2] * vs[10] - 0.49999999999999745 * vs[8];
+            x[1] = vs[1];
+            vs[0] = 0.99999999999999 * vs[0] - l[1] * vs[9] - l[0] * vs[8]
+                + 0.99999999999999 * vs[7] - 0.99999999999999 * vs[6];
+            x[0] = vs[0];
+        }
         /// The active-set finish on the full KKT system (the crossover of
         /// interior-point practice). With the rows A held as equalities
         /// (W_A = 0) and the others dropped (W_I = DROPPED_ROW_WEIGHT, so that
@@ -670,6 +767,9 @@ pub mod tiny {
             const FINISH_REFINEMENT_STEPS: u32 = 3;
             let primal_scale = self.primal_scale;
             let mut active = *guess;
+            // the right-hand side does not change with W: its sweep over the static columns is shared by every step
+            self.qp_rhs();
+            Self::forward_static(&self.l, &self.rhs, &mut self.forward);
             for _ in 0..steps {
                 // factorised with W_A = HELD_ROW_WEIGHT, refined against W_A = 0
                 for i in 0..NI {
@@ -685,8 +785,7 @@ pub mod tiny {
                         self.w[i] = 0.0;
                     }
                 }
-                self.qp_rhs();
-                ldl_solve(&self.l, &self.dinv, &self.rhs, &mut self.step);
+                Self::solve_cached(&self.l, &self.dinv, &self.forward, &mut self.step);
                 // with W_A = 0 in the factor the plain solve is exact but for rounding: it judges the rows, and only the last active set's solve is refined (then judged again)
                 let mut refined = HELD_ROW_WEIGHT != 0.0;
                 if refined {
