@@ -20,7 +20,7 @@ pub fn harness_dir() -> PathBuf {
 pub enum Mode {
     /// `pvi_codegen::verify::harness_main`.
     Verify,
-    /// `pvi_codegen::verify::timing_main`.
+    /// `pvi_codegen::verify::timing_main`, every module's solver at once.
     Timing,
 }
 
@@ -42,8 +42,9 @@ pub fn build(name: &str, source: &str, mode: Mode) -> Result<Built, String> {
 }
 
 /// One crate (directory `crate_dir` under [`harness_dir`]) holding several
-/// generated modules `(name, source)`. With more than one, the binary's first
-/// argument is the index of the module to run; the rest go to the entry point.
+/// generated modules `(name, source)`. Verifying with more than one, the
+/// binary's first argument is the index of the module to run and the rest go
+/// to the entry point; timing takes every module's solver, in order.
 pub fn build_many(crate_dir: &str, modules: &[(&str, &str)], mode: Mode) -> Result<Built, String> {
     let root = harness_dir();
     let krate = root.join(crate_dir);
@@ -56,10 +57,10 @@ pub fn build_many(crate_dir: &str, modules: &[(&str, &str)], mode: Mode) -> Resu
     );
     let entry = match mode {
         Mode::Verify => "pvi_codegen::verify::harness_main(solver, &args).map(|all| if !all { std::process::exit(1) })",
-        Mode::Timing => "pvi_codegen::verify::timing_main(solver, &args)",
+        Mode::Timing => "pvi_codegen::verify::timing_main(&mut solvers, &args)",
     };
     let mut main = format!("//! @generated harness for {} solver(s).\n", modules.len());
-    let mut arms = String::new();
+    let (mut arms, mut all) = (String::new(), String::new());
     for (i, (name, _)) in modules.iter().enumerate() {
         main.push_str(&format!(
             "mod solver_{i} {{\n    include!(\"solver_{i}.rs\");\n}}\npvi_codegen::adapt_solver!(Adapter{i}, solver_{i}::{name});\n"
@@ -67,16 +68,23 @@ pub fn build_many(crate_dir: &str, modules: &[(&str, &str)], mode: Mode) -> Resu
         arms.push_str(&format!(
             "        {i} => &mut Adapter{i}::new() as &mut dyn pvi_codegen::verify::GeneratedSolver,\n"
         ));
+        all.push_str(&format!("        Box::new(Adapter{i}::new()),\n"));
     }
-    let pick = if modules.len() > 1 {
-        "args.remove(0).parse::<usize>().unwrap_or(usize::MAX)"
+    if mode == Mode::Timing {
+        main.push_str(&format!(
+            "\nfn main() {{\n    let args: Vec<String> = std::env::args().skip(1).collect();\n    let mut solvers: Vec<Box<dyn pvi_codegen::verify::GeneratedSolver>> = vec![\n{all}    ];\n    if let Err(e) = {entry} {{\n        eprintln!(\"error: {{e}}\");\n        std::process::exit(2);\n    }}\n}}\n"
+        ));
     } else {
-        "0"
-    };
-    main.push_str(&format!(
-        "\nfn main() {{\n    #[allow(unused_mut)] // only the multi-module harness removes the index\n    let mut args: Vec<String> = std::env::args().skip(1).collect();\n    if args.is_empty() && {multi} {{\n        eprintln!(\"error: harness: expected INDEX first\");\n        std::process::exit(2);\n    }}\n    let index = {pick};\n    let solver = match index {{\n{arms}        _ => {{\n            eprintln!(\"error: harness: no module {{index}}\");\n            std::process::exit(2);\n        }}\n    }};\n    if let Err(e) = {entry} {{\n        eprintln!(\"error: {{e}}\");\n        std::process::exit(2);\n    }}\n}}\n",
-        multi = modules.len() > 1,
-    ));
+        let pick = if modules.len() > 1 {
+            "args.remove(0).parse::<usize>().unwrap_or(usize::MAX)"
+        } else {
+            "0"
+        };
+        main.push_str(&format!(
+            "\nfn main() {{\n    #[allow(unused_mut)] // only the multi-module harness removes the index\n    let mut args: Vec<String> = std::env::args().skip(1).collect();\n    if args.is_empty() && {multi} {{\n        eprintln!(\"error: harness: expected INDEX first\");\n        std::process::exit(2);\n    }}\n    let index = {pick};\n    let solver = match index {{\n{arms}        _ => {{\n            eprintln!(\"error: harness: no module {{index}}\");\n            std::process::exit(2);\n        }}\n    }};\n    if let Err(e) = {entry} {{\n        eprintln!(\"error: {{e}}\");\n        std::process::exit(2);\n    }}\n}}\n",
+            multi = modules.len() > 1,
+        ));
+    }
     let write =
         |path: PathBuf, text: &str| crate::write_if_changed(&path, text).map_err(|e| e.to_string());
     write(krate.join("Cargo.toml"), &manifest)?;

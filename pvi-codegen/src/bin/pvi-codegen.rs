@@ -146,7 +146,7 @@ fn verify(args: &[String]) -> Result<ExitCode, String> {
 /// The Panda QP family at several horizons: generation time, generated lines,
 /// compile time and solve time, as a table.
 fn scaling(args: &[String]) -> Result<ExitCode, String> {
-    let (mut horizons, mut count) = (vec![5usize, 10, 20, 40], 300usize);
+    let (mut horizons, mut count) = (vec![5usize, 10, 20, 40], 900usize);
     let mut ordering = "auto".to_owned();
     let mut code = "auto".to_owned();
     let mut i = 0;
@@ -192,6 +192,7 @@ fn scaling(args: &[String]) -> Result<ExitCode, String> {
     println!("| N | strategy | code | generation [ms] | lines | nnz(L) | compile [s] | solve median [us] | p99 [us] | iterations (median) | median, rows cut at none / some / all stages [us] |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
     let mut base = None;
+    let mut rows = Vec::with_capacity(horizons.len());
     for n in horizons {
         let name = format!("panda_scaling_{n}");
         let text = format!("name = \"{name}\"\nhorizon = {n}\nstates = 6\ninputs = 3\n\n[cost]\nstate = [1, 1, 1, 1, 1, 1]\ninput = [0.1, 0.1, 0.1]\n\n[constraints]\nstate_rows = 1\n\n[solver]\nordering = \"{ordering}\"\ncode = \"{code}\"\n");
@@ -212,14 +213,31 @@ fn scaling(args: &[String]) -> Result<ExitCode, String> {
             .map_err(|e| e.to_string())?;
             base = Some(());
         }
+        // each horizon's own crate, for its compile time
         let built = harness::build(&name, &generated.source, Mode::Timing)?;
-        let out = Command::new(&built.binary)
-            .arg(&spec)
-            .arg(count.to_string())
-            .output()
-            .map_err(|e| format!("running the harness: {e}"))?;
-        let line = String::from_utf8_lossy(&out.stdout).trim().to_owned();
-        let fields: Vec<&str> = line.split_whitespace().collect();
+        rows.push((n, name, spec, generated, gen_ms, built.build_seconds));
+    }
+    // one binary times every horizon, interleaved (`verify::timing_main`)
+    let modules: Vec<(&str, &str)> = rows
+        .iter()
+        .map(|(_, name, _, g, _, _)| (name.as_str(), g.source.as_str()))
+        .collect();
+    let timing = harness::build_many("panda_scaling-timing", &modules, Mode::Timing)?;
+    let out = Command::new(&timing.binary)
+        .arg(count.to_string())
+        .args(rows.iter().map(|(_, _, spec, _, _, _)| spec))
+        .output()
+        .map_err(|e| format!("running the harness: {e}"))?;
+    if !out.status.success() {
+        return Err(format!(
+            "the timing harness failed: {}",
+            String::from_utf8_lossy(&out.stderr).trim()
+        ));
+    }
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let mut lines = stdout.lines();
+    for (n, _, _, generated, gen_ms, build_seconds) in &rows {
+        let fields: Vec<&str> = lines.next().unwrap_or("").split_whitespace().collect();
         let s = &generated.summary;
         let mode = s.code.split([' ', ',']).next().unwrap_or(s.code);
         let auto = if s.code.contains("auto") {
@@ -228,11 +246,10 @@ fn scaling(args: &[String]) -> Result<ExitCode, String> {
             ""
         };
         println!(
-            "| {n} | {} | {mode}{auto} | {gen_ms:.0} | {} | {} | {:.1} | {} | {} | {} | {} / {} / {} |",
+            "| {n} | {} | {mode}{auto} | {gen_ms:.0} | {} | {} | {build_seconds:.1} | {} | {} | {} | {} / {} / {} |",
             s.strategy,
             generated.source.lines().count(),
             s.factor_nonzeros,
-            built.build_seconds,
             fields.first().unwrap_or(&"?"),
             fields.get(1).unwrap_or(&"?"),
             fields.get(2).unwrap_or(&"?"),
