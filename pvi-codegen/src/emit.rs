@@ -311,11 +311,29 @@ impl StageChunks {
 /// they, and the sums over them that later columns need, are computed once
 /// per solve (`partial[..]`); each iteration finishes the remaining columns.
 fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Factor {
-    let first = emit_factor_at(p, kkt, sym, looped, None);
+    let first = emit_factor_at(p, kkt, sym, looped, None, None);
     if !looped || !dual_order(kkt, sym) {
         return first;
     }
-    emit_factor_at(p, kkt, sym, looped, Some(first.stored_leading))
+    emit_factor_at(p, kkt, sym, looped, Some(first.stored_leading), None)
+}
+
+/// The dynamic part of the factorisation with every inequality row deleted
+/// (W = infinity, lam = 0): the factor of the equality-constrained QP, for
+/// the finish's first solve, which holds no row. It writes `full`'s slots,
+/// with zeros for the rows (D^-1 = 0 and L = 0 below and beside their
+/// pivots), so that the plain solves and the refinement work on it as they
+/// are; it skips every update a row would make, which the full factor
+/// computes at W = DROPPED_ROW_WEIGHT only to add terms of 1e-12.
+fn emit_factor_rows_deleted(
+    p: &Problem,
+    kkt: &Kkt,
+    sym: &Symbolic,
+    looped: bool,
+    full: &Factor,
+) -> (TokenStream, usize) {
+    let f = emit_factor_at(p, kkt, sym, looped, None, Some(full));
+    (f.dynamic_body, f.flops_dynamic)
 }
 
 /// The dual path: the static columns are exactly the cost-and-dynamics block.
@@ -335,6 +353,7 @@ fn emit_factor_at(
     sym: &Symbolic,
     looped: bool,
     l21_base: Option<usize>,
+    rows_deleted_from: Option<&Factor>,
 ) -> Factor {
     let n = kkt.size;
     let (mut static_chunks, mut dynamic_chunks) = (StageChunks::default(), StageChunks::default());
@@ -360,6 +379,31 @@ fn emit_factor_at(
         let kind = kkt.kinds[node];
         let sign = pivot_sign(kind);
         let is_static = j < split;
+        if let Some(full) = rows_deleted_from {
+            // only the dynamic columns are emitted; the static part is `full`'s
+            if is_static {
+                d.push(Slot::Const(0.0));
+                dinv.push(full.dinv[j]);
+                continue;
+            }
+            if kind == NodeKind::Inequality {
+                let jl = ix(j);
+                let mut code = quote!(d[#jl] = 0.0; dinv[#jl] = 0.0;);
+                for &i in &sym.columns[j] {
+                    if let Some(Slot::Stored(at)) = full.l.get(&(i, j)) {
+                        let at = ix(*at);
+                        code.extend(quote!(l[#at] = 0.0;));
+                    }
+                    l.insert((i, j), Slot::Const(0.0));
+                }
+                d.push(Slot::Const(0.0));
+                dinv.push(Slot::Const(0.0));
+                let mut chunk = comment(&format!("column {j}: row {}, deleted", kkt.labels[node]));
+                chunk.extend(quote!({ #code }));
+                dynamic_chunks.push(kkt.stage[node], chunk);
+                continue;
+            }
+        }
         if j == split && l21_base.is_some() {
             // the per-iteration entries follow L21's range
             stored = stored_l21;
@@ -377,6 +421,9 @@ fn emit_factor_at(
         // t_k = L_jk D_k, in the part that owns column k
         let mut t: HashMap<usize, Mono> = HashMap::new();
         for (position, &k) in sym.rows[j].iter().enumerate() {
+            if rows_deleted_from.is_some() && k < split {
+                continue;
+            }
             let prod = Sum::from(l[&(j, k)].mono(&l_arr).mul(&d[k].mono(&quote!(d))));
             let m = match prod.value() {
                 Some(v) => Mono::constant(v),
@@ -413,6 +460,9 @@ fn emit_factor_at(
         }
         let mut pivot_dynamic = Sum::default();
         for &k in &sym.rows[j] {
+            if rows_deleted_from.is_some() && k < split {
+                continue;
+            }
             let term = l[&(j, k)].mono(&l_arr).mul(&t[&k]);
             if k < split {
                 pivot_static.sub(term);
@@ -424,13 +474,16 @@ fn emit_factor_at(
         let pivot = if is_static {
             pivot_static
         } else {
-            let settled = settle(
-                &pivot_static,
-                &mut s_col,
-                &mut stored_partial,
-                &mut flops_static,
-                numbering.as_mut(),
-            );
+            let settled = match rows_deleted_from {
+                Some(full) => full.schur[&(j, j)].clone(),
+                None => settle(
+                    &pivot_static,
+                    &mut s_col,
+                    &mut stored_partial,
+                    &mut flops_static,
+                    numbering.as_mut(),
+                ),
+            };
             schur.insert((j, j), settled.clone());
             let mut full = Sum::from(settled);
             if kind == NodeKind::Inequality {
@@ -441,7 +494,9 @@ fn emit_factor_at(
             full
         };
         let label = &kkt.labels[node];
-        match pivot.value() {
+        // a pivot that `full` stores is stored here too, for the solves
+        let stored_in_full = matches!(rows_deleted_from.map(|f| f.dinv[j]), Some(Slot::Stored(_)));
+        match pivot.value().filter(|_| !stored_in_full) {
             Some(v) => {
                 let v = if sign * v >= DYNAMIC_REGULARISATION {
                     v
@@ -479,6 +534,20 @@ fn emit_factor_at(
         }
         // below the pivot
         for &i in &sym.columns[j] {
+            if let Some(Slot::Const(v)) = rows_deleted_from.map(|f| f.l[&(i, j)]) {
+                // folded in `full` (no row reaches it): the same constant
+                l.insert((i, j), Slot::Const(v));
+                continue;
+            }
+            if rows_deleted_from.is_some() && kkt.kinds[sym.perm[i]] == NodeKind::Inequality {
+                // a deleted row's entries: zero, so that its forward value stays finite
+                if let Some(Slot::Stored(at)) = rows_deleted_from.and_then(|f| f.l.get(&(i, j))) {
+                    let at = ix(*at);
+                    d_col.extend(quote!(l[#at] = 0.0;));
+                }
+                l.insert((i, j), Slot::Const(0.0));
+                continue;
+            }
             let (a, b) = (sym.perm[i], node);
             let key = if a > b { (a, b) } else { (b, a) };
             let (mut s_sum, mut d_sum) = (Sum::default(), Sum::default());
@@ -487,7 +556,11 @@ fn emit_factor_at(
             }
             let (mut ri, mut rj) = (sym.rows[i].iter().peekable(), sym.rows[j].iter().peekable());
             while let (Some(&&x), Some(&&y)) = (ri.peek(), rj.peek()) {
-                if x == y {
+                if x == y && rows_deleted_from.is_some() && x < split {
+                    // the static columns' part is `full`'s partial sum
+                    ri.next();
+                    rj.next();
+                } else if x == y {
                     let term = l[&(i, x)].mono(&l_arr).mul(&t[&x]);
                     if x < split {
                         if is_static && dual && i >= split {
@@ -508,20 +581,28 @@ fn emit_factor_at(
             let sum = if is_static {
                 s_sum
             } else {
-                let settled = settle(
-                    &s_sum,
-                    &mut s_col,
-                    &mut stored_partial,
-                    &mut flops_static,
-                    numbering.as_mut(),
-                );
+                let settled = match rows_deleted_from {
+                    Some(full) => full.schur[&(i, j)].clone(),
+                    None => settle(
+                        &s_sum,
+                        &mut s_col,
+                        &mut stored_partial,
+                        &mut flops_static,
+                        numbering.as_mut(),
+                    ),
+                };
                 schur.insert((i, j), settled.clone());
                 let mut full = Sum::from(settled);
                 full.add_sum(&d_sum);
                 full
             };
+            // with the rows deleted, an entry goes to `full`'s slot (the solves read it there)
+            let full_slot = match rows_deleted_from.map(|f| f.l[&(i, j)]) {
+                Some(Slot::Stored(at)) => Some(at),
+                _ => None,
+            };
             let folded = match (sum.value(), dinv[j]) {
-                (Some(v), Slot::Const(di)) => Some(v * di),
+                (Some(v), Slot::Const(di)) if full_slot.is_none() => Some(v * di),
                 _ => None,
             };
             match folded {
@@ -551,6 +632,7 @@ fn emit_factor_at(
                         continue;
                     }
                     let idx = match l21_base {
+                        _ if full_slot.is_some() => full_slot.unwrap_or_default(),
                         Some(_) if coupling => {
                             stored_l21 += 1;
                             stored_l21 - 1
@@ -1007,6 +1089,7 @@ fn full_finish_code(kernels: &Kernels) -> (TokenStream, TokenStream) {
         &kernels.forward_static,
         &kernels.solve_cached,
     );
+    let factor_rows_deleted = &kernels.factor_rows_deleted;
     // the generator's estimates count the same bound (`symbolic::FINISH_REFINEMENT_PASSES`)
     let passes = proc_macro2::Literal::u64_unsuffixed(crate::symbolic::FINISH_REFINEMENT_PASSES);
     // Debug writes 0.0 and 1e-8 where Display would write 0.00000001
@@ -1024,6 +1107,18 @@ fn full_finish_code(kernels: &Kernels) -> (TokenStream, TokenStream) {
         /// b_{perm k} - sum_{j static} L_kj y_j for the others (by permuted position).
         fn forward_static(l: &[f64; NL], b: &[f64; NK], cache: &mut [f64; NK]) {
             #forward_static
+        }
+
+        /// The dynamic part of the factorisation with every row deleted
+        /// (W = infinity, lam = 0), into the full factor's slots: the
+        /// equality-constrained QP's factor, for a step that holds no row.
+        fn factor_rows_deleted(&mut self) {
+            let w = &self.w;
+            let l = &mut self.l;
+            let partial = &self.partial;
+            let d = &mut self.dd;
+            let dinv = &mut self.dinv;
+            #factor_rows_deleted
         }
 
         /// x = K^-1 b from `forward_static`'s cache of b: the dynamic
@@ -1061,7 +1156,9 @@ fn full_finish_code(kernels: &Kernels) -> (TokenStream, TokenStream) {
             for _ in 0..steps {
                 __pvi_comment!("factorised with W_A = HELD_ROW_WEIGHT, refined against W_A = 0");
                 for i in 0..NI { self.w[i] = if active[i] { HELD_ROW_WEIGHT } else { DROPPED_ROW_WEIGHT }; }
-                self.factor_dynamic();
+                let holds = active.iter().any(|&a| a);
+                __pvi_comment!("no row held: the rows are deleted from the factor rather than weighted by DROPPED_ROW_WEIGHT, which skips their updates");
+                if holds { self.factor_dynamic(); } else { self.factor_rows_deleted(); }
                 for i in 0..NI { if active[i] { self.w[i] = 0.0; } }
                 Self::solve_cached(&self.l, &self.dinv, &self.forward, &mut self.step);
                 __pvi_comment!("with W_A = 0 in the factor the plain solve is exact but for rounding: it judges the rows, and only the last active set's solve is refined (then judged again)");
@@ -1081,6 +1178,10 @@ fn full_finish_code(kernels: &Kernels) -> (TokenStream, TokenStream) {
                         }
                     }
                     if changed || refined { break changed; }
+                    if !holds {
+                        __pvi_comment!("the dropped rows' multipliers of the system the refinement measures (W = DROPPED_ROW_WEIGHT), which the deleted rows' solve leaves at 0");
+                        for i in 0..NI { self.step[NZ + NE + i] = (gz[i] - self.h[i]) / DROPPED_ROW_WEIGHT; }
+                    }
                     self.refine(p, FINISH_REFINEMENT_STEPS, self.refined_enough());
                     refined = true;
                 };
@@ -1600,6 +1701,7 @@ pub fn emit(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Emitted {
         hessian: hessian_body,
         rows: emit_block_product(p, kkt, lam0..kkt.size, 0..kkt.num_primal, looped).0,
         forward_static: emit_forward_static(kkt, sym, &factor, looped),
+        factor_rows_deleted: emit_factor_rows_deleted(p, kkt, sym, looped, &factor).0,
         solve_cached: emit_triangular(kkt, sym, &factor, 0..kkt.size, 0, looped, Forward::Cached).0,
         held_row_weight: if sym.rows_follow_their_variables {
             0.0
@@ -1630,6 +1732,8 @@ struct Kernels {
     /// solve from it.
     forward_static: TokenStream,
     solve_cached: TokenStream,
+    /// The finish's first factorisation, which holds no row ([`emit_factor_rows_deleted`]).
+    factor_rows_deleted: TokenStream,
     /// W of a held row in the full path's finish ([`full_finish_code`]).
     held_row_weight: f64,
 }

@@ -669,6 +669,102 @@ pub mod tiny {
                 - 0.2499999999999994 * cache[5];
             cache[15] = b[11] - l[2] * cache[4] - l[5] * cache[5];
         }
+        /// The dynamic part of the factorisation with every row deleted
+        /// (W = infinity, lam = 0), into the full factor's slots: the
+        /// equality-constrained QP's factor, for a step that holds no row.
+        fn factor_rows_deleted(&mut self) {
+            let w = &self.w;
+            let l = &mut self.l;
+            let partial = &self.partial;
+            let d = &mut self.dd;
+            let dinv = &mut self.dinv;
+            // column 6: row lam_hi_0[0], deleted
+            {
+                d[6] = 0.0;
+                dinv[6] = 0.0;
+                l[8] = 0.0;
+                l[9] = 0.0;
+                l[10] = 0.0;
+            }
+            // column 7: row lam_lo_0[0], deleted
+            {
+                d[7] = 0.0;
+                dinv[7] = 0.0;
+                l[11] = 0.0;
+                l[12] = 0.0;
+            }
+            // column 8: pivot nu_0[0], 4 entries below
+            {
+                let dj = partial[4];
+                let dj = if dj < -DELTA { dj } else { -DELTA };
+                d[8] = dj;
+                dinv[8] = 1.0 / dj;
+                l[13] = partial[5] * dinv[8];
+                l[14] = 0.0;
+                l[15] = partial[7] * dinv[8];
+                l[16] = partial[8] * dinv[8];
+            }
+            // column 9: pivot nu_0[1], 3 entries below
+            {
+                let t5 = l[13] * d[8];
+                let dj = partial[9] - l[13] * t5;
+                let dj = if dj < -DELTA { dj } else { -DELTA };
+                d[9] = dj;
+                dinv[9] = 1.0 / dj;
+                l[17] = 0.0;
+                l[18] = (partial[11] - l[15] * t5) * dinv[9];
+                l[19] = (partial[12] - l[16] * t5) * dinv[9];
+            }
+            // column 10: row lam_1[0], deleted
+            {
+                d[10] = 0.0;
+                dinv[10] = 0.0;
+                l[20] = 0.0;
+                l[21] = 0.0;
+            }
+            // column 11: row lam_hi_1[0], deleted
+            {
+                d[11] = 0.0;
+                dinv[11] = 0.0;
+                l[22] = 0.0;
+                l[23] = 0.0;
+                l[24] = 0.0;
+            }
+            // column 12: row lam_lo_1[0], deleted
+            {
+                d[12] = 0.0;
+                dinv[12] = 0.0;
+                l[25] = 0.0;
+                l[26] = 0.0;
+            }
+            // column 13: pivot nu_1[0], 2 entries below
+            {
+                let t5 = l[15] * d[8];
+                let t6 = l[18] * d[9];
+                let dj = partial[16] - l[15] * t5 - l[18] * t6;
+                let dj = if dj < -DELTA { dj } else { -DELTA };
+                d[13] = dj;
+                dinv[13] = 1.0 / dj;
+                l[27] = (partial[17] - l[16] * t5 - l[19] * t6) * dinv[13];
+                l[28] = 0.0;
+            }
+            // column 14: pivot nu_1[1], 1 entries below
+            {
+                let t5 = l[16] * d[8];
+                let t6 = l[19] * d[9];
+                let t10 = l[27] * d[13];
+                let dj = partial[18] - l[16] * t5 - l[19] * t6 - l[27] * t10;
+                let dj = if dj < -DELTA { dj } else { -DELTA };
+                d[14] = dj;
+                dinv[14] = 1.0 / dj;
+                l[29] = 0.0;
+            }
+            // column 15: row lam_2[0], deleted
+            {
+                d[15] = 0.0;
+                dinv[15] = 0.0;
+            }
+        }
         /// x = K^-1 b from `forward_static`'s cache of b: the dynamic
         /// columns' forward sweep and the backward sweep (the plain solve's
         /// result, bit for bit, with less work).
@@ -779,7 +875,13 @@ pub mod tiny {
                         DROPPED_ROW_WEIGHT
                     };
                 }
-                self.factor_dynamic();
+                let holds = active.iter().any(|&a| a);
+                // no row held: the rows are deleted from the factor rather than weighted by DROPPED_ROW_WEIGHT, which skips their updates
+                if holds {
+                    self.factor_dynamic();
+                } else {
+                    self.factor_rows_deleted();
+                }
                 for i in 0..NI {
                     if active[i] {
                         self.w[i] = 0.0;
@@ -810,6 +912,13 @@ pub mod tiny {
                     }
                     if changed || refined {
                         break changed;
+                    }
+                    if !holds {
+                        // the dropped rows' multipliers of the system the refinement measures (W = DROPPED_ROW_WEIGHT), which the deleted rows' solve leaves at 0
+                        for i in 0..NI {
+                            self.step[NZ + NE + i] = (gz[i] - self.h[i])
+                                / DROPPED_ROW_WEIGHT;
+                        }
                     }
                     self.refine(p, FINISH_REFINEMENT_STEPS, self.refined_enough());
                     refined = true;
