@@ -1702,6 +1702,14 @@ pub fn emit(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Emitted {
         rows: emit_block_product(p, kkt, lam0..kkt.size, 0..kkt.num_primal, looped).0,
         forward_static: emit_forward_static(kkt, sym, &factor, looped),
         factor_rows_deleted: emit_factor_rows_deleted(p, kkt, sym, looped, &factor).0,
+        dynamics: emit_block_product(
+            p,
+            kkt,
+            kkt.num_primal..kkt.num_primal + kkt.num_equalities,
+            0..kkt.num_primal,
+            looped,
+        )
+        .0,
         solve_cached: emit_triangular(kkt, sym, &factor, 0..kkt.size, 0, looped, Forward::Cached).0,
         held_row_weight: if sym.rows_follow_their_variables {
             0.0
@@ -1734,6 +1742,8 @@ struct Kernels {
     solve_cached: TokenStream,
     /// The finish's first factorisation, which holds no row ([`emit_factor_rows_deleted`]).
     factor_rows_deleted: TokenStream,
+    /// out = E v over the primal part (the dynamics' residual of the guess).
+    dynamics: TokenStream,
     /// W of a held row in the full path's finish ([`full_finish_code`]).
     held_row_weight: f64,
 }
@@ -1830,15 +1840,33 @@ fn emit_module(
                 },
             )
         };
+        let (dynamics_mul, rows_mul) = (&kernels.dynamics, &kernels.rows);
         quote! {
             #declare
             __pvi_comment!("the guess z = (u_ref, x_ref), nu = 0, lam = 0 first: the optimum when the references follow the dynamics and satisfy every row, which one product checks before any factorisation");
             self.z = reference_guess(p);
+            __pvi_comment!("the dynamics first (E z = d, the product's equality block): references that do not follow them make the guess neither the optimum nor the unconstrained one, and the rest of the product is skipped");
+            let mut e_z = [0.0; NE];
+            {
+                let (v, out, a_s) = (&self.z, &mut e_z, &self.a_s);
+                #dynamics_mul
+            }
+            let follows = (0..NE).all(|i| abs(e_z[i] - self.d[i]) <= TOLERANCE * self.primal_scale);
+            if follows {
             self.nu = [0.0; NE];
             self.lam = [0.0; NI];
             self.s = [0.0; NI];
-            __pvi_comment!("with s = 0 the rows' residual is G z - h; then s = max(h - G z, 0)");
-            self.fill_residuals(p);
+            __pvi_comment!("the KKT residual at (z, 0, 0, s = 0) by blocks (P z + q; E z - d; G z - h): nu and lam are 0, so the full product's other terms vanish; then s = max(h - G z, 0)");
+            let mut p_z = [0.0; NZ];
+            hessian_mul(&self.z, &mut p_z);
+            let mut g_z = [0.0; NI];
+            {
+                let (v, out, a_s) = (&self.z, &mut g_z, &self.a_s);
+                #rows_mul
+            }
+            for i in 0..NZ { self.res[i] = p_z[i] + self.q[i]; }
+            for i in 0..NE { self.res[NZ + i] = e_z[i] - self.d[i]; }
+            for i in 0..NI { self.res[NZ + NE + i] = g_z[i] - self.h[i]; }
             let mut fits = true;
             for i in 0..NI {
                 let slack = -self.res[NZ + NE + i];
@@ -1855,6 +1883,7 @@ fn emit_module(
                 }
             }
             #start
+            }
         }
     };
     let dual_dispatch = if is_dual {

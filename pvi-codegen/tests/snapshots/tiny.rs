@@ -506,36 +506,71 @@ pub mod tiny {
             let mut first_solved = false;
             // the guess z = (u_ref, x_ref), nu = 0, lam = 0 first: the optimum when the references follow the dynamics and satisfy every row, which one product checks before any factorisation
             self.z = reference_guess(p);
-            self.nu = [0.0; NE];
-            self.lam = [0.0; NI];
-            self.s = [0.0; NI];
-            // with s = 0 the rows' residual is G z - h; then s = max(h - G z, 0)
-            self.fill_residuals(p);
-            let mut fits = true;
-            for i in 0..NI {
-                let slack = -self.res[NZ + NE + i];
-                fits &= slack >= 0.0;
-                self.s[i] = slack.max(0.0);
-                self.res[NZ + NE + i] += self.s[i];
-            }
-            if fits {
-                let r = self.summarise(p);
-                if self.converged(&r) {
-                    self.finish_steps();
-                    self.extract(p, Status::Solved, 0, &r);
-                    return &self.solution;
-                }
-            }
-            // the guess is the unconstrained optimum when stationarity and the dynamics hold at it; the finish's first solve would find it again, so the rows it violates are held from the start
-            let r = self.summarise(p);
-            if r.objective.is_finite() && r.dual <= TOLERANCE * self.dual_scale
-                && norm_inf(&self.res[NZ..NZ + NE]) <= TOLERANCE * self.primal_scale
+            // the dynamics first (E z = d, the product's equality block): references that do not follow them make the guess neither the optimum nor the unconstrained one, and the rest of the product is skipped
+            let mut e_z = [0.0; NE];
             {
-                for i in 0..NI {
-                    held_first[i] = self.res[NZ + NE + i]
-                        > TOLERANCE * self.primal_scale;
+                let (v, out, a_s) = (&self.z, &mut e_z, &self.a_s);
+                out[0] = -p.gamma[0][0] * v[0] + v[1];
+                out[1] = -p.gamma[1][0] * v[0] + v[2];
+                out[2] = -p.phi[0][0] * v[1] - p.phi[0][1] * v[2] - p.gamma[0][0] * v[3]
+                    + v[4];
+                out[3] = -p.phi[1][0] * v[1] - p.phi[1][1] * v[2] - p.gamma[1][0] * v[3]
+                    + v[5];
+            }
+            let follows = (0..NE)
+                .all(|i| abs(e_z[i] - self.d[i]) <= TOLERANCE * self.primal_scale);
+            if follows {
+                self.nu = [0.0; NE];
+                self.lam = [0.0; NI];
+                self.s = [0.0; NI];
+                // the KKT residual at (z, 0, 0, s = 0) by blocks (P z + q; E z - d; G z - h): nu and lam are 0, so the full product's other terms vanish; then s = max(h - G z, 0)
+                let mut p_z = [0.0; NZ];
+                hessian_mul(&self.z, &mut p_z);
+                let mut g_z = [0.0; NI];
+                {
+                    let (v, out, a_s) = (&self.z, &mut g_z, &self.a_s);
+                    out[0] = a_s[0][0][0] * v[1] + a_s[0][0][1] * v[2];
+                    out[1] = a_s[0][0][0] * v[4] + a_s[0][0][1] * v[5];
+                    out[2] = v[0];
+                    out[3] = v[3];
+                    out[4] = -v[0];
+                    out[5] = -v[3];
                 }
-                first_solved = true;
+                for i in 0..NZ {
+                    self.res[i] = p_z[i] + self.q[i];
+                }
+                for i in 0..NE {
+                    self.res[NZ + i] = e_z[i] - self.d[i];
+                }
+                for i in 0..NI {
+                    self.res[NZ + NE + i] = g_z[i] - self.h[i];
+                }
+                let mut fits = true;
+                for i in 0..NI {
+                    let slack = -self.res[NZ + NE + i];
+                    fits &= slack >= 0.0;
+                    self.s[i] = slack.max(0.0);
+                    self.res[NZ + NE + i] += self.s[i];
+                }
+                if fits {
+                    let r = self.summarise(p);
+                    if self.converged(&r) {
+                        self.finish_steps();
+                        self.extract(p, Status::Solved, 0, &r);
+                        return &self.solution;
+                    }
+                }
+                // the guess is the unconstrained optimum when stationarity and the dynamics hold at it; the finish's first solve would find it again, so the rows it violates are held from the start
+                let r = self.summarise(p);
+                if r.objective.is_finite() && r.dual <= TOLERANCE * self.dual_scale
+                    && norm_inf(&self.res[NZ..NZ + NE]) <= TOLERANCE * self.primal_scale
+                {
+                    for i in 0..NI {
+                        held_first[i] = self.res[NZ + NE + i]
+                            > TOLERANCE * self.primal_scale;
+                    }
+                    first_solved = true;
+                }
             }
             self.factor_static(p);
             // the active-set finish from the unconstrained optimum (no row held, unless the guess was that optimum), before any interior-point step: the rows it violates are held next
