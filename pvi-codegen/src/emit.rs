@@ -631,13 +631,13 @@ fn emit_factor_at(
                         l.insert((i, j), Slot::Stored(idx));
                         continue;
                     }
-                    let idx = match l21_base {
-                        _ if full_slot.is_some() => full_slot.unwrap_or_default(),
-                        Some(_) if coupling => {
+                    let idx = match (full_slot, l21_base) {
+                        (Some(at), _) => at,
+                        (None, Some(_)) if coupling => {
                             stored_l21 += 1;
                             stored_l21 - 1
                         }
-                        _ => {
+                        (None, _) => {
                             stored += 1;
                             stored - 1
                         }
