@@ -325,15 +325,19 @@ fn emit_factor(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Factor {
 /// pivots), so that the plain solves and the refinement work on it as they
 /// are; it skips every update a row would make, which the full factor
 /// computes at W = DROPPED_ROW_WEIGHT only to add terms of 1e-12.
+/// Returns the factorisation's code and the code of the solve from
+/// `forward_static`'s cache with that factor, in which the rows' terms,
+/// all zero, are left out.
 fn emit_factor_rows_deleted(
     p: &Problem,
     kkt: &Kkt,
     sym: &Symbolic,
     looped: bool,
     full: &Factor,
-) -> (TokenStream, usize) {
+) -> (TokenStream, TokenStream) {
     let f = emit_factor_at(p, kkt, sym, looped, None, Some(full));
-    (f.dynamic_body, f.flops_dynamic)
+    let solve = emit_triangular(kkt, sym, &f, 0..kkt.size, 0, looped, Forward::Cached).0;
+    (f.dynamic_body, solve)
 }
 
 /// The dual path: the static columns are exactly the cost-and-dynamics block.
@@ -384,6 +388,18 @@ fn emit_factor_at(
             if is_static {
                 d.push(Slot::Const(0.0));
                 dinv.push(full.dinv[j]);
+                // for the solve with this factor: `full`'s entries, the rows' as zeros
+                for &i in &sym.columns[j] {
+                    let row = kkt.kinds[sym.perm[i]] == NodeKind::Inequality;
+                    l.insert(
+                        (i, j),
+                        if row {
+                            Slot::Const(0.0)
+                        } else {
+                            full.l[&(i, j)]
+                        },
+                    );
+                }
                 continue;
             }
             if kind == NodeKind::Inequality {
@@ -1089,7 +1105,8 @@ fn full_finish_code(kernels: &Kernels) -> (TokenStream, TokenStream) {
         &kernels.forward_static,
         &kernels.solve_cached,
     );
-    let factor_rows_deleted = &kernels.factor_rows_deleted;
+    let (factor_rows_deleted, solve_rows_deleted) =
+        (&kernels.factor_rows_deleted, &kernels.solve_rows_deleted);
     // the generator's estimates count the same bound (`symbolic::FINISH_REFINEMENT_PASSES`)
     let passes = proc_macro2::Literal::u64_unsuffixed(crate::symbolic::FINISH_REFINEMENT_PASSES);
     // Debug writes 0.0 and 1e-8 where Display would write 0.00000001
@@ -1119,6 +1136,12 @@ fn full_finish_code(kernels: &Kernels) -> (TokenStream, TokenStream) {
             let d = &mut self.dd;
             let dinv = &mut self.dinv;
             #factor_rows_deleted
+        }
+
+        /// `solve_cached` with `factor_rows_deleted`'s factor: the rows' terms,
+        /// all zero there, left out (lam = 0).
+        fn solve_rows_deleted(l: &[f64; NL], dinv: &[f64; NK], cache: &[f64; NK], x: &mut [f64; NK]) {
+            #solve_rows_deleted
         }
 
         /// x = K^-1 b from `forward_static`'s cache of b: the dynamic
@@ -1160,7 +1183,7 @@ fn full_finish_code(kernels: &Kernels) -> (TokenStream, TokenStream) {
                 __pvi_comment!("no row held: the rows are deleted from the factor rather than weighted by DROPPED_ROW_WEIGHT, which skips their updates");
                 if holds { self.factor_dynamic(); } else { self.factor_rows_deleted(); }
                 for i in 0..NI { if active[i] { self.w[i] = 0.0; } }
-                Self::solve_cached(&self.l, &self.dinv, &self.forward, &mut self.step);
+                if holds { Self::solve_cached(&self.l, &self.dinv, &self.forward, &mut self.step); } else { Self::solve_rows_deleted(&self.l, &self.dinv, &self.forward, &mut self.step); }
                 __pvi_comment!("with W_A = 0 in the factor the plain solve is exact but for rounding: it judges the rows, and only the last active set's solve is refined (then judged again)");
                 let mut refined = HELD_ROW_WEIGHT != 0.0;
                 if refined { self.refine(p, FINISH_REFINEMENT_STEPS, self.refined_enough()); }
@@ -1695,13 +1718,16 @@ pub fn emit(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Emitted {
         stored_l: factor.stored_l,
     };
     let lam0 = kkt.num_primal + kkt.num_equalities;
+    let (factor_rows_deleted, solve_rows_deleted) =
+        emit_factor_rows_deleted(p, kkt, sym, looped, &factor);
     let kernels = Kernels {
         solve: solve_body,
         product: product_body,
         hessian: hessian_body,
         rows: emit_block_product(p, kkt, lam0..kkt.size, 0..kkt.num_primal, looped).0,
         forward_static: emit_forward_static(kkt, sym, &factor, looped),
-        factor_rows_deleted: emit_factor_rows_deleted(p, kkt, sym, looped, &factor).0,
+        factor_rows_deleted,
+        solve_rows_deleted,
         dynamics: emit_block_product(
             p,
             kkt,
@@ -1740,8 +1766,10 @@ struct Kernels {
     /// solve from it.
     forward_static: TokenStream,
     solve_cached: TokenStream,
-    /// The finish's first factorisation, which holds no row ([`emit_factor_rows_deleted`]).
+    /// The finish's first factorisation, which holds no row, and the solve
+    /// with it ([`emit_factor_rows_deleted`]).
     factor_rows_deleted: TokenStream,
+    solve_rows_deleted: TokenStream,
     /// out = E v over the primal part (the dynamics' residual of the guess).
     dynamics: TokenStream,
     /// W of a held row in the full path's finish ([`full_finish_code`]).

@@ -800,6 +800,68 @@ pub mod tiny {
                 dinv[15] = 0.0;
             }
         }
+        /// `solve_cached` with `factor_rows_deleted`'s factor: the rows' terms,
+        /// all zero there, left out (lam = 0).
+        fn solve_rows_deleted(
+            l: &[f64; NL],
+            dinv: &[f64; NK],
+            cache: &[f64; NK],
+            x: &mut [f64; NK],
+        ) {
+            let mut vs = [0.0f64; 16];
+            // forward: y_k = cache_k - sum_{j dynamic} L_kj y_j (cache_k is y_k itself for a static k)
+            vs[0] = cache[0];
+            vs[1] = cache[1];
+            vs[2] = cache[2];
+            vs[3] = cache[3];
+            vs[4] = cache[4];
+            vs[5] = cache[5];
+            vs[6] = cache[6];
+            vs[7] = cache[7];
+            vs[8] = cache[8];
+            vs[9] = cache[9] - l[13] * vs[8];
+            vs[10] = cache[10];
+            vs[11] = cache[11];
+            vs[12] = cache[12];
+            vs[13] = cache[13] - l[15] * vs[8] - l[18] * vs[9];
+            vs[14] = cache[14] - l[16] * vs[8] - l[19] * vs[9] - l[27] * vs[13];
+            vs[15] = cache[15];
+            // backward: x_k = y_k / D_k - sum_i L_ik x_i
+            vs[15] = 0.0;
+            x[11] = vs[15];
+            vs[14] = dinv[14] * vs[14];
+            x[9] = vs[14];
+            vs[13] = dinv[13] * vs[13] - l[27] * vs[14];
+            x[8] = vs[13];
+            vs[12] = 0.0;
+            x[15] = vs[12];
+            vs[11] = 0.0;
+            x[13] = vs[11];
+            vs[10] = 0.0;
+            x[10] = vs[10];
+            vs[9] = dinv[9] * vs[9] - l[19] * vs[14] - l[18] * vs[13];
+            x[7] = vs[9];
+            vs[8] = dinv[8] * vs[8] - l[16] * vs[14] - l[15] * vs[13] - l[13] * vs[9];
+            x[6] = vs[8];
+            vs[7] = 0.0;
+            x[14] = vs[7];
+            vs[6] = 0.0;
+            x[12] = vs[6];
+            vs[5] = 0.2499999999999994 * vs[5] - 0.2499999999999994 * vs[14];
+            x[5] = vs[5];
+            vs[4] = 0.49999999999999745 * vs[4] - 0.49999999999999745 * vs[13];
+            x[4] = vs[4];
+            vs[3] = 0.99999999999999 * vs[3] - l[1] * vs[14] - l[0] * vs[13];
+            x[3] = vs[3];
+            vs[2] = 0.2499999999999994 * vs[2] - l[7] * vs[14] - l[6] * vs[13]
+                - 0.2499999999999994 * vs[9];
+            x[2] = vs[2];
+            vs[1] = 0.49999999999999745 * vs[1] - l[4] * vs[14] - l[3] * vs[13]
+                - 0.49999999999999745 * vs[8];
+            x[1] = vs[1];
+            vs[0] = 0.99999999999999 * vs[0] - l[1] * vs[9] - l[0] * vs[8];
+            x[0] = vs[0];
+        }
         /// x = K^-1 b from `forward_static`'s cache of b: the dynamic
         /// columns' forward sweep and the backward sweep (the plain solve's
         /// result, bit for bit, with less work).
@@ -922,7 +984,21 @@ pub mod tiny {
                         self.w[i] = 0.0;
                     }
                 }
-                Self::solve_cached(&self.l, &self.dinv, &self.forward, &mut self.step);
+                if holds {
+                    Self::solve_cached(
+                        &self.l,
+                        &self.dinv,
+                        &self.forward,
+                        &mut self.step,
+                    );
+                } else {
+                    Self::solve_rows_deleted(
+                        &self.l,
+                        &self.dinv,
+                        &self.forward,
+                        &mut self.step,
+                    );
+                }
                 // with W_A = 0 in the factor the plain solve is exact but for rounding: it judges the rows, and only the last active set's solve is refined (then judged again)
                 let mut refined = HELD_ROW_WEIGHT != 0.0;
                 if refined {
