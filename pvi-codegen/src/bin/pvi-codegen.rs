@@ -18,6 +18,14 @@ fn main() -> ExitCode {
     }
 }
 
+/// `--instances`: a positive integer.
+fn instance_count(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(n) if n > 0 => Ok(n),
+        _ => Err(format!("--instances: `{text}` is not a positive integer")),
+    }
+}
+
 fn flag_value<'a>(args: &'a [String], i: &mut usize, flag: &str) -> Result<&'a str, String> {
     *i += 1;
     args.get(*i)
@@ -68,11 +76,7 @@ fn verify(args: &[String]) -> Result<ExitCode, String> {
     let mut i = 0;
     while i < args.len() {
         match args[i].as_str() {
-            "--instances" => {
-                count = flag_value(args, &mut i, "--instances")?
-                    .parse()
-                    .map_err(|_| "--instances: expected a positive integer")?
-            }
+            "--instances" => count = instance_count(flag_value(args, &mut i, "--instances")?)?,
             "--seed" => {
                 seed = flag_value(args, &mut i, "--seed")?
                     .parse()
@@ -91,9 +95,6 @@ fn verify(args: &[String]) -> Result<ExitCode, String> {
         i += 1;
     }
     let spec = spec.ok_or(format!("`verify` needs a SPEC; {USAGE}"))?;
-    if count == 0 {
-        return Err("--instances: expected a positive integer".into());
-    }
     let mut problem = pvi_codegen::load(&spec).map_err(|e| e.to_string())?;
     if let Some(path) = &params {
         std::fs::metadata(path).map_err(|e| format!("{path}: {e}"))?;
@@ -162,11 +163,7 @@ fn scaling(args: &[String]) -> Result<ExitCode, String> {
                     })
                     .collect::<Result<_, _>>()?
             }
-            "--instances" => {
-                count = flag_value(args, &mut i, "--instances")?
-                    .parse()
-                    .map_err(|_| "--instances: expected a positive integer")?
-            }
+            "--instances" => count = instance_count(flag_value(args, &mut i, "--instances")?)?,
             "--ordering" => {
                 ordering = flag_value(args, &mut i, "--ordering")?.to_owned();
                 if pvi_codegen::ir::OrderingChoice::parse(&ordering).is_none() {
