@@ -197,14 +197,12 @@ fn settle(
         Some(v) => Mono::constant(v),
         None => {
             let e = sum.to_tokens();
-            let key = numbering.as_ref().map(|n| n.key(&e));
-            if let (Some(n), Some(key)) = (numbering.as_ref(), key.as_ref()) {
-                if let Some(&at) = n.partial.get(key) {
+            if let Some(n) = numbering {
+                let key = n.key(&e);
+                if let Some(&at) = n.partial.get(&key) {
                     let at = ix(at);
                     return Mono::atom(1.0, quote!(partial[#at]));
                 }
-            }
-            if let (Some(n), Some(key)) = (numbering, key) {
                 n.partial.insert(key, *stored);
             }
             let at = ix(*stored);
@@ -1079,6 +1077,26 @@ fn emit_hessian_product(p: &Problem, kkt: &Kkt, looped: bool) -> TokenStream {
     emit_block_product(p, kkt, 0..nz, 0..nz, looped).0
 }
 
+/// The workspace a dynamic factorisation (`factor_dynamic`,
+/// `factor_rows_deleted`) names.
+fn dynamic_slots() -> TokenStream {
+    quote! {
+        let w = &self.w;
+        let l = &mut self.l;
+        let partial = &self.partial;
+        let d = &mut self.dd;
+        let dinv = &mut self.dinv;
+    }
+}
+
+/// Whether the module has the full path's active-set finish: not on the
+/// dual path (it has its own), not without rows, and not with soft rows
+/// (from the unconstrained optimum, a slack with a linear cost and no row
+/// is unbounded: it ended 16 of 900 soft_rows solves).
+fn has_full_finish(p: &Problem, kkt: &Kkt, is_dual: bool) -> bool {
+    !is_dual && kkt.num_inequalities > 0 && p.soft_rows.is_none()
+}
+
 /// The active-set finish of the full path: the method, and its one attempt,
 /// from the unconstrained optimum, before any interior-point step.
 ///
@@ -1100,13 +1118,10 @@ fn emit_hessian_product(p: &Problem, kkt: &Kkt, looped: bool) -> TokenStream {
 /// exact and the refinement usually stops at its first residual; else a
 /// small positive weight, refined away.
 fn full_finish_code(kernels: &Kernels) -> (TokenStream, TokenStream) {
-    let (rows_mul, forward_static, solve_cached) = (
-        &kernels.rows,
-        &kernels.forward_static,
-        &kernels.solve_cached,
-    );
+    let (forward_static, solve_cached) = (&kernels.forward_static, &kernels.solve_cached);
     let (factor_rows_deleted, solve_rows_deleted) =
         (&kernels.factor_rows_deleted, &kernels.solve_rows_deleted);
+    let slots = dynamic_slots();
     // the generator's estimates count the same bound (`symbolic::FINISH_REFINEMENT_PASSES`)
     let passes = proc_macro2::Literal::u64_unsuffixed(crate::symbolic::FINISH_REFINEMENT_PASSES);
     // Debug writes 0.0 and 1e-8 where Display would write 0.00000001
@@ -1114,11 +1129,6 @@ fn full_finish_code(kernels: &Kernels) -> (TokenStream, TokenStream) {
         .parse()
         .expect("a float's Debug form is a Rust literal");
     let method = quote! {
-        /// out = G v[..NZ]: the inequality rows on the primal part of a KKT vector.
-        fn rows_mul(p: &Params, a_s: &[[[f64; NX]; NC]; NA], v: &[f64; NK], out: &mut [f64; NI]) {
-            #rows_mul
-        }
-
         /// The forward sweep of b over the static columns, which the
         /// finish's factorisations share: cache_k = y_k for a static k, and
         /// b_{perm k} - sum_{j static} L_kj y_j for the others (by permuted position).
@@ -1130,11 +1140,7 @@ fn full_finish_code(kernels: &Kernels) -> (TokenStream, TokenStream) {
         /// (W = infinity, lam = 0), into the full factor's slots: the
         /// equality-constrained QP's factor, for a step that holds no row.
         fn factor_rows_deleted(&mut self) {
-            let w = &self.w;
-            let l = &mut self.l;
-            let partial = &self.partial;
-            let d = &mut self.dd;
-            let dinv = &mut self.dinv;
+            #slots
             #factor_rows_deleted
         }
 
@@ -1190,7 +1196,7 @@ fn full_finish_code(kernels: &Kernels) -> (TokenStream, TokenStream) {
                 let mut gz = [0.0; NI];
                 let changed = loop {
                     __pvi_comment!("G z: the rows' block of K_struct alone");
-                    Self::rows_mul(p, &self.a_s, &self.step, &mut gz);
+                    rows_mul(p, &self.a_s, &self.step, &mut gz);
                     let mut changed = false;
                     for i in 0..NI {
                         let excess = gz[i] - self.h[i];
@@ -1718,14 +1724,27 @@ pub fn emit(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Emitted {
         stored_l: factor.stored_l,
     };
     let lam0 = kkt.num_primal + kkt.num_equalities;
-    let (factor_rows_deleted, solve_rows_deleted) =
-        emit_factor_rows_deleted(p, kkt, sym, looped, &factor);
+    let finishes = has_full_finish(p, kkt, dual.is_some());
+    let (forward_static, solve_cached) = if finishes {
+        (
+            emit_forward_static(kkt, sym, &factor, looped),
+            emit_triangular(kkt, sym, &factor, 0..kkt.size, 0, looped, Forward::Cached).0,
+        )
+    } else {
+        Default::default()
+    };
+    let (factor_rows_deleted, solve_rows_deleted) = if finishes {
+        emit_factor_rows_deleted(p, kkt, sym, looped, &factor)
+    } else {
+        Default::default()
+    };
     let kernels = Kernels {
         solve: solve_body,
         product: product_body,
         hessian: hessian_body,
         rows: emit_block_product(p, kkt, lam0..kkt.size, 0..kkt.num_primal, looped).0,
-        forward_static: emit_forward_static(kkt, sym, &factor, looped),
+        forward_static,
+        solve_cached,
         factor_rows_deleted,
         solve_rows_deleted,
         dynamics: emit_block_product(
@@ -1736,7 +1755,6 @@ pub fn emit(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Emitted {
             looped,
         )
         .0,
-        solve_cached: emit_triangular(kkt, sym, &factor, 0..kkt.size, 0, looped, Forward::Cached).0,
         held_row_weight: if sym.rows_follow_their_variables {
             0.0
         } else {
@@ -1759,7 +1777,8 @@ struct Kernels {
     product: TokenStream,
     /// out = P v.
     hessian: TokenStream,
-    /// out = G v over the primal part of v (the full path's finish, the dual path's `g_mul`).
+    /// out = G v over the primal part of v (the guess and the full path's
+    /// finish: `rows_mul`; the dual path's `g_mul`).
     rows: TokenStream,
     /// The full path's finish: the static columns' part of the forward
     /// sweep, once per right-hand side ([`emit_forward_static`]), and the
@@ -1829,18 +1848,32 @@ fn emit_module(
         .map(|d| dual_solver_code(d, &kernels.rows))
         .unwrap_or_default();
     let is_dual = dual.is_some();
-    let has_rows = kkt.num_inequalities > 0;
-    // the active-set finish of the full path (the dual path has its own)
-    // not with soft rows: from the unconstrained optimum (a slack with a
-    // linear cost and no row is unbounded) it ended 16 of 900 soft_rows solves
-    let (full_code, full_first_finish) = if is_dual || !has_rows || p.soft_rows.is_some() {
-        (quote!(), quote!())
-    } else {
+    let (full_code, full_first_finish) = if has_full_finish(p, kkt, is_dual) {
         full_finish_code(kernels)
+    } else {
+        (quote!(), quote!())
     };
     // the guess first on the full path (the dual path starts from it too);
     // not with soft rows, whose slacks' linear cost leaves the guess a dual residual
-    let full_guess = if is_dual || p.soft_rows.is_some() {
+    let guesses = !is_dual && p.soft_rows.is_none();
+    // the blocks of K_struct the guess (and the finish, which it implies) multiply by
+    let primal_products = if guesses {
+        let (rows, dynamics) = (&kernels.rows, &kernels.dynamics);
+        quote! {
+            /// out = G v[..NZ]: the inequality rows on the primal part of a KKT vector.
+            fn rows_mul(p: &Params, a_s: &[[[f64; NX]; NC]; NA], v: &[f64; NK], out: &mut [f64; NI]) {
+                #rows
+            }
+
+            /// out = E v: the dynamics' rows on a primal vector.
+            fn dynamics_mul(p: &Params, v: &[f64; NZ], out: &mut [f64; NE]) {
+                #dynamics
+            }
+        }
+    } else {
+        quote!()
+    };
+    let full_guess = if !guesses {
         quote!()
     } else {
         // a solve the guess ends counts for the finish's memory as one its first solve would have ended
@@ -1868,17 +1901,13 @@ fn emit_module(
                 },
             )
         };
-        let (dynamics_mul, rows_mul) = (&kernels.dynamics, &kernels.rows);
         quote! {
             #declare
             __pvi_comment!("the guess z = (u_ref, x_ref), nu = 0, lam = 0 first: the optimum when the references follow the dynamics and satisfy every row, which one product checks before any factorisation");
             self.z = reference_guess(p);
             __pvi_comment!("the dynamics first (E z = d, the product's equality block): references that do not follow them make the guess neither the optimum nor the unconstrained one, and the rest of the product is skipped");
             let mut e_z = [0.0; NE];
-            {
-                let (v, out, a_s) = (&self.z, &mut e_z, &self.a_s);
-                #dynamics_mul
-            }
+            dynamics_mul(p, &self.z, &mut e_z);
             let follows = (0..NE).all(|i| abs(e_z[i] - self.d[i]) <= TOLERANCE * self.primal_scale);
             if follows {
             self.nu = [0.0; NE];
@@ -1888,10 +1917,8 @@ fn emit_module(
             let mut p_z = [0.0; NZ];
             hessian_mul(&self.z, &mut p_z);
             let mut g_z = [0.0; NI];
-            {
-                let (v, out, a_s) = (&self.z, &mut g_z, &self.a_s);
-                #rows_mul
-            }
+            self.tmp[..NZ].copy_from_slice(&self.z);
+            rows_mul(p, &self.a_s, &self.tmp, &mut g_z);
             for i in 0..NZ { self.res[i] = p_z[i] + self.q[i]; }
             for i in 0..NE { self.res[NZ + i] = e_z[i] - self.d[i]; }
             for i in 0..NI { self.res[NZ + NE + i] = g_z[i] - self.h[i]; }
@@ -1964,6 +1991,7 @@ fn emit_module(
         let dinv = &mut self.dinv;
     };
     let dynamic_body = &factor.dynamic_body;
+    let dynamic_slots = dynamic_slots();
     let na = ix(p.num_constraint_matrices());
     let max_iter = p.settings.max_iterations;
     let tol = lit(p.settings.tolerance);
@@ -2527,6 +2555,8 @@ fn emit_module(
                 #hessian_body
             }
 
+            #primal_products
+
             /// x = (L D L')^{-1} b with the factor of the regularised KKT matrix.
             fn ldl_solve(l: &[f64; NL], dinv: &[f64; NK], b: &[f64; NK], x: &mut [f64; NK]) {
                 #solve_body
@@ -2683,11 +2713,7 @@ fn emit_module(
                 /// The rest of the factorisation, with the current W = diag(s / lam):
                 /// every iteration.
                 fn factor_dynamic(&mut self) {
-                    let w = &self.w;
-                    let l = &mut self.l;
-                    let partial = &self.partial;
-                    let d = &mut self.dd;
-                    let dinv = &mut self.dinv;
+                    #dynamic_slots
                     #dynamic_body
                 }
 

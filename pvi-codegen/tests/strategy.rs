@@ -8,6 +8,14 @@ fn summary(path: &str, edit: impl Fn(String) -> String) -> pvi_codegen::Summary 
     pvi_codegen::generate(&problem).summary
 }
 
+/// The Panda's spec at `horizon`, the range-space order forced.
+fn panda_range_space(horizon: usize) -> pvi_codegen::Summary {
+    summary("panda_pvi.toml", |t| {
+        t.replace("horizon = 10", &format!("horizon = {horizon}"))
+            .replace("[solver]", "[solver]\nordering = \"range_space\"")
+    })
+}
+
 /// The Panda's spec: the range-space order has the fewest estimated flops
 /// once the finish's two factorisations are counted, and `check` says so.
 #[test]
@@ -77,13 +85,11 @@ fn soft_rows_are_estimated_by_interior_point_iterations() {
 /// the pattern does not depend on it.
 #[test]
 fn the_range_space_factorisation_grows_by_a_fixed_cost_per_stage() {
-    let at = |horizon: usize| {
-        summary("panda_pvi.toml", |t| {
-            t.replace("horizon = 10", &format!("horizon = {horizon}"))
-                .replace("[solver]", "[solver]\nordering = \"range_space\"")
-        })
-    };
-    let (a, b, c) = (at(10), at(20), at(40));
+    let (a, b, c) = (
+        panda_range_space(10),
+        panda_range_space(20),
+        panda_range_space(40),
+    );
     assert_eq!(
         (b.flops_factor - a.flops_factor) * 2,
         c.flops_factor - b.flops_factor,
@@ -106,13 +112,11 @@ fn the_range_space_factorisation_grows_by_a_fixed_cost_per_stage() {
 /// and the once-per-solve part grows with the horizon.
 #[test]
 fn repeated_stages_are_factorised_once_per_solve() {
-    let panda = |horizon: usize| {
-        summary("panda_pvi.toml", |t| {
-            t.replace("horizon = 10", &format!("horizon = {horizon}"))
-                .replace("[solver]", "[solver]\nordering = \"range_space\"")
-        })
-    };
-    let (a, b, c) = (panda(10), panda(20), panda(40));
+    let (a, b, c) = (
+        panda_range_space(10),
+        panda_range_space(20),
+        panda_range_space(40),
+    );
     assert_eq!(a.flops_setup, b.flops_setup);
     assert_eq!(b.flops_setup, c.flops_setup);
     assert_eq!(

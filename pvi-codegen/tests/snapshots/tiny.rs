@@ -347,6 +347,27 @@ pub mod tiny {
         out[4] = 2.0 * v[4];
         out[5] = 4.0 * v[5];
     }
+    /// out = G v[..NZ]: the inequality rows on the primal part of a KKT vector.
+    fn rows_mul(
+        p: &Params,
+        a_s: &[[[f64; NX]; NC]; NA],
+        v: &[f64; NK],
+        out: &mut [f64; NI],
+    ) {
+        out[0] = a_s[0][0][0] * v[1] + a_s[0][0][1] * v[2];
+        out[1] = a_s[0][0][0] * v[4] + a_s[0][0][1] * v[5];
+        out[2] = v[0];
+        out[3] = v[3];
+        out[4] = -v[0];
+        out[5] = -v[3];
+    }
+    /// out = E v: the dynamics' rows on a primal vector.
+    fn dynamics_mul(p: &Params, v: &[f64; NZ], out: &mut [f64; NE]) {
+        out[0] = -p.gamma[0][0] * v[0] + v[1];
+        out[1] = -p.gamma[1][0] * v[0] + v[2];
+        out[2] = -p.phi[0][0] * v[1] - p.phi[0][1] * v[2] - p.gamma[0][0] * v[3] + v[4];
+        out[3] = -p.phi[1][0] * v[1] - p.phi[1][1] * v[2] - p.gamma[1][0] * v[3] + v[5];
+    }
     /// x = (L D L')^{-1} b with the factor of the regularised KKT matrix.
     fn ldl_solve(l: &[f64; NL], dinv: &[f64; NK], b: &[f64; NK], x: &mut [f64; NK]) {
         let mut vs = [0.0f64; 16];
@@ -508,15 +529,7 @@ pub mod tiny {
             self.z = reference_guess(p);
             // the dynamics first (E z = d, the product's equality block): references that do not follow them make the guess neither the optimum nor the unconstrained one, and the rest of the product is skipped
             let mut e_z = [0.0; NE];
-            {
-                let (v, out, a_s) = (&self.z, &mut e_z, &self.a_s);
-                out[0] = -p.gamma[0][0] * v[0] + v[1];
-                out[1] = -p.gamma[1][0] * v[0] + v[2];
-                out[2] = -p.phi[0][0] * v[1] - p.phi[0][1] * v[2] - p.gamma[0][0] * v[3]
-                    + v[4];
-                out[3] = -p.phi[1][0] * v[1] - p.phi[1][1] * v[2] - p.gamma[1][0] * v[3]
-                    + v[5];
-            }
+            dynamics_mul(p, &self.z, &mut e_z);
             let follows = (0..NE)
                 .all(|i| abs(e_z[i] - self.d[i]) <= TOLERANCE * self.primal_scale);
             if follows {
@@ -527,15 +540,8 @@ pub mod tiny {
                 let mut p_z = [0.0; NZ];
                 hessian_mul(&self.z, &mut p_z);
                 let mut g_z = [0.0; NI];
-                {
-                    let (v, out, a_s) = (&self.z, &mut g_z, &self.a_s);
-                    out[0] = a_s[0][0][0] * v[1] + a_s[0][0][1] * v[2];
-                    out[1] = a_s[0][0][0] * v[4] + a_s[0][0][1] * v[5];
-                    out[2] = v[0];
-                    out[3] = v[3];
-                    out[4] = -v[0];
-                    out[5] = -v[3];
-                }
+                self.tmp[..NZ].copy_from_slice(&self.z);
+                rows_mul(p, &self.a_s, &self.tmp, &mut g_z);
                 for i in 0..NZ {
                     self.res[i] = p_z[i] + self.q[i];
                 }
@@ -666,20 +672,6 @@ pub mod tiny {
             // the convergence test's scales, fixed for the solve
             self.primal_scale = 1.0 + norm_inf(&self.d).max(norm_inf(&self.h));
             self.dual_scale = 1.0 + norm_inf(&self.q);
-        }
-        /// out = G v[..NZ]: the inequality rows on the primal part of a KKT vector.
-        fn rows_mul(
-            p: &Params,
-            a_s: &[[[f64; NX]; NC]; NA],
-            v: &[f64; NK],
-            out: &mut [f64; NI],
-        ) {
-            out[0] = a_s[0][0][0] * v[1] + a_s[0][0][1] * v[2];
-            out[1] = a_s[0][0][0] * v[4] + a_s[0][0][1] * v[5];
-            out[2] = v[0];
-            out[3] = v[3];
-            out[4] = -v[0];
-            out[5] = -v[3];
         }
         /// The forward sweep of b over the static columns, which the
         /// finish's factorisations share: cache_k = y_k for a static k, and
@@ -1007,7 +999,7 @@ pub mod tiny {
                 let mut gz = [0.0; NI];
                 let changed = loop {
                     // G z: the rows' block of K_struct alone
-                    Self::rows_mul(p, &self.a_s, &self.step, &mut gz);
+                    rows_mul(p, &self.a_s, &self.step, &mut gz);
                     let mut changed = false;
                     for i in 0..NI {
                         let excess = gz[i] - self.h[i];
