@@ -24,7 +24,7 @@ pvi_codegen::adapt_solver!(ExtremeWeights, pvi_generated::test_specs::extreme_we
 
 const CASES: usize = 200;
 
-fn load(spec: &str) -> pvi_codegen::ir::Problem {
+fn load(spec: &str) -> pvi_codegen::Problem {
     pvi_codegen::load(format!(
         "{}/generated/specs/{spec}",
         env!("CARGO_MANIFEST_DIR")
@@ -36,7 +36,7 @@ fn load(spec: &str) -> pvi_codegen::ir::Problem {
 fn family(
     name: &str,
     bars: Bars,
-    problem: &pvi_codegen::ir::Problem,
+    problem: &pvi_codegen::Problem,
     solver: &mut dyn GeneratedSolver,
     instances: impl Iterator<Item = Instance>,
 ) -> usize {

@@ -58,7 +58,7 @@ fn looped_and_unrolled_solvers_agree_bit_for_bit() {
 fn schur_looped_code_rolls_the_h_block() {
     let looped = pvi_codegen::generate(&spec("looped_schur.toml"));
     let mut unrolled_problem = spec("looped_schur.toml");
-    unrolled_problem.settings.code = pvi_codegen::ir::CodeChoice::Unrolled;
+    unrolled_problem.settings.code = pvi_codegen::CodeChoice::Unrolled;
     let unrolled = pvi_codegen::generate(&unrolled_problem);
     let (l, u) = (
         looped.source.lines().count(),
@@ -115,7 +115,7 @@ fn auto_rolls_the_schur_strategy_past_the_instruction_cache() {
             .replace("horizon = 10", &format!("horizon = {horizon}"))
             .replace("[solver]", &format!("[solver]\nordering = \"{ordering}\""));
         let problem = pvi_codegen::parse_spec(&spec, "panda_pvi.toml").expect("valid");
-        assert_eq!(problem.settings.code, pvi_codegen::ir::CodeChoice::Auto);
+        assert_eq!(problem.settings.code, pvi_codegen::CodeChoice::Auto);
         pvi_codegen::generate(&problem).summary
     };
     let (short, long) = (at(5, "schur"), at(10, "schur"));

@@ -20,7 +20,7 @@ pub fn harness_dir() -> PathBuf {
 pub enum Mode {
     /// `pvi_codegen::verify::harness_main`.
     Verify,
-    /// `pvi_codegen::verify::timing_main`, every module's solver at once.
+    /// `pvi_codegen::verify::timing::timing_main`, every module's solver at once.
     Timing,
 }
 
@@ -57,7 +57,7 @@ pub fn build_many(crate_dir: &str, modules: &[(&str, &str)], mode: Mode) -> Resu
     );
     let entry = match mode {
         Mode::Verify => "pvi_codegen::verify::harness_main(solver, &args).map(|all| if !all { std::process::exit(1) })",
-        Mode::Timing => "pvi_codegen::verify::timing_main(&mut solvers, &args)",
+        Mode::Timing => "pvi_codegen::verify::timing::timing_main(&mut solvers, &args)",
     };
     let mut main = format!("//! @generated harness for {} solver(s).\n", modules.len());
     let (mut arms, mut all) = (String::new(), String::new());

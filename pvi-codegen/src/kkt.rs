@@ -22,7 +22,7 @@
 //! the spec) and the dynamics and constraint matrices (parameters), and does
 //! not change between iterations. Nodes are numbered z, then nu, then lam.
 
-use crate::ir::Problem;
+use crate::problem::Problem;
 use std::collections::BTreeMap;
 
 /// What a KKT row/column stands for; its pivot sign follows from it.

@@ -28,21 +28,27 @@ fn the_panda_takes_the_range_space_order_by_its_flops() {
         "{}",
         s.strategy_reason
     );
-    let range = s.candidates.iter().find(|c| c.0 == "range_space").unwrap();
+    let range = s
+        .candidates
+        .iter()
+        .find(|c| c.strategy.name() == "range_space")
+        .unwrap();
     assert!(
-        s.candidates.iter().all(|c| c.5 >= range.5),
+        s.candidates
+            .iter()
+            .all(|c| c.flops_estimate >= range.flops_estimate),
         "{:?}",
         s.candidates
     );
     // full_weights_terminal: within AUTO_RANGE_SPACE_SLACK of the fewest, not the fewest
     let f = summary("tests/full_weights_terminal.toml", |t| t);
-    let fewest = f.candidates.iter().map(|c| c.5).min().unwrap();
+    let fewest = f.candidates.iter().map(|c| c.flops_estimate).min().unwrap();
     let range = f
         .candidates
         .iter()
-        .find(|c| c.0 == "range_space")
+        .find(|c| c.strategy.name() == "range_space")
         .unwrap()
-        .5;
+        .flops_estimate;
     assert!(range > fewest, "{:?}", f.candidates);
     assert_eq!(f.strategy, "range_space");
     assert!(s.to_string().contains("chosen by: auto"));
@@ -91,12 +97,12 @@ fn the_range_space_factorisation_grows_by_a_fixed_cost_per_stage() {
         panda_range_space(40),
     );
     assert_eq!(
-        (b.flops_factor - a.flops_factor) * 2,
-        c.flops_factor - b.flops_factor,
+        (b.flops_factor_per_iteration - a.flops_factor_per_iteration) * 2,
+        c.flops_factor_per_iteration - b.flops_factor_per_iteration,
         "{} / {} / {}",
-        a.flops_factor,
-        b.flops_factor,
-        c.flops_factor
+        a.flops_factor_per_iteration,
+        b.flops_factor_per_iteration,
+        c.flops_factor_per_iteration
     );
     assert_eq!(
         (b.factor_nonzeros - a.factor_nonzeros) * 2,

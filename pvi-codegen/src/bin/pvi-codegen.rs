@@ -166,7 +166,7 @@ fn scaling(args: &[String]) -> Result<ExitCode, String> {
             "--instances" => count = instance_count(flag_value(args, &mut i, "--instances")?)?,
             "--ordering" => {
                 ordering = flag_value(args, &mut i, "--ordering")?.to_owned();
-                if pvi_codegen::ir::OrderingChoice::parse(&ordering).is_none() {
+                if pvi_codegen::OrderingChoice::parse(&ordering).is_none() {
                     return Err(format!(
                         "--ordering: `{ordering}` is not one of auto, min_degree, stagewise, schur, range_space"
                     ));
@@ -174,7 +174,7 @@ fn scaling(args: &[String]) -> Result<ExitCode, String> {
             }
             "--code" => {
                 code = flag_value(args, &mut i, "--code")?.to_owned();
-                if pvi_codegen::ir::CodeChoice::parse(&code).is_none() {
+                if pvi_codegen::CodeChoice::parse(&code).is_none() {
                     return Err(format!(
                         "--code: `{code}` is not one of auto, unrolled, looped"
                     ));
@@ -214,7 +214,7 @@ fn scaling(args: &[String]) -> Result<ExitCode, String> {
         let built = harness::build(&name, &generated.source, Mode::Timing)?;
         rows.push((n, name, spec, generated, gen_ms, built.build_seconds));
     }
-    // one binary times every horizon, interleaved (`verify::timing_main`)
+    // one binary times every horizon, interleaved (`verify::timing::timing_main`)
     let modules: Vec<(&str, &str)> = rows
         .iter()
         .map(|(_, name, _, g, _, _)| (name.as_str(), g.source.as_str()))

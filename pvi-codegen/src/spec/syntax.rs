@@ -1,10 +1,10 @@
 //! The spec file as written: serde structures that mirror the TOML, with the
-//! byte span of every value kept so that `check` can name the line.
+//! byte span of every value kept so that the validation can name the line.
 //!
-//! Nothing here interprets numbers; `check` turns a [`SpecFile`] into a
-//! validated [`crate::ir::Problem`] and reports every problem at once.
+//! Nothing here interprets numbers; [`validate`](super::validate) turns a [`SpecFile`] into a
+//! validated [`crate::Problem`] and reports every problem at once.
 
-use crate::error::Diagnostic;
+use crate::spec::diagnostic::Diagnostic;
 use serde::Deserialize;
 use toml::Spanned;
 

@@ -4,9 +4,11 @@
 //! Each check is a small function with a comment saying what goes wrong
 //! without it.
 
-use crate::error::{Report, SpecErrors};
-use crate::ir::{CodeChoice, InputBounds, Matrix, OrderingChoice, Problem, Settings, SoftRows};
-use crate::spec::{self, SpecFile};
+use crate::problem::{
+    CodeChoice, InputBounds, Matrix, OrderingChoice, Problem, Settings, SoftRows,
+};
+use crate::spec::diagnostic::{Report, SpecErrors};
+use crate::spec::syntax::{self as spec, SpecFile};
 use std::ops::Range;
 use toml::Spanned;
 

@@ -89,7 +89,7 @@ impl Default for Settings {
             max_iterations: 30,
             tolerance: 1e-9,
             refinement_steps: 0,
-            // small: with the dynamics multipliers after their states (`symbolic::min_degree`)
+            // small: with the dynamics multipliers after their states (`order::min_degree`)
             // no pivot of H needs it, and the refinement it causes costs an H-solve
             regularisation: 1e-14,
             ordering: OrderingChoice::Auto,
@@ -101,29 +101,13 @@ impl Default for Settings {
 /// How the factorisation, the solves and the KKT products are written out.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CodeChoice {
-    /// Unrolled, unless the unrolled file would exceed `AUTO_LOOP_LINES` lines
-    /// and rolling the stages at least halves it.
+    /// The plan's choice ([`crate::plan`]).
     Auto,
     /// Every operation on its own line, indices as literals.
     Unrolled,
     /// Runs of identical stages rolled into loops with the stage body unrolled.
     Looped,
 }
-
-/// Above this many lines of unrolled source, `code = "auto"` rolls the stages.
-pub const AUTO_LOOP_LINES: usize = 20_000;
-
-/// Above this many flops in the once-per-solve part of the factorisation
-/// (H's factor and the rows' coupling: `check`'s "once per solve" figure of
-/// the Schur candidate), `code = "auto"` takes the Schur strategy's looped
-/// code whatever the file's length. Unrolled, each flop is about 5 bytes of
-/// x86-64 code, so past this line that code (which every constrained solve
-/// runs) no longer fits a 64 KB L1 instruction cache. Measured on the Panda
-/// family (`scaling --code looped|unrolled`, 2026-12-15): unrolled was
-/// faster at N = 5 (7,031 flops; 2.43 against 2.95 us) and N = 7 (10,879;
-/// 3.54 against 5.04 us), looped at N = 8 (12,902; 3.95 against 4.33 us)
-/// and N = 10 (17,332; 4.90 against 6.73 us).
-pub const AUTO_SCHUR_LOOP_FLOPS: u64 = 12_000;
 
 impl CodeChoice {
     pub fn parse(s: &str) -> Option<Self> {
@@ -140,9 +124,9 @@ impl CodeChoice {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum OrderingChoice {
     /// The candidate with the fewest estimated flops per solve
-    /// (`symbolic::Symbolic::flops_estimate`), the range-space order only
+    /// (`cost_model`), the range-space order only
     /// while the weights' spread is within
-    /// `symbolic::RANGE_SPACE_MAX_WEIGHT_SPREAD`.
+    /// `plan::RANGE_SPACE_MAX_WEIGHT_SPREAD`.
     Auto,
     /// Greedy minimum degree on the KKT graph.
     MinDegree,
@@ -232,5 +216,84 @@ impl Problem {
         } else {
             1
         }
+    }
+}
+
+impl Problem {
+    /// The largest eigenvalue of Q, R and Q_N over the smallest (infinite when
+    /// a weight is not positive definite, which `check` rejects).
+    pub fn weight_spread(&self) -> f64 {
+        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+        for w in [
+            &self.state_weight,
+            &self.input_weight,
+            &self.terminal_weight,
+        ] {
+            for e in symmetric_eigenvalues(w) {
+                lo = lo.min(e);
+                hi = hi.max(e);
+            }
+        }
+        if lo > 0.0 {
+            hi / lo
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+/// Eigenvalues of a small symmetric matrix by cyclic Jacobi rotations.
+fn symmetric_eigenvalues(m: &[Vec<f64>]) -> Vec<f64> {
+    let n = m.len();
+    let mut a: Vec<Vec<f64>> = m.to_vec();
+    for _sweep in 0..50 {
+        let off: f64 = (0..n)
+            .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
+            .map(|(i, j)| a[i][j] * a[i][j])
+            .sum();
+        if off <= 1e-30 * (1.0 + (0..n).map(|i| a[i][i] * a[i][i]).sum::<f64>()) {
+            break;
+        }
+        for p in 0..n {
+            for q in p + 1..n {
+                if a[p][q] == 0.0 {
+                    continue;
+                }
+                // the rotation that zeroes a[p][q] (Golub and Van Loan, 8.5.2)
+                let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let (c, s) = (1.0 / (t * t + 1.0).sqrt(), t / (t * t + 1.0).sqrt());
+                for k in 0..n {
+                    let (akp, akq) = (a[k][p], a[k][q]);
+                    a[k][p] = c * akp - s * akq;
+                    a[k][q] = s * akp + c * akq;
+                }
+                for k in 0..n {
+                    let (apk, aqk) = (a[p][k], a[q][k]);
+                    a[p][k] = c * apk - s * aqk;
+                    a[q][k] = s * apk + c * aqk;
+                }
+            }
+        }
+    }
+    (0..n).map(|i| a[i][i]).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The Jacobi eigenvalues of a symmetric matrix: trace and determinant
+    /// of a 2 x 2 with known eigenvalues 1 and 3, and a diagonal unchanged.
+    #[test]
+    fn jacobi_finds_the_eigenvalues() {
+        let mut e = symmetric_eigenvalues(&[vec![2.0, 1.0], vec![1.0, 2.0]]);
+        e.sort_by(f64::total_cmp);
+        assert!(
+            (e[0] - 1.0).abs() < 1e-12 && (e[1] - 3.0).abs() < 1e-12,
+            "{e:?}"
+        );
+        let d = symmetric_eigenvalues(&[vec![5.0, 0.0], vec![0.0, 1e-6]]);
+        assert_eq!(d, vec![5.0, 1e-6]);
     }
 }

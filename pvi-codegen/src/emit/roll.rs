@@ -13,7 +13,7 @@
 //! allowed to differ (every integer the emitter writes inside a chunk is an
 //! index); layout comments are ignored and dropped from rolled bodies.
 
-use crate::emit::COMMENT_MARKER;
+use crate::render::COMMENT_MARKER;
 use proc_macro2::{Delimiter, Group, Literal, TokenStream, TokenTree};
 use quote::quote;
 
@@ -133,21 +133,21 @@ pub fn roll(chunks: &[TokenStream]) -> (TokenStream, usize) {
             continue;
         }
         let (first, second) = (&shapes[i].ints, &shapes[i + 1].ints);
-        let count = crate::expr::ix(run);
+        let count = crate::emit::expr::ix(run);
         let with = |k: usize| -> TokenStream {
             let (v0, v1) = (first[k], second[k]);
-            let base = crate::expr::ix(v0 as usize);
+            let base = crate::emit::expr::ix(v0 as usize);
             if v1 == v0 {
                 quote!(#base)
             } else if v1 > v0 {
-                let stride = crate::expr::ix((v1 - v0) as usize);
+                let stride = crate::emit::expr::ix((v1 - v0) as usize);
                 if v1 - v0 == 1 {
                     quote!((#base + rep))
                 } else {
                     quote!((#base + #stride * rep))
                 }
             } else {
-                let stride = crate::expr::ix((v0 - v1) as usize);
+                let stride = crate::emit::expr::ix((v0 - v1) as usize);
                 quote!((#base - #stride * rep))
             }
         };
@@ -195,15 +195,41 @@ fn run_length(shapes: &[Shape], i: usize) -> usize {
     run
 }
 
+/// Emitted statements grouped into one chunk per run of the same stage key,
+/// concatenated or rolled into loops over the stages ([`roll`]).
+#[derive(Default)]
+pub(crate) struct StageChunks {
+    chunks: Vec<TokenStream>,
+    key: Option<usize>,
+}
+
+impl StageChunks {
+    pub(crate) fn push(&mut self, key: usize, code: TokenStream) {
+        if self.key != Some(key) {
+            self.chunks.push(TokenStream::new());
+            self.key = Some(key);
+        }
+        self.chunks.last_mut().expect("pushed").extend(code);
+    }
+
+    pub(crate) fn finish(self, looped: bool) -> TokenStream {
+        if looped {
+            roll(&self.chunks).0
+        } else {
+            self.chunks.into_iter().collect()
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn chunk(k: usize) -> TokenStream {
         let (a, b, c) = (
-            crate::expr::ix(10 + 6 * k),
-            crate::expr::ix(40 - 2 * k),
-            crate::expr::ix(3),
+            crate::emit::expr::ix(10 + 6 * k),
+            crate::emit::expr::ix(40 - 2 * k),
+            crate::emit::expr::ix(3),
         );
         let note = format!("stage {k}");
         quote! {

@@ -1,0 +1,74 @@
+//! The `build.rs` front end, in the style of `prost_build::Config`: specs in,
+//! modules written to `OUT_DIR`.
+
+use crate::{generate, load, Error, Summary};
+use std::path::{Path, PathBuf};
+
+/// Generate the solver for one spec into `OUT_DIR/<name>.rs` (from `build.rs`).
+///
+/// **Arguments**: `spec`, a spec path relative to the crate's manifest directory.
+pub fn compile(spec: impl AsRef<Path>) -> Result<Summary, Error> {
+    Builder::new().compile(spec)
+}
+
+/// Options of the `build.rs` front end.
+#[derive(Clone, Debug, Default)]
+pub struct Builder {
+    out_dir: Option<PathBuf>,
+    emit_rerun: bool,
+}
+
+impl Builder {
+    /// Modules go to `$OUT_DIR`, and cargo is told to rerun on each spec.
+    pub fn new() -> Self {
+        Builder {
+            out_dir: None,
+            emit_rerun: true,
+        }
+    }
+
+    /// Write modules here instead of `$OUT_DIR`.
+    pub fn out_dir(&mut self, dir: impl Into<PathBuf>) -> &mut Self {
+        self.out_dir = Some(dir.into());
+        self
+    }
+
+    /// Print `cargo:rerun-if-changed=SPEC` (default: yes).
+    pub fn emit_rerun_if_changed(&mut self, yes: bool) -> &mut Self {
+        self.emit_rerun = yes;
+        self
+    }
+
+    /// Generate one spec; the file is `<out_dir>/<name>.rs`, rewritten only if it changed.
+    pub fn compile(&self, spec: impl AsRef<Path>) -> Result<Summary, Error> {
+        let spec = spec.as_ref();
+        if self.emit_rerun {
+            println!("cargo:rerun-if-changed={}", spec.display());
+        }
+        let problem = load(spec)?;
+        let generated = generate(&problem);
+        let dir = match &self.out_dir {
+            Some(d) => d.clone(),
+            None => PathBuf::from(std::env::var_os("OUT_DIR").ok_or_else(|| {
+                Error::Io(
+                    PathBuf::from("$OUT_DIR"),
+                    std::io::Error::new(
+                        std::io::ErrorKind::NotFound,
+                        "OUT_DIR is not set (not in a build script?); use Builder::out_dir",
+                    ),
+                )
+            })?),
+        };
+        let path = dir.join(format!("{}.rs", problem.name));
+        write_if_changed(&path, &generated.source)?;
+        Ok(generated.summary)
+    }
+}
+
+/// Leaves the file's timestamp alone when nothing changed, so dependants do not rebuild.
+pub fn write_if_changed(path: &Path, contents: &str) -> Result<(), Error> {
+    if std::fs::read_to_string(path).ok().as_deref() == Some(contents) {
+        return Ok(());
+    }
+    std::fs::write(path, contents).map_err(|e| Error::Io(path.to_owned(), e))
+}

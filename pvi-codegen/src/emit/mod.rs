@@ -1,0 +1,168 @@
+//! Emission: the checked problem, its KKT structure and the chosen symbolic
+//! factorisation become the tokens of one `pub mod <name> { ... }`.
+//!
+//! The kernels (the factorisation, the triangular solves, the products with
+//! blocks of the KKT matrix) are emitted as straight-line code with the
+//! spec's weights folded in, or rolled into loops over the stages; the
+//! interior-point driver around them ([`runtime`]) is ordinary loops over
+//! fixed-size arrays.
+
+mod dual_kernels;
+pub(crate) mod expr;
+mod factor;
+mod products;
+pub(crate) mod roll;
+mod runtime;
+mod sweeps;
+mod tokens;
+mod value_numbering;
+
+use crate::kkt::Kkt;
+use crate::plan::Paths;
+use crate::problem::Problem;
+use crate::symbolic::Symbolic;
+use dual_kernels::emit_dual_kernels;
+use factor::{emit_factor, emit_factor_rows_deleted};
+use proc_macro2::TokenStream;
+use products::{emit_block_product, emit_hessian_product, emit_product};
+use sweeps::{emit_forward_static, emit_solve, emit_triangular, Forward};
+
+/// Counts of the emitted kernels, for the header and `check`.
+#[derive(Clone, Debug, Default)]
+pub struct KernelStats {
+    /// Flops of the numeric factorisation once per solve (the part that
+    /// does not depend on W).
+    pub factor_static_flops: usize,
+    /// Flops of the rest of the factorisation, every iteration.
+    pub factor_dynamic_flops: usize,
+    /// With the dual path: flops of one iteration's trailing solves and M product.
+    pub dual_iteration_flops: Option<usize>,
+    /// Runtime flops of one LDL' solve.
+    pub solve_flops: usize,
+    /// Runtime flops of one product with K_struct.
+    pub product_flops: usize,
+    /// Stored (non-constant) entries of L.
+    pub stored_l: usize,
+}
+
+/// One emitted module and its facts for the header.
+#[derive(Clone, Debug)]
+pub struct Emitted {
+    /// The module.
+    pub tokens: TokenStream,
+    /// Its kernels' counts.
+    pub stats: KernelStats,
+    /// Size of its `Solver` workspace.
+    pub workspace_bytes: usize,
+}
+
+/// Emits the whole module for `p`, with runs of identical stages rolled
+/// into loops when `looped`.
+pub fn emit(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Emitted {
+    let factor = emit_factor(p, kkt, sym, looped);
+    let (solve_body, solve_flops) = emit_solve(kkt, sym, &factor, looped);
+    let (product_body, product_flops) = emit_product(p, kkt, looped);
+    let hessian_body = emit_hessian_product(p, kkt, looped);
+    let paths = Paths::of(p, sym);
+    let dual = paths
+        .dual
+        .then(|| emit_dual_kernels(p, kkt, sym, &factor, looped));
+    let dual_iteration_flops = dual.as_ref().map(|k| k.flops);
+    let stats = KernelStats {
+        dual_iteration_flops,
+        factor_static_flops: factor.flops_static,
+        factor_dynamic_flops: factor.flops_dynamic,
+        solve_flops,
+        product_flops,
+        stored_l: factor.stored_l,
+    };
+    let lam0 = kkt.num_primal + kkt.num_equalities;
+    let (forward_static, solve_cached) = if paths.full_finish {
+        (
+            emit_forward_static(kkt, sym, &factor, looped),
+            emit_triangular(kkt, sym, &factor, 0..kkt.size, 0, looped, Forward::Cached).0,
+        )
+    } else {
+        Default::default()
+    };
+    let (factor_rows_deleted, solve_rows_deleted) = if paths.full_finish {
+        emit_factor_rows_deleted(p, kkt, sym, looped, &factor)
+    } else {
+        Default::default()
+    };
+    let kernels = Kernels {
+        solve: solve_body,
+        product: product_body,
+        hessian: hessian_body,
+        rows: emit_block_product(p, kkt, lam0..kkt.size, 0..kkt.num_primal, looped).0,
+        forward_static,
+        solve_cached,
+        factor_rows_deleted,
+        solve_rows_deleted,
+        dynamics: emit_block_product(
+            p,
+            kkt,
+            kkt.num_primal..kkt.num_primal + kkt.num_equalities,
+            0..kkt.num_primal,
+            looped,
+        )
+        .0,
+        held_row_weight: if sym.rows_follow_their_variables {
+            0.0
+        } else {
+            HELD_ROW_WEIGHT
+        },
+    };
+    let tokens = runtime::module(p, kkt, &factor, &kernels, dual.as_ref(), paths);
+    Emitted {
+        tokens,
+        workspace_bytes: workspace_bytes(p, kkt, &stats),
+        stats,
+    }
+}
+
+/// W of a held row in the full path's finish when a row may be pivoted
+/// before its variables (a pivot of exactly 0 would then be clamped to DELTA).
+const HELD_ROW_WEIGHT: f64 = 1e-8;
+
+/// The emitted kernels every path uses.
+pub(crate) struct Kernels {
+    /// x = K^-1 b with the factor.
+    pub(crate) solve: TokenStream,
+    /// out = K_struct v.
+    pub(crate) product: TokenStream,
+    /// out = P v.
+    pub(crate) hessian: TokenStream,
+    /// out = G v over the primal part of v (the guess and the full path's
+    /// finish: `rows_mul`; the dual path's `g_mul`).
+    pub(crate) rows: TokenStream,
+    /// The full path's finish: the static columns' part of the forward
+    /// sweep, once per right-hand side ([`emit_forward_static`]), and the
+    /// solve from it.
+    pub(crate) forward_static: TokenStream,
+    pub(crate) solve_cached: TokenStream,
+    /// The finish's first factorisation, which holds no row, and the solve
+    /// with it ([`emit_factor_rows_deleted`]).
+    pub(crate) factor_rows_deleted: TokenStream,
+    pub(crate) solve_rows_deleted: TokenStream,
+    /// out = E v over the primal part (the dynamics' residual of the guess).
+    pub(crate) dynamics: TokenStream,
+    /// W of a held row in the full path's finish ([`full_finish_code`]).
+    pub(crate) held_row_weight: f64,
+}
+
+/// Bytes of the emitted `Solver` workspace.
+fn workspace_bytes(p: &Problem, kkt: &Kkt, stats: &KernelStats) -> usize {
+    let nl = stats.stored_l.max(1);
+    let nk = kkt.size;
+    let (nz, ne, ni) = (kkt.num_primal, kkt.num_equalities, kkt.num_inequalities);
+    let words = p.num_constraint_matrices() * p.state_rows * (p.states + 1)
+        + 2 * nz
+        + 2 * ne
+        + 6 * ni
+        + nl
+        + 9 * nk
+        + p.horizon * (p.inputs + p.states + p.state_rows)
+        + 4;
+    8 * words
+}

@@ -1,0 +1,194 @@
+//! The active-set finish of the full path (the crossover of interior-point
+//! practice): the rows of a guessed active set held as equalities, the rest
+//! dropped, one factorisation and solve per primal-dual active-set step.
+
+use super::super::Kernels;
+use super::dynamic_slots;
+use proc_macro2::TokenStream;
+use quote::quote;
+
+/// The active-set finish of the full path: the method, and its one attempt,
+/// from the unconstrained optimum, before any interior-point step.
+///
+/// Consecutive QPs of a control loop are alike, so the finish remembers: after
+/// FINISH_MISSES_TOLERATED attempts in a row that held rows and failed, it
+/// only takes its first solve (which ends the solves with no row active),
+/// and tries in full again every FINISH_RETRY_PERIOD solves. Either way the
+/// answer passes the same convergence test; the time and the iteration count
+/// depend on the memory, within the same bound.
+///
+/// One attempt only: each of its steps costs a factorisation, and tries
+/// inside the interior-point loop (at each new predicted active set, as the
+/// dual path does for the price of a k x k solve) cost up to six
+/// factorisations each where they missed.
+///
+/// `held_row_weight` is the W of a held row in the factorisation: 0 when
+/// every row is pivoted after its variables
+/// ([`crate::symbolic::Symbolic::rows_follow_their_variables`]), so that the factor is
+/// exact and the refinement usually stops at its first residual; else a
+/// small positive weight, refined away.
+pub(crate) fn full_finish_code(kernels: &Kernels) -> (TokenStream, TokenStream) {
+    let mut methods = finish_kernels(kernels);
+    methods.extend(full_finish_method(kernels.held_row_weight));
+    methods.extend(finish_steps_method());
+    (methods, first_attempt())
+}
+
+/// The kernels only the finish calls: the shared forward sweep, the
+/// factorisation with every row deleted and the solves from the sweep.
+fn finish_kernels(kernels: &Kernels) -> TokenStream {
+    let (forward_static, solve_cached) = (&kernels.forward_static, &kernels.solve_cached);
+    let (factor_rows_deleted, solve_rows_deleted) =
+        (&kernels.factor_rows_deleted, &kernels.solve_rows_deleted);
+    let slots = dynamic_slots();
+    quote! {
+        /// The forward sweep of b over the static columns, which the
+        /// finish's factorisations share: cache_k = y_k for a static k, and
+        /// b_{perm k} - sum_{j static} L_kj y_j for the others (by permuted position).
+        fn forward_static(l: &[f64; NL], b: &[f64; NK], cache: &mut [f64; NK]) {
+            #forward_static
+        }
+
+        /// The dynamic part of the factorisation with every row deleted
+        /// (W = infinity, lam = 0), into the full factor's slots: the
+        /// equality-constrained QP's factor, for a step that holds no row.
+        fn factor_rows_deleted(&mut self) {
+            #slots
+            #factor_rows_deleted
+        }
+
+        /// `solve_cached` with `factor_rows_deleted`'s factor: the rows' terms,
+        /// all zero there, left out (lam = 0).
+        fn solve_rows_deleted(l: &[f64; NL], dinv: &[f64; NK], cache: &[f64; NK], x: &mut [f64; NK]) {
+            #solve_rows_deleted
+        }
+
+        /// x = K^-1 b from `forward_static`'s cache of b: the dynamic
+        /// columns' forward sweep and the backward sweep (the plain solve's
+        /// result, bit for bit, with less work).
+        fn solve_cached(l: &[f64; NL], dinv: &[f64; NK], cache: &[f64; NK], x: &mut [f64; NK]) {
+            #solve_cached
+        }
+    }
+}
+
+/// `full_finish`: the primal-dual active-set steps on the full KKT system.
+fn full_finish_method(held_row_weight: f64) -> TokenStream {
+    // the generator's estimates count the same bound (`cost_model::FINISH_REFINEMENT_PASSES`)
+    let passes = proc_macro2::Literal::u64_unsuffixed(crate::cost_model::FINISH_REFINEMENT_PASSES);
+    // Debug writes 0.0 and 1e-8 where Display would write 0.00000001
+    let held_row_weight: proc_macro2::Literal = format!("{held_row_weight:?}")
+        .parse()
+        .expect("a float's Debug form is a Rust literal");
+    quote! {
+        /// The active-set finish on the full KKT system (the crossover of
+        /// interior-point practice). With the rows A held as equalities
+        /// (W_A = 0) and the others dropped (W_I = DROPPED_ROW_WEIGHT, so that
+        /// lam_I = (G_I z - h_I) / W_I is negligible), one factorisation of the
+        /// chosen order and a refined solve give the optimum of the QP with
+        /// G_A z = h_A. When lam_A >= 0 and s_I = h_I - G_I z >= 0 it is the
+        /// optimum of the QP, complementarity exact; where not, the rows that
+        /// break it change sides and the solve is repeated (primal-dual
+        /// active-set steps), at most `steps` solves. Each costs one
+        /// factorisation and a refined solve, linear in the horizon in the
+        /// stage-wise order. Returns the residuals when the full test passes;
+        /// otherwise None, and `initialise` sets the iterate afresh.
+        fn full_finish(&mut self, p: &Params, guess: &[bool; NI], steps: usize) -> Option<Residuals> {
+            /// W of a dropped row: lam_i = (G_i z - h_i) / W_i.
+            const DROPPED_ROW_WEIGHT: f64 = 1e12;
+            /// W of a held row in the factorisation (the refinement is against W = 0):
+            /// 0 when every row is pivoted after its variables (its pivot is then nonzero).
+            const HELD_ROW_WEIGHT: f64 = #held_row_weight;
+            /// Refinement passes per solve, at most (they stop at `refined_enough`).
+            const FINISH_REFINEMENT_STEPS: u32 = #passes;
+            let primal_scale = self.primal_scale;
+            let mut active = *guess;
+            __pvi_comment!("the right-hand side does not change with W: its sweep over the static columns is shared by every step");
+            self.qp_rhs();
+            Self::forward_static(&self.l, &self.rhs, &mut self.forward);
+            for _ in 0..steps {
+                __pvi_comment!("factorised with W_A = HELD_ROW_WEIGHT, refined against W_A = 0");
+                for i in 0..NI { self.w[i] = if active[i] { HELD_ROW_WEIGHT } else { DROPPED_ROW_WEIGHT }; }
+                let holds = active.iter().any(|&a| a);
+                __pvi_comment!("no row held: the rows are deleted from the factor rather than weighted by DROPPED_ROW_WEIGHT, which skips their updates");
+                if holds { self.factor_dynamic(); } else { self.factor_rows_deleted(); }
+                for i in 0..NI { if active[i] { self.w[i] = 0.0; } }
+                if holds { Self::solve_cached(&self.l, &self.dinv, &self.forward, &mut self.step); } else { Self::solve_rows_deleted(&self.l, &self.dinv, &self.forward, &mut self.step); }
+                __pvi_comment!("with W_A = 0 in the factor the plain solve is exact but for rounding: it judges the rows, and only the last active set's solve is refined (then judged again)");
+                let mut refined = HELD_ROW_WEIGHT != 0.0;
+                if refined { self.refine(p, FINISH_REFINEMENT_STEPS, self.refined_enough()); }
+                let mut gz = [0.0; NI];
+                let changed = loop {
+                    __pvi_comment!("G z: the rows' block of K_struct alone");
+                    rows_mul(p, &self.a_s, &self.step, &mut gz);
+                    let mut changed = false;
+                    for i in 0..NI {
+                        let excess = gz[i] - self.h[i];
+                        let keeps = if active[i] { self.step[NZ + NE + i] >= 0.0 } else { excess <= TOLERANCE * primal_scale };
+                        if !keeps {
+                            active[i] = !active[i];
+                            changed = true;
+                        }
+                    }
+                    if changed || refined { break changed; }
+                    if !holds {
+                        __pvi_comment!("the dropped rows' multipliers of the system the refinement measures (W = DROPPED_ROW_WEIGHT), which the deleted rows' solve leaves at 0");
+                        for i in 0..NI { self.step[NZ + NE + i] = (gz[i] - self.h[i]) / DROPPED_ROW_WEIGHT; }
+                    }
+                    self.refine(p, FINISH_REFINEMENT_STEPS, self.refined_enough());
+                    refined = true;
+                };
+                if changed { continue; }
+                self.z.copy_from_slice(&self.step[..NZ]);
+                self.nu.copy_from_slice(&self.step[NZ..NZ + NE]);
+                for i in 0..NI {
+                    self.lam[i] = if active[i] { self.step[NZ + NE + i] } else { 0.0 };
+                    self.s[i] = (self.h[i] - gz[i]).max(0.0);
+                }
+                __pvi_comment!("finite, too: with hostile parameters the scales of the test can be infinite");
+                if all_finite(self.z.iter()) && all_finite(self.nu.iter()) && all_finite(self.lam.iter()) {
+                    let r = self.residuals(p);
+                    if self.converged(&r) { return Some(r); }
+                }
+                return None;
+            }
+            None
+        }
+    }
+}
+
+/// `finish_steps`: how many steps the finish may take in this solve.
+fn finish_steps_method() -> TokenStream {
+    quote! {
+        /// The solves the finish may take in this solve, which it counts:
+        /// ACTIVE_SET_STEPS after the first solve, with no row held (which the
+        /// dual path gets from H alone); only that first solve while the finish
+        /// keeps missing, retried every FINISH_RETRY_PERIOD solves.
+        fn finish_steps(&mut self) -> usize {
+            /// Failed full attempts in a row after which only the first solve is
+            /// taken, and the solves between full retries.
+            const FINISH_MISSES_TOLERATED: u32 = 3;
+            const FINISH_RETRY_PERIOD: u32 = 4;
+            let retry = self.finish_skipped >= FINISH_RETRY_PERIOD;
+            let steps = if self.finish_misses < FINISH_MISSES_TOLERATED || retry { ACTIVE_SET_STEPS + 1 } else { 1 };
+            if steps > 1 { self.finish_skipped = 0; } else { self.finish_skipped += 1; }
+            steps
+        }
+    }
+}
+
+/// The finish's one attempt in `solve`, from the unconstrained optimum.
+fn first_attempt() -> TokenStream {
+    quote! {
+        __pvi_comment!("the active-set finish from the unconstrained optimum (no row held, unless the guess was that optimum), before any interior-point step: the rows it violates are held next");
+        let steps = self.finish_steps();
+        let finished = self.full_finish(p, &held_first, steps - first_solved as usize);
+        let held = self.lam.iter().any(|&v| v != 0.0);
+        if let Some(r) = finished {
+            if held { self.finish_misses = 0; }
+            self.extract(p, Status::Solved, if held { 1 } else { 0 }, &r);
+            return &self.solution;
+        }
+        if steps > 1 { self.finish_misses = self.finish_misses.saturating_add(1); }
+    }
+}

@@ -1,0 +1,291 @@
+//! The interior-point method's own methods on `Solver`: the factorisation
+//! in its once-per-solve and per-iteration parts, the refined KKT solve,
+//! the starting point, the residuals and the convergence and infeasibility
+//! tests, the Mehrotra predictor-corrector step, and the extraction of the
+//! solution.
+
+use super::super::factor::Factor;
+use super::dynamic_slots;
+use super::soft_rows::SoftRowTokens;
+use crate::problem::Problem;
+use proc_macro2::TokenStream;
+use quote::quote;
+
+/// The factorisation's parts, the refined solve and the QP's right-hand side.
+pub(crate) fn factor_methods(factor: &Factor) -> TokenStream {
+    let static_body = &factor.static_body;
+    let coupling_body = &factor.coupling_body;
+    // the workspace slots both parts of the static factorisation write
+    let static_slots = quote! {
+        let a_s = &self.a_s;
+        let l = &mut self.l;
+        let partial = &mut self.partial;
+        let d = &mut self.dd;
+        let dinv = &mut self.dinv;
+    };
+    let dynamic_body = &factor.dynamic_body;
+    let dynamic_slots = dynamic_slots();
+    quote! {
+        /// The part of the LDL' factorisation that does not depend on W:
+        /// once per solve.
+        fn factor_static(&mut self, p: &Params) {
+            self.factor_leading(p);
+            self.factor_coupling(p);
+        }
+
+        /// The leading block of the static part: the factor of H, the
+        /// cost-and-dynamics block (all of the static part off the dual path).
+        fn factor_leading(&mut self, p: &Params) {
+            #static_slots
+            #static_body
+        }
+
+        /// On the dual path, the rest of the static part: the rows of the
+        /// inequality multipliers, L21 = G L11^-T D^-1, and the partial sums
+        /// of M = G H^-1 G'. Only needed once some row is violated.
+        fn factor_coupling(&mut self, p: &Params) {
+            #static_slots
+            #coupling_body
+        }
+
+        /// The rest of the factorisation, with the current W = diag(s / lam):
+        /// every iteration.
+        fn factor_dynamic(&mut self) {
+            #dynamic_slots
+            #dynamic_body
+        }
+
+        /// step = K^{-1} rhs, refined against the unregularised matrix.
+        fn solve_refined(&mut self, p: &Params) {
+            ldl_solve(&self.l, &self.dinv, &self.rhs, &mut self.step);
+            // every pass, as set (no residual is below -inf)
+            self.refine(p, REFINEMENT_STEPS, f64::NEG_INFINITY);
+        }
+
+        /// Up to `passes` refinement passes of `step` as the solution of
+        /// (K_struct - diag(0, 0, W)) step = rhs, against the unregularised
+        /// matrix; they stop early once the residual is at most `accurate`.
+        fn refine(&mut self, p: &Params, passes: u32, accurate: f64) {
+            for _ in 0..passes {
+                kkt_mul(p, &self.a_s, &self.step, &mut self.kres);
+                for i in 0..NI { self.kres[NZ + NE + i] -= self.w[i] * self.step[NZ + NE + i]; }
+                for i in 0..NK { self.kres[i] = self.rhs[i] - self.kres[i]; }
+                if norm_inf(&self.kres) <= accurate { break; }
+                ldl_solve(&self.l, &self.dinv, &self.kres, &mut self.corr);
+                for i in 0..NK { self.step[i] += self.corr[i]; }
+            }
+        }
+
+        /// rhs = [-q; d; h], the right-hand side of the QP's KKT system.
+        fn qp_rhs(&mut self) {
+            for i in 0..NZ { self.rhs[i] = -self.q[i]; }
+            for i in 0..NE { self.rhs[NZ + i] = self.d[i]; }
+            for i in 0..NI { self.rhs[NZ + NE + i] = self.h[i]; }
+        }
+    }
+}
+
+/// The starting point, the residuals and the convergence test.
+pub(crate) fn start_and_residuals() -> TokenStream {
+    quote! {
+        /// Starting point, from the static factor already computed: solve the
+        /// KKT system with W = I (as CVXOPT's coneqp), then shift s and lam
+        /// into the positive orthant.
+        fn initialise(&mut self, p: &Params) {
+            self.w = [1.0; NI];
+            self.factor_dynamic();
+            self.qp_rhs();
+            self.solve_refined(p);
+            self.z.copy_from_slice(&self.step[..NZ]);
+            self.nu.copy_from_slice(&self.step[NZ..NZ + NE]);
+            // shifted to 1, not Mehrotra's start (the dual path's `mehrotra_start`):
+            // on the full system that start measured slower (bounded_rows: 10-22
+            // iterations against 9-16)
+            let mut min_s = f64::INFINITY;
+            let mut min_lam = f64::INFINITY;
+            for i in 0..NI {
+                let v = self.step[NZ + NE + i];
+                min_s = min_s.min(-v);
+                min_lam = min_lam.min(v);
+            }
+            let shift_s = if -min_s < 0.0 { 0.0 } else { 1.0 - min_s };
+            let shift_lam = if -min_lam < 0.0 { 0.0 } else { 1.0 - min_lam };
+            for i in 0..NI {
+                let v = self.step[NZ + NE + i];
+                self.s[i] = -v + shift_s;
+                self.lam[i] = v + shift_lam;
+            }
+        }
+
+        /// res = (r_z, r_nu, r_lam) = (Pz + q + E'nu + G'lam, Ez - d, Gz + s - h),
+        /// and its norms.
+        fn residuals(&mut self, p: &Params) -> Residuals {
+            self.fill_residuals(p);
+            self.summarise(p)
+        }
+
+        /// `res` of `residuals`, without the norms.
+        fn fill_residuals(&mut self, p: &Params) {
+            self.tmp[..NZ].copy_from_slice(&self.z);
+            self.tmp[NZ..NZ + NE].copy_from_slice(&self.nu);
+            self.tmp[NZ + NE..].copy_from_slice(&self.lam);
+            kkt_mul(p, &self.a_s, &self.tmp, &mut self.res);
+            for i in 0..NZ { self.res[i] += self.q[i]; }
+            for i in 0..NE { self.res[NZ + i] -= self.d[i]; }
+            for i in 0..NI { self.res[NZ + NE + i] += self.s[i] - self.h[i]; }
+        }
+
+        /// The norms of `res` (filled by `residuals`), the gap and the objective.
+        fn summarise(&self, p: &Params) -> Residuals {
+            let primal = norm_inf(&self.res[NZ..]);
+            let dual = norm_inf(&self.res[..NZ]);
+            let gap = dot(&self.s, &self.lam);
+            Residuals { primal, dual, gap, objective: objective(p, &self.z) }
+        }
+
+        /// A residual at which refinement stops: REFINED_FRACTION of the
+        /// test's tolerance at the smaller of its two scales.
+        fn refined_enough(&self) -> f64 {
+            REFINED_FRACTION * TOLERANCE * self.primal_scale.min(self.dual_scale)
+        }
+
+        /// The full test: primal residual, dual residual and gap, each
+        /// relative to its scale; the dual residual no tighter than
+        /// the rounding of its largest terms (see ROUNDING_FLOOR); and
+        /// a finite objective (with parameters near overflow the scales,
+        /// and so the bounds, can be huge while the objective is not a number).
+        fn converged(&self, r: &Residuals) -> bool {
+            let tol = TOLERANCE;
+            r.objective.is_finite()
+                && r.primal <= tol * self.primal_scale
+                && r.gap <= tol * (1.0f64).max(abs(r.objective))
+                && (r.dual <= tol * self.dual_scale || r.dual <= self.rounding_floor(r))
+        }
+
+        /// ROUNDING_FLOOR eps max(|lam|, |nu|), at most ROUNDING_CAP times
+        /// the plain bound; 0 unless z, nu, lam and the objective are all
+        /// finite (the norms skip a NaN, and data near overflow must not
+        /// pass on a floor). Only computed when the plain dual test
+        /// fails, which is rare.
+        fn rounding_floor(&self, r: &Residuals) -> f64 {
+            let finite = r.objective.is_finite()
+                && all_finite(self.z.iter())
+                && all_finite(self.nu.iter())
+                && all_finite(self.lam.iter());
+            if !finite {
+                return 0.0;
+            }
+            let floor = ROUNDING_FLOOR * f64::EPSILON * norm_inf(&self.lam).max(norm_inf(&self.nu));
+            floor.min(ROUNDING_CAP * TOLERANCE * self.dual_scale)
+        }
+    }
+}
+
+/// The infeasibility test, the Newton step and the extraction.
+pub(crate) fn step_methods(p: &Problem) -> TokenStream {
+    let has_rows = p.state_rows > 0;
+    let y_out = if has_rows {
+        quote! {
+            for j in 0..N {
+                let k = if NA == N { j } else { 0 };
+                for i in 0..NC {
+                    sol.y[j][i] = self.lam[j * NC + i] * self.row_scale[k][i];
+                }
+            }
+        }
+    } else {
+        quote!()
+    };
+    let slack_out = SoftRowTokens::of(p).extract;
+    quote! {
+        /// Farkas certificate from the multipliers: lam >= 0 with
+        /// ||E'nu + G'lam|| (1 + ||z||_1) <= eps (-(d'nu + h'lam)).
+        /// At an optimum of a feasible problem E'nu + G'lam = -(Pz + q) and
+        /// -(d'nu + h'lam) = z'(Pz + q) <= ||z||_1 ||Pz + q||, so the test
+        /// cannot fire there for eps < 1; on an infeasible problem the
+        /// multipliers grow along a certificate and it does.
+        /// Uses the residuals of the current iterate: E'nu + G'lam = r_z - q - P z.
+        fn infeasible(&mut self) -> bool {
+            if NI == 0 { return false; }
+            let mut pz = [0.0; NZ];
+            hessian_mul(&self.z, &mut pz);
+            for i in 0..NZ { self.kres[i] = self.res[i] - self.q[i] - pz[i]; }
+            let certificate = -(dot(&self.d, &self.nu) + dot(&self.h, &self.lam));
+            let mut z_norm = 1.0;
+            for &v in self.z.iter() { z_norm += abs(v); }
+            certificate > 0.0 && norm_inf(&self.kres[..NZ]) * z_norm <= INFEASIBILITY_TOLERANCE * certificate
+        }
+
+        /// One Mehrotra predictor-corrector step; without `corrector`, the
+        /// predictor (affine-scaling) step alone.
+        fn newton_step(&mut self, p: &Params, r: &Residuals, corrector: bool) {
+            for i in 0..NI { self.w[i] = self.s[i] / self.lam[i]; }
+            self.factor_dynamic();
+            let mu = if NI > 0 { r.gap / NI as f64 } else { 0.0 };
+            __pvi_comment!("predictor: complementarity target 0");
+            for i in 0..NZ + NE { self.rhs[i] = -self.res[i]; }
+            for i in 0..NI { self.rhs[NZ + NE + i] = -self.res[NZ + NE + i] + self.s[i]; }
+            self.solve_refined(p);
+            for i in 0..NI {
+                self.dlam_aff[i] = self.step[NZ + NE + i];
+                self.ds_aff[i] = -self.s[i] - self.w[i] * self.dlam_aff[i];
+            }
+            if corrector {
+                self.corrector_direction(p, mu);
+            } else {
+                __pvi_comment!("the affine direction is the step (step already holds it)");
+                self.dlam = self.dlam_aff;
+                self.ds = self.ds_aff;
+            }
+            let alpha_max = max_step(&self.lam, &self.dlam, max_step(&self.s, &self.ds, 1.0 / STEP_FRACTION));
+            let alpha = (STEP_FRACTION * alpha_max).min(1.0);
+            for i in 0..NZ { self.z[i] += alpha * self.step[i]; }
+            for i in 0..NE { self.nu[i] += alpha * self.step[NZ + i]; }
+            for i in 0..NI {
+                self.s[i] += alpha * self.ds[i];
+                self.lam[i] += alpha * self.dlam[i];
+            }
+        }
+
+        /// Mehrotra's corrector: from the affine direction, the centring
+        /// parameter sigma, then (dlam, ds) and `step` for r_c = s lam + ds_aff dlam_aff - sigma mu.
+        fn corrector_direction(&mut self, p: &Params, mu: f64) {
+            let alpha_aff = max_step(&self.lam, &self.dlam_aff, max_step(&self.s, &self.ds_aff, 1.0));
+            let mut mu_aff = 0.0;
+            for i in 0..NI {
+                mu_aff += (self.s[i] + alpha_aff * self.ds_aff[i]) * (self.lam[i] + alpha_aff * self.dlam_aff[i]);
+            }
+            let sigma = if mu > 0.0 {
+                let ratio = (mu_aff / NI as f64 / mu).max(0.0).min(1.0);
+                ratio * ratio * ratio
+            } else {
+                0.0
+            };
+            __pvi_comment!("corrector: r_c = s lam + ds_aff dlam_aff - sigma mu");
+            for i in 0..NI {
+                let rc = self.s[i] * self.lam[i] + self.ds_aff[i] * self.dlam_aff[i] - sigma * mu;
+                self.rhs[NZ + NE + i] = -self.res[NZ + NE + i] + rc / self.lam[i];
+                self.rc[i] = rc;
+            }
+            self.solve_refined(p);
+            for i in 0..NI {
+                let dlam = self.step[NZ + NE + i];
+                self.dlam[i] = dlam;
+                self.ds[i] = -(self.rc[i] + self.s[i] * dlam) / self.lam[i];
+            }
+        }
+
+        fn extract(&mut self, p: &Params, status: Status, iterations: u32, r: &Residuals) {
+            let sol = &mut self.solution;
+            for j in 0..N {
+                let u0 = j * (NU + NX);
+                sol.u[j].copy_from_slice(&self.z[u0..u0 + NU]);
+                sol.x[j].copy_from_slice(&self.z[u0 + NU..u0 + NU + NX]);
+            }
+            #y_out
+            #slack_out
+            sol.objective = r.objective;
+            sol.info = Info { status, iterations, primal_residual: r.primal, dual_residual: r.dual, gap: r.gap };
+        }
+    }
+}

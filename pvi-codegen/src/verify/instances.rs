@@ -1,0 +1,259 @@
+//! The instance generator: random parameter sets of a family, with the
+//! activity each instance aims at, and hostile (infeasible, non-finite) ones.
+
+use super::linalg::*;
+use super::reference::reference_solve;
+use super::rng::Rng;
+use super::Instance;
+use crate::problem::{Matrix, Problem};
+
+/// Which constraint rows an instance makes active at the reference optimum.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Activity {
+    /// No row cuts the unconstrained optimum.
+    None,
+    /// Rows cut it at a random subset of stages.
+    Some,
+    /// Every row of every stage cuts it.
+    All,
+    /// A stage-1 row that no input within the bounds can satisfy.
+    Infeasible,
+    /// One parameter is NaN or infinite.
+    NonFinite,
+}
+
+/// The instance mix of the equivalence suite: mostly feasible with 0, some and
+/// all stages active, plus infeasible (when the family has input bounds) and
+/// non-finite ones.
+/// None, Some, All, None, ...: the finite, feasible mix the timing runs use.
+pub fn feasible_activity(index: usize) -> Activity {
+    [Activity::None, Activity::Some, Activity::All][index % 3]
+}
+
+pub fn activity_for(p: &Problem, index: usize) -> Activity {
+    let infeasible_possible = p.input_bounds.is_some() && p.state_rows > 0;
+    match index % 10 {
+        0..=2 => Activity::None,
+        3..=6 => Activity::Some,
+        7 => Activity::All,
+        8 if infeasible_possible => Activity::Infeasible,
+        8 => Activity::Some,
+        _ => Activity::NonFinite,
+    }
+}
+
+/// Dynamics of the family: the translational impedance model of
+/// pvi-math.md section 1 when NX = 2 NU (positions and velocities), with a
+/// random Cartesian inertia (eigenvalues 1 to 8 kg), stiffness 50-300 N/m,
+/// D = 2 sqrt(K) and a small Coriolis-like term; otherwise a random stable
+/// continuous system. Both discretised by zero-order hold over 0.1 s.
+pub(crate) fn random_dynamics(p: &Problem, rng: &mut Rng) -> (Matrix, Matrix) {
+    let (nx, nu) = (p.states, p.inputs);
+    let ts = 0.1;
+    let (a, b) = if nx == 2 * nu {
+        let lambda = random_spd(rng, nu, 1.0, 8.0);
+        let lambda_inv = inverse(&lambda);
+        let k = rng.range(50.0, 300.0);
+        let d = 2.0 * k.sqrt();
+        let xi: Matrix = (0..nu)
+            .map(|_| (0..nu).map(|_| 0.2 * rng.normal()).collect())
+            .collect();
+        let mut a = zeros(nx, nx);
+        let mut b = zeros(nx, nu);
+        for i in 0..nu {
+            a[i][nu + i] = 1.0;
+            for j in 0..nu {
+                a[nu + i][j] = -lambda_inv[i][j] * k;
+                a[nu + i][nu + j] = -(lambda_inv[i][j] * d + xi[i][j]);
+                b[nu + i][j] = -lambda_inv[i][j];
+            }
+        }
+        (a, b)
+    } else {
+        let mut a: Matrix = (0..nx)
+            .map(|_| (0..nx).map(|_| 0.7 * rng.normal()).collect())
+            .collect();
+        for (i, row) in a.iter_mut().enumerate() {
+            row[i] -= 1.0;
+        }
+        let b = (0..nx)
+            .map(|_| (0..nu).map(|_| rng.normal()).collect())
+            .collect();
+        (a, b)
+    };
+    zero_order_hold(&a, &b, ts)
+}
+
+/// A seeded random instance of `p`'s family with the given activity.
+/// Feasible instances are built around the optimum without state rows
+/// (solved by Clarabel), so that rows cut it where `activity` says.
+pub fn random_instance(p: &Problem, seed: u64, activity: Activity) -> Instance {
+    let mut rng = Rng::new(seed);
+    let (n, nx, nu, nc) = (p.horizon, p.states, p.inputs, p.state_rows);
+    let mechanical = nx == 2 * nu;
+    let (phi0, gamma0) = random_dynamics(p, &mut rng);
+    let mut inst = Instance::default();
+    for k in 0..p.num_dynamics() {
+        if k == 0 {
+            inst.phi.push(phi0.clone());
+            inst.gamma.push(gamma0.clone());
+        } else {
+            let jitter = |m: &Matrix, rng: &mut Rng| -> Matrix {
+                m.iter()
+                    .map(|r| r.iter().map(|v| v * (1.0 + 0.1 * rng.normal())).collect())
+                    .collect()
+            };
+            inst.phi.push(jitter(&phi0, &mut rng));
+            inst.gamma.push(jitter(&gamma0, &mut rng));
+        }
+    }
+    if p.affine {
+        inst.c = (0..n)
+            .map(|_| (0..nx).map(|_| 0.05 * rng.normal()).collect())
+            .collect();
+    }
+    let (pos, vel, force) = if mechanical {
+        (0.05, 0.1, 5.0)
+    } else {
+        (1.0, 1.0, 0.5)
+    };
+    inst.x0 = (0..nx)
+        .map(|i| if i < nx / 2 { pos } else { vel } * rng.normal())
+        .collect();
+    if let Some(bounds) = &p.input_bounds {
+        inst.u_ref = (0..n)
+            .map(|_| {
+                (0..nu)
+                    .map(|i| 0.8 * rng.range(bounds.lower[i], bounds.upper[i]))
+                    .collect()
+            })
+            .collect();
+    } else {
+        inst.u_ref = (0..n)
+            .map(|_| (0..nu).map(|_| force * rng.normal()).collect())
+            .collect();
+    }
+    // State reference: the nominal rollout, perturbed in half of the instances.
+    let noisy = rng.uniform() < 0.5;
+    let mut x = inst.x0.clone();
+    for j in 0..n {
+        let k = if p.time_varying { j } else { 0 };
+        let mut next = matvec(&inst.phi[k], &x);
+        let gu = matvec(&inst.gamma[k], &inst.u_ref[j]);
+        for i in 0..nx {
+            next[i] += gu[i] + if p.affine { inst.c[j][i] } else { 0.0 };
+        }
+        x = next;
+        let r: Vec<f64> = x
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                v + if noisy {
+                    0.2 * if i < nx / 2 { pos } else { vel } * rng.normal()
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        inst.x_ref.push(r);
+    }
+    // Constraint rows: Panda-like barrier rows [n, n / gamma] with |n| = D_s, or Gaussian rows.
+    for _ in 0..p.num_constraint_matrices() {
+        let rows: Matrix = (0..nc)
+            .map(|_| {
+                if mechanical {
+                    let dir: Vec<f64> = (0..nu).map(|_| rng.normal()).collect();
+                    let len = dotv(&dir, &dir).sqrt();
+                    let gamma = rng.range(1.0, 5.0);
+                    let ds = 0.05;
+                    let mut row: Vec<f64> = dir.iter().map(|v| ds * v / len).collect();
+                    row.extend(dir.iter().map(|v| ds * v / len / gamma));
+                    row
+                } else {
+                    (0..nx).map(|_| rng.normal()).collect()
+                }
+            })
+            .collect();
+        inst.a.push(rows);
+    }
+    inst.b = vec![vec![0.0; nc]; n];
+    if nc == 0 {
+        if activity == Activity::NonFinite {
+            poison(&mut inst, &mut rng);
+        }
+        return inst;
+    }
+    // Place the rows relative to the optimum without them.
+    let mut relaxed = inst.clone();
+    for b in relaxed.b.iter_mut() {
+        for v in b.iter_mut() {
+            *v = 1e6;
+        }
+    }
+    let free = reference_solve(p, &relaxed);
+    for j in 1..=n {
+        let k = if p.per_stage_constraints { j - 1 } else { 0 };
+        let cut_stage = match activity {
+            Activity::All => true,
+            Activity::Some => rng.uniform() < 0.3,
+            _ => false,
+        };
+        for i in 0..nc {
+            let row = &inst.a[k][i];
+            let value = dotv(row, &free.x[j - 1]);
+            let scale =
+                row.iter().map(|v| v.abs()).sum::<f64>() * if mechanical { pos } else { 1.0 };
+            let cut = cut_stage && (i == 0 || rng.uniform() < 0.5 || activity == Activity::All);
+            let margin = scale * rng.range(0.05, 0.5);
+            inst.b[j - 1][i] = if cut { value - margin } else { value + margin };
+        }
+    }
+    match activity {
+        Activity::Infeasible => make_infeasible(p, &mut inst, &mut rng),
+        Activity::NonFinite => poison(&mut inst, &mut rng),
+        _ => {}
+    }
+    inst
+}
+
+/// b_1 below the smallest value a_1' x_1 takes over the input box.
+pub(crate) fn make_infeasible(p: &Problem, inst: &mut Instance, rng: &mut Rng) {
+    let Some(bounds) = &p.input_bounds else {
+        return;
+    };
+    let row = inst.a[0][0].clone();
+    let mut free = matvec(&inst.phi[0], &inst.x0);
+    if p.affine {
+        for (f, c) in free.iter_mut().zip(&inst.c[0]) {
+            *f += c;
+        }
+    }
+    let mut least = dotv(&row, &free);
+    for u in 0..p.inputs {
+        let g: f64 = (0..p.states).map(|r| row[r] * inst.gamma[0][r][u]).sum();
+        least += (g * bounds.lower[u]).min(g * bounds.upper[u]);
+    }
+    let scale = row.iter().map(|v| v.abs()).sum::<f64>();
+    inst.b[0][0] = least - scale * rng.range(0.01, 0.2);
+}
+
+/// Replace one parameter by NaN, +inf or -inf.
+pub(crate) fn poison(inst: &mut Instance, rng: &mut Rng) {
+    let bad = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][rng.below(3)];
+    match rng.below(5) {
+        0 => {
+            let i = rng.below(inst.x0.len());
+            inst.x0[i] = bad;
+        }
+        1 => {
+            let r = rng.below(inst.phi[0].len());
+            inst.phi[0][r][0] = bad;
+        }
+        2 => inst.gamma[0][0][0] = bad,
+        3 => inst.u_ref[0][0] = bad,
+        _ => {
+            let j = rng.below(inst.x_ref.len());
+            inst.x_ref[j][0] = bad;
+        }
+    }
+}

@@ -1,0 +1,227 @@
+//! Runs of many instances and their report; the harness binary's entry.
+
+use super::*;
+
+/// Aggregate of a run over many instances.
+#[derive(Clone, Debug, Default)]
+pub struct Report {
+    pub instances: usize,
+    pub agreed: usize,
+    pub worst_objective: f64,
+    pub worst_solution: f64,
+    pub worst_multiplier: f64,
+    pub max_iterations_solved: u32,
+    /// iterations -> count, over instances solved by both.
+    pub iteration_histogram: std::collections::BTreeMap<u32, usize>,
+    /// (our status, reference status) -> count.
+    pub statuses: std::collections::BTreeMap<String, usize>,
+    /// (instance index, reason) of the first disagreements (at most 20).
+    pub disagreements: Vec<(usize, String)>,
+    /// Disagreements where the generated solver hit its iteration bound
+    /// (a clearly reported failure, not a wrong answer).
+    pub stalled: usize,
+    /// Generated solver time per instance (us, `solve` alone).
+    pub ours_us: Vec<f64>,
+    /// Clarabel setup + solve time per instance (us).
+    pub reference_us: Vec<f64>,
+}
+
+impl Report {
+    pub fn add(&mut self, index: usize, c: &Comparison) {
+        self.instances += 1;
+        *self
+            .statuses
+            .entry(format!("{:?}/{:?}", c.ours, c.reference))
+            .or_default() += 1;
+        match &c.disagreement {
+            None => self.agreed += 1,
+            Some(reason) => {
+                if c.ours == Status::MaxIterations {
+                    self.stalled += 1;
+                }
+                if self.disagreements.len() < 20 {
+                    self.disagreements.push((index, reason.clone()));
+                }
+            }
+        }
+        if c.ours == Status::Solved && c.reference == Status::Solved {
+            self.worst_objective = self.worst_objective.max(c.objective_error);
+            self.worst_solution = self.worst_solution.max(c.solution_error);
+            self.worst_multiplier = self.worst_multiplier.max(c.multiplier_error);
+            self.max_iterations_solved = self.max_iterations_solved.max(c.iterations);
+            *self.iteration_histogram.entry(c.iterations).or_default() += 1;
+        }
+    }
+
+    pub fn all_agree(&self) -> bool {
+        self.agreed == self.instances
+    }
+
+    /// Disagreements other than hitting the iteration bound: a wrong status,
+    /// an inaccurate solution, a NaN.
+    pub fn wrong_answers(&self) -> usize {
+        self.instances - self.agreed - self.stalled
+    }
+}
+
+impl std::fmt::Display for Report {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "instances agreed: {} / {} ({} stalled at the iteration bound, {} wrong answers)",
+            self.agreed,
+            self.instances,
+            self.stalled,
+            self.wrong_answers()
+        )?;
+        writeln!(
+            f,
+            "worst relative differences: objective {:.2e}, solution {:.2e}, multipliers {:.2e}",
+            self.worst_objective, self.worst_solution, self.worst_multiplier
+        )?;
+        let statuses: Vec<String> = self
+            .statuses
+            .iter()
+            .map(|(k, v)| format!("{k}: {v}"))
+            .collect();
+        writeln!(f, "statuses (ours/reference): {}", statuses.join(", "))?;
+        let hist: Vec<String> = self
+            .iteration_histogram
+            .iter()
+            .map(|(k, v)| format!("{k}: {v}"))
+            .collect();
+        writeln!(
+            f,
+            "iterations (solved): max {}; histogram {}",
+            self.max_iterations_solved,
+            hist.join(", ")
+        )?;
+        let (ours, reference) = (median(&self.ours_us), median(&self.reference_us));
+        writeln!(
+            f,
+            "median time per instance: generated {ours:.1} us, Clarabel (setup + solve) {reference:.1} us, ratio {:.1}",
+            reference / ours
+        )?;
+        if let Some((i, reason)) = self.disagreements.first() {
+            writeln!(f, "first disagreeing instance: {i} ({reason})")?;
+        }
+        for (i, reason) in &self.disagreements {
+            writeln!(f, "  instance {i}: {reason}")?;
+        }
+        Ok(())
+    }
+}
+
+/// Runs `count` seeded instances of `p`'s family through `solver` and Clarabel.
+/// Instance `i` uses seed `seed + i` and [`activity_for`]`(p, i)`.
+pub fn run(
+    p: &Problem,
+    solver: &mut dyn GeneratedSolver,
+    count: usize,
+    seed: u64,
+    bars: &Bars,
+) -> Report {
+    let instances = (0..count).map(|i| {
+        let activity = activity_for(p, i);
+        (
+            activity,
+            random_instance(p, seed.wrapping_add(i as u64), activity),
+        )
+    });
+    run_instances(p, solver, instances, bars, &mut |_, _| {})
+}
+
+/// Runs the given (activity, instance) pairs through `solver` and Clarabel;
+/// `progress(done, report)` is called after each.
+pub fn run_instances(
+    p: &Problem,
+    solver: &mut dyn GeneratedSolver,
+    instances: impl Iterator<Item = (Activity, Instance)>,
+    bars: &Bars,
+    progress: &mut dyn FnMut(usize, &Report),
+) -> Report {
+    let mut report = Report::default();
+    for (i, (activity, inst)) in instances.enumerate() {
+        let (ours, us) = solver.solve_timed(&inst);
+        report.ours_us.push(us);
+        let reference = (activity != Activity::NonFinite).then(|| {
+            let start = std::time::Instant::now();
+            let r = reference_solve(p, &inst);
+            report
+                .reference_us
+                .push(start.elapsed().as_secs_f64() * 1e6);
+            r
+        });
+        let c = compare(activity, &ours, reference.as_ref(), bars);
+        report.add(i, &c);
+        progress(i + 1, &report);
+    }
+    report
+}
+
+/// The median of `v` (NaN when empty).
+pub fn median(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// The body of `pvi-codegen verify`, run inside the harness crate that holds
+/// the generated solver: arguments `SPEC COUNT SEED [PARAMS]`; progress on
+/// stderr, the report on stdout. Ok(true) when every instance agreed.
+pub fn harness_main(solver: &mut dyn GeneratedSolver, args: &[String]) -> Result<bool, String> {
+    let [spec, count, seed, rest @ ..] = args else {
+        return Err("harness: expected SPEC COUNT SEED [PARAMS]".into());
+    };
+    let p = crate::load(spec).map_err(|e| e.to_string())?;
+    let count: usize = count
+        .parse()
+        .map_err(|_| "harness: COUNT must be a number")?;
+    let seed: u64 = seed.parse().map_err(|_| "harness: SEED must be a number")?;
+    let instances: Vec<(Activity, Instance)> = match rest.first() {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
+            parse_params(&p, &text)
+                .map_err(|e| format!("{path}: {e}"))?
+                .into_iter()
+                .map(|i| {
+                    (
+                        if has_non_finite(&i) {
+                            Activity::NonFinite
+                        } else {
+                            Activity::Some
+                        },
+                        i,
+                    )
+                })
+                .collect()
+        }
+        None => (0..count)
+            .map(|i| {
+                let a = activity_for(&p, i);
+                (a, random_instance(&p, seed.wrapping_add(i as u64), a))
+            })
+            .collect(),
+    };
+    let total = instances.len();
+    let step = (total / 10).max(1);
+    let report = run_instances(
+        &p,
+        solver,
+        instances.into_iter(),
+        &Bars::default(),
+        &mut |done, r| {
+            if done % step == 0 || done == total {
+                eprintln!(
+                    "  {done} / {total} instances, {} disagreeing",
+                    r.instances - r.agreed
+                );
+            }
+        },
+    );
+    print!("{report}");
+    Ok(report.all_agree())
+}
