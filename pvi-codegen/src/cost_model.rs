@@ -1,8 +1,5 @@
-//! Flop counts: estimates per solve, by which the plan compares elimination
-//! orders, and the emitted kernels' cost per solve and per iteration.
+//! Flop estimates per solve, by which the plan compares elimination orders.
 
-use crate::emit::KernelStats;
-use crate::kkt::Kkt;
 use crate::symbolic::Symbolic;
 
 /// Iterations assumed when comparing orders for a family the active-set
@@ -67,29 +64,4 @@ impl Symbolic {
             }
         }
     }
-}
-
-/// Flops once per solve: the W-free factorisation, and on the dual path two
-/// refined H-solves (two solves and a product each) and two KKT products.
-pub fn setup_flops(stats: &KernelStats) -> usize {
-    stats.factor_static_flops
-        + if stats.dual_iteration_flops.is_some() {
-            2 * (2 * stats.solve_flops + stats.product_flops) + 2 * stats.product_flops
-        } else {
-            0
-        }
-}
-
-/// Flops of one interior-point iteration. The full path: one factorisation,
-/// two solves each with `refinement` refinement passes (a product and a
-/// solve), the residual product and O(n) vector work, about 40 flops per
-/// KKT row. The dual path: its factorisation part, its kernels and about 30
-/// flops per inequality row.
-pub fn iteration_flops(stats: &KernelStats, kkt: &Kkt, refinement: u32) -> usize {
-    if let Some(kernels) = stats.dual_iteration_flops {
-        return stats.factor_dynamic_flops + kernels + 30 * kkt.num_inequalities;
-    }
-    let refinement = refinement as usize;
-    let refined_solve = stats.solve_flops * (1 + refinement) + refinement * stats.product_flops;
-    stats.factor_dynamic_flops + 2 * refined_solve + stats.product_flops + 40 * kkt.size
 }

@@ -34,6 +34,7 @@ mod cost_model;
 mod emit;
 mod kkt;
 mod order;
+mod paths;
 mod pipeline;
 mod plan;
 mod problem;

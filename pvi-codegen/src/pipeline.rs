@@ -1,7 +1,6 @@
 //! The generator as one pure function: spec text -> [`Problem`] -> KKT
 //! structure -> plan (order, paths, code mode) -> emitted tokens -> source.
 
-use crate::cost_model;
 use crate::kkt::Kkt;
 use crate::plan;
 use crate::problem::Problem;
@@ -69,10 +68,10 @@ pub(crate) fn emit_module(p: &Problem) -> (proc_macro2::TokenStream, Summary) {
         code: code.mode,
         candidates: strategy.candidates,
         flops_factor_per_iteration: stats.factor_dynamic_flops,
-        flops_setup: cost_model::setup_flops(stats),
+        flops_setup: stats.setup_flops(),
         flops_solve: stats.solve_flops,
         flops_product: stats.product_flops,
-        flops_per_iteration: cost_model::iteration_flops(stats, &kkt, p.settings.refinement_steps),
+        flops_per_iteration: stats.iteration_flops(&kkt, p.settings.refinement_steps),
         max_iterations: p.settings.max_iterations,
         workspace_bytes: code.emitted.workspace_bytes,
     };

@@ -4,14 +4,15 @@
 //! - the elimination order ([`strategy`]): the spec's `ordering`, or the
 //!   fewest estimated flops per solve ([`crate::cost_model`]), preferring
 //!   the range-space order within [`AUTO_RANGE_SPACE_SLACK`];
-//! - the paths of the emitted solver ([`Paths`]): the dual path, the full
-//!   path's active-set finish, the reference guess;
+//! - the paths of the emitted solver ([`crate::paths::Paths`]): the dual
+//!   path, the full path's active-set finish, the reference guess;
 //! - the code mode ([`code`]): unrolled, or the stages rolled into loops.
 //!
 //! The measurements behind the thresholds are in docs/performance.md.
 
 use crate::emit::{self, Emitted};
 use crate::kkt::Kkt;
+use crate::paths::finishes;
 use crate::problem::{CodeChoice, OrderingChoice, Problem};
 use crate::render::count_lines;
 use crate::symbolic::{self, Candidate, Strategy, Symbolic};
@@ -45,40 +46,6 @@ pub const AUTO_SCHUR_LOOP_FLOPS: u64 = 12_000;
 /// With `code = "auto"`, the stage-wise order replaces a long file that does
 /// not roll when it costs at most this many times the flops.
 pub const AUTO_STAGEWISE_FLOPS: f64 = 1.5;
-
-/// Whether the active-set finish ends most solves of `p`'s family: it has
-/// hard rows (state rows or input bounds) and no soft rows.
-pub fn finishes(p: &Problem) -> bool {
-    (p.state_rows > 0 || p.input_bounds.is_some()) && p.soft_rows.is_none()
-}
-
-/// Which parts of the interior-point solver a module has: decided once,
-/// here, for the emitter and the header alike.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Paths {
-    /// Iterations on the inequality multipliers alone (the static columns are
-    /// the cost-and-dynamics block: [`Symbolic::dual`]).
-    pub dual: bool,
-    /// The full path's active-set finish: not on the dual path (it has its
-    /// own), not without rows, and not with soft rows (from the
-    /// unconstrained optimum, a slack with a linear cost and no row is
-    /// unbounded).
-    pub full_finish: bool,
-    /// The reference guess checked before any factorisation, on the full
-    /// path (the dual path starts from it too); not with soft rows, whose
-    /// slacks' linear cost leaves the guess a dual residual.
-    pub guess: bool,
-}
-
-impl Paths {
-    pub fn of(p: &Problem, sym: &Symbolic) -> Paths {
-        Paths {
-            dual: sym.dual,
-            full_finish: !sym.dual && finishes(p),
-            guess: !sym.dual && p.soft_rows.is_none(),
-        }
-    }
-}
 
 /// The chosen elimination order, the cost of every candidate, and why.
 pub struct StrategyPlan {

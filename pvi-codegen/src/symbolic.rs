@@ -238,3 +238,51 @@ pub fn pivot_sign(kind: NodeKind) -> f64 {
         NodeKind::Equality | NodeKind::Inequality => -1.0,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every dynamics multiplier nu_k[i] comes after x_{k+1}[i] in the
+    /// minimum-degree orders (see [`min_degree`]): before it, its pivot is
+    /// rounding for the Panda family. Checked for every spec of the project.
+    #[test]
+    fn dynamics_multipliers_follow_their_states() {
+        let specs = concat!(env!("CARGO_MANIFEST_DIR"), "/../generated/specs");
+        let mut paths: Vec<_> = std::fs::read_dir(specs)
+            .unwrap()
+            .chain(std::fs::read_dir(format!("{specs}/tests")).unwrap())
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .collect();
+        paths.sort();
+        assert!(paths.len() >= 10, "specs found: {paths:?}");
+        for path in paths {
+            let text = std::fs::read_to_string(&path).unwrap();
+            let p = crate::spec::validate::load_str(&text, "spec").unwrap();
+            let kkt = Kkt::build(&p);
+            let candidates = candidates(&p, &kkt);
+            for ordering in [Strategy::MinDegree, Strategy::Schur] {
+                let sym = candidates.iter().find(|c| c.strategy == ordering).unwrap();
+                let mut position = vec![0; kkt.size];
+                for (at, &v) in sym.perm.iter().enumerate() {
+                    position[v] = at;
+                }
+                // by the labels, independently of `waits`: nu_k[i] is the row of x_{k+1}[i]
+                let at = |label: &str| kkt.labels.iter().position(|l| l == label);
+                for k in 0..p.horizon {
+                    for i in 0..p.states {
+                        let nu = at(&format!("nu_{k}[{i}]")).unwrap();
+                        let x = at(&format!("x_{}[{i}]", k + 1)).unwrap();
+                        assert!(
+                            position[x] < position[nu],
+                            "{}: {ordering:?} pivots on nu_{k}[{i}] before x_{}[{i}]",
+                            path.display(),
+                            k + 1
+                        );
+                    }
+                }
+            }
+        }
+    }
+}

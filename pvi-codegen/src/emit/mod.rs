@@ -10,6 +10,7 @@
 mod dual_kernels;
 pub(crate) mod expr;
 mod factor;
+mod factor_columns;
 mod products;
 pub(crate) mod roll;
 mod runtime;
@@ -18,11 +19,11 @@ mod tokens;
 mod value_numbering;
 
 use crate::kkt::Kkt;
-use crate::plan::Paths;
+use crate::paths::Paths;
 use crate::problem::Problem;
 use crate::symbolic::Symbolic;
 use dual_kernels::emit_dual_kernels;
-use factor::{emit_factor, emit_factor_rows_deleted};
+use factor_columns::{emit_factor, emit_factor_rows_deleted};
 use proc_macro2::TokenStream;
 use products::{emit_block_product, emit_hessian_product, emit_product};
 use sweeps::{emit_forward_static, emit_solve, emit_triangular, Forward};
@@ -43,6 +44,33 @@ pub struct KernelStats {
     pub product_flops: usize,
     /// Stored (non-constant) entries of L.
     pub stored_l: usize,
+}
+
+impl KernelStats {
+    /// Flops once per solve: the W-free factorisation, and on the dual path two
+    /// refined H-solves (two solves and a product each) and two KKT products.
+    pub fn setup_flops(&self) -> usize {
+        self.factor_static_flops
+            + if self.dual_iteration_flops.is_some() {
+                2 * (2 * self.solve_flops + self.product_flops) + 2 * self.product_flops
+            } else {
+                0
+            }
+    }
+
+    /// Flops of one interior-point iteration. The full path: one factorisation,
+    /// two solves each with `refinement` refinement passes (a product and a
+    /// solve), the residual product and O(n) vector work, about 40 flops per
+    /// KKT row. The dual path: its factorisation part, its kernels and about 30
+    /// flops per inequality row.
+    pub fn iteration_flops(&self, kkt: &Kkt, refinement: u32) -> usize {
+        if let Some(kernels) = self.dual_iteration_flops {
+            return self.factor_dynamic_flops + kernels + 30 * kkt.num_inequalities;
+        }
+        let refinement = refinement as usize;
+        let refined_solve = self.solve_flops * (1 + refinement) + refinement * self.product_flops;
+        self.factor_dynamic_flops + 2 * refined_solve + self.product_flops + 40 * kkt.size
+    }
 }
 
 /// One emitted module and its facts for the header.

@@ -18,7 +18,7 @@ use super::dual_kernels::DualKernels;
 use super::factor::Factor;
 use super::Kernels;
 use crate::kkt::Kkt;
-use crate::plan::Paths;
+use crate::paths::Paths;
 use crate::problem::Problem;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
