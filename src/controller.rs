@@ -355,7 +355,6 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
             record.f_mod = self.fallback(t, f_ext);
             return record;
         };
-        let (n, _, _, nc) = self.qp.dims();
         // u_qp = to_qp F, F = to_force u_qp (identities unless the acceleration metric is on).
         let identity = SMatrix::<f64, D, D>::identity();
         let lambda = if self.settings.acceleration_metric {
@@ -367,7 +366,31 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
             Some(lambda) => (*lambda_inv, lambda),
             None => (identity, identity),
         };
-        let gamma_qp = gamma * to_force;
+        self.load_dynamics(&phi, &(gamma * to_force));
+        self.load_references(t, p, pdot, &phi, &gamma, &to_qp, stale);
+        self.load_barrier_rows(t, p);
+        let start = Instant::now();
+        let (status, iterations) = self.qp.solve();
+        record.solve_us = start.elapsed().as_secs_f64() * 1e6;
+        record.status = status;
+        record.iterations = iterations;
+        if status == QpStatus::SoftSolved {
+            self.non_solved += 1;
+            self.soft_solved += 1;
+            record.faults |= Faults::HARD_INFEASIBLE;
+        }
+        if matches!(status, QpStatus::Solved | QpStatus::SoftSolved) {
+            record.f_mod = self.take_plan(t, f_ext, &to_force);
+            record.fallback = false;
+        } else {
+            self.non_solved += 1;
+            record.f_mod = self.fallback(t, f_ext);
+        }
+        record
+    }
+
+    /// Phi and Gamma (in the QP's input units) into the QP.
+    fn load_dynamics(&mut self, phi: &SMatrix<f64, NX, NX>, gamma_qp: &SMatrix<f64, NX, D>) {
         for r in 0..NX {
             for c in 0..NX {
                 self.qp.set_phi(r, c, phi[(r, c)]);
@@ -376,7 +399,23 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
                 self.qp.set_gamma(r, c, gamma_qp[(r, c)]);
             }
         }
-        // x_k = [p_d - p; v_d - pdot]; references xr_{j+1} = Phi xr_j + Gamma ur_j.
+    }
+
+    /// x_0 = [p_d - p; v_d - pdot], the predicted forces as input references
+    /// and the state references along them: xr_{j+1} = Phi xr_j + Gamma ur_j.
+    #[allow(clippy::too_many_arguments)]
+    fn load_references(
+        &mut self,
+        t: f64,
+        p: &SVector<f64, D>,
+        pdot: &SVector<f64, D>,
+        phi: &SMatrix<f64, NX, NX>,
+        gamma: &SMatrix<f64, NX, D>,
+        to_qp: &SMatrix<f64, D, D>,
+        stale: bool,
+    ) {
+        let (n, _, _, _) = self.qp.dims();
+        let ts = self.settings.prediction_step;
         let (p_d, v_d) = self.reference.at(t);
         let mut x = SVector::<f64, NX>::zeros();
         for i in 0..D {
@@ -402,7 +441,13 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
                 self.qp.set_x_ref(j + 1, i, xr[i]);
             }
         }
-        // One barrier row per obstacle, linearised at the current position; unused rows are 0 <= 1.
+    }
+
+    /// One barrier row per obstacle, linearised at the current position;
+    /// unused rows are 0 <= 1.
+    fn load_barrier_rows(&mut self, t: f64, p: &SVector<f64, D>) {
+        let (n, _, _, nc) = self.qp.dims();
+        let ts = self.settings.prediction_step;
         for row in 0..nc {
             let obstacle = self.obstacles().get(row).copied();
             let normal = obstacle.and_then(|o| o.normal(p, t));
@@ -434,34 +479,28 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
                 }
             }
         }
-        let start = Instant::now();
-        let (status, iterations) = self.qp.solve();
-        record.solve_us = start.elapsed().as_secs_f64() * 1e6;
-        record.status = status;
-        record.iterations = iterations;
-        if status == QpStatus::SoftSolved {
-            self.non_solved += 1;
-            self.soft_solved += 1;
-            record.faults |= Faults::HARD_INFEASIBLE;
+    }
+
+    /// The solved plan (in force units) kept for the fallback, and this
+    /// tick's F_mod from its first input.
+    fn take_plan(
+        &mut self,
+        t: f64,
+        f_ext: &SVector<f64, D>,
+        to_force: &SMatrix<f64, D, D>,
+    ) -> SVector<f64, D> {
+        let (n, _, _, _) = self.qp.dims();
+        for j in 0..n {
+            let u_qp = SVector::<f64, D>::from_fn(|i, _| self.qp.input(j, i));
+            self.plan[j] = to_force * u_qp;
         }
-        if matches!(status, QpStatus::Solved | QpStatus::SoftSolved) {
-            for j in 0..n {
-                let u_qp = SVector::<f64, D>::from_fn(|i, _| self.qp.input(j, i));
-                self.plan[j] = to_force * u_qp;
-            }
-            self.plan_len = n;
-            self.plan_time = t;
-            let u0 = self.plan[0];
-            record.f_mod = clip(
-                u0 - f_ext - self.damping_offset(t),
-                self.settings.f_mod_limit,
-            );
-            record.fallback = false;
-        } else {
-            self.non_solved += 1;
-            record.f_mod = self.fallback(t, f_ext);
-        }
-        record
+        self.plan_len = n;
+        self.plan_time = t;
+        let u0 = self.plan[0];
+        clip(
+            u0 - f_ext - self.damping_offset(t),
+            self.settings.f_mod_limit,
+        )
     }
 
     /// The previous plan at the elapsed stage, else the nominal impedance (F_mod = 0).

@@ -9,10 +9,8 @@ pub const ITERATIONS_ESTIMATE: u64 = 10;
 
 /// Factorisations of the full KKT system that the full path's active-set
 /// finish takes per solve, assumed when comparing orders for a family with
-/// hard rows. Measured on the Panda family (range-space order, the first
-/// solve of 900 instances, a third each with no row, some rows and every
-/// row cut): mean 1.5 at N = 10 and 1.9 at N = 40, median 1 and 2; every
-/// solved Panda instance of the equivalence suite ended in the finish.
+/// hard rows: the Panda family's median is 1 at N = 10 and 2 at N = 40
+/// (docs/performance.md).
 pub const FINISH_FACTORISATIONS_ESTIMATE: u64 = 2;
 
 /// Refinement passes the full path's finish allows a solve

@@ -15,9 +15,8 @@ use std::collections::BTreeSet;
 ///   static regularisation -eps), and waits for x_{k+1}[i], its -I entry.
 ///   Another neighbour is not enough: after u_k alone its block is
 ///   -Gamma_k R^-1 Gamma_k', of rank NU < NX, and the pivots of the other
-///   directions are rounding (measured on the Panda family: pivots of 3e-10,
-///   entries of L of 5e10, an H-solve's residual 1e6 times what refinement
-///   leaves). After x_{k+1}[i] the pivot is at most -1 / Q_ii;
+///   directions are rounding (docs/performance.md). After x_{k+1}[i] the
+///   pivot is at most -1 / Q_ii;
 /// - a state-row multiplier has the diagonal -W, which tends to zero on active
 ///   rows: pivoting on it first adds a a'/W to the state block, whose other
 ///   directions are then lost to cancellation. After its states, its pivot is
@@ -121,10 +120,8 @@ pub(crate) fn stagewise(p: &Problem, kkt: &Kkt) -> Vec<usize> {
 ///
 /// Every part is a run of congruent stages, so the code of H's factor and
 /// solves rolls into loops (`roll.rs`). Minimum degree finds a little less
-/// fill (7542 against 8142 entries of L for the Panda family at N = 40) in an
-/// order that does not repeat: it stays the order of unrolled code, where it
-/// measured faster (Panda, N = 10: 9.8 against 10.3 us median, before
-/// `min_degree` made nu_k[i] wait for x_{k+1}[i]).
+/// fill in an order that does not repeat: it stays the order of unrolled
+/// code, where it runs faster.
 pub(crate) fn schur_order(p: &Problem, kkt: &Kkt) -> Vec<usize> {
     let forward: Vec<usize> = stagewise(p, kkt).into_iter().rev().collect();
     let of = |kind: NodeKind| {

@@ -1,4 +1,4 @@
-//! Metrics of a run (issue 5 / pvi-math.md section 7), with the thresholds
+//! Metrics of a run (pvi-math.md section 7), with the thresholds
 //! they use written down:
 //!
 //! - `d_min`: smallest distance from the flange to an obstacle centre (m);

@@ -238,24 +238,24 @@ impl Scenario {
         let f: File = toml::from_str(text)
             .map_err(|e| format!("{origin}: {}", e.to_string().replace('\n', " ").trim()))?;
         let err = |m: String| format!("{origin}: {m}");
-        let robot = match f.robot.as_str() {
-            "panda" => Robot::Panda,
-            "double_integrator" => Robot::DoubleIntegrator,
-            other => {
-                return Err(err(format!(
-                    "robot: expected \"panda\" or \"double_integrator\", found \"{other}\""
-                )))
-            }
-        };
-        let controller = match f.controller.as_str() {
-            "pvi" => ControllerKind::Pvi,
-            "one_step" => ControllerKind::OneStep,
-            other => {
-                return Err(err(format!(
-                    "controller: expected \"pvi\" or \"one_step\", found \"{other}\""
-                )))
-            }
-        };
+        let robot = choice(
+            "robot",
+            Some(&f.robot),
+            &[
+                ("panda", Robot::Panda),
+                ("double_integrator", Robot::DoubleIntegrator),
+            ],
+        )
+        .map_err(err)?;
+        let controller = choice(
+            "controller",
+            Some(&f.controller),
+            &[
+                ("pvi", ControllerKind::Pvi),
+                ("one_step", ControllerKind::OneStep),
+            ],
+        )
+        .map_err(err)?;
         let predictor = Predictor::parse(&f.predictor).ok_or_else(|| {
             err(format!(
                 "predictor: expected \"zero\", \"constant\" or \"linear\", found \"{}\"",
@@ -263,116 +263,32 @@ impl Scenario {
             ))
         })?;
         let dim = if robot == Robot::Panda { 3 } else { 2 };
-        let positive = [
-            ("duration", f.duration),
-            ("control_period", f.control_period),
-            ("prediction_step", f.prediction_step),
-            ("gamma", f.gamma),
-            ("stiffness", f.stiffness),
-        ];
-        for (key, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(err(format!("{key}: must be a positive number, found {v}")));
-            }
-        }
-        if f.reference.waypoints.is_empty()
-            || f.reference
-                .waypoints
-                .iter()
-                .any(|w| w.len() != dim + 1 || w.iter().any(|v| !v.is_finite()))
-        {
-            return Err(err(format!(
-                "reference.waypoints: each row must be [t, {} coordinates] of finite numbers",
-                dim
-            )));
-        }
-        for (i, o) in f.obstacles.iter().enumerate() {
-            let bad_velocity = o.velocity.as_ref().is_some_and(|v| v.len() != dim);
-            let bad_jump = o
-                .jump
-                .as_ref()
-                .is_some_and(|j| j.centre.len() != dim || !j.time.is_finite());
-            if o.centre.len() != dim
-                || bad_velocity
-                || bad_jump
-                || o.radius.is_nan()
-                || o.radius <= 0.0
-            {
-                return Err(err(format!(
-                    "obstacles[{i}]: centre (and velocity, jump.centre) need {dim} numbers and radius > 0"
-                )));
-            }
-        }
-        if let Some(p) = &f.push {
-            if p.direction.len() != dim || !["half_sine", "ramp_hold"].contains(&p.profile.as_str())
-            {
-                return Err(err(format!("push: direction needs {dim} numbers; profile is \"half_sine\" or \"ramp_hold\"")));
-            }
-            let finite = [p.amplitude, p.start, p.duration, p.ramp, p.release]
-                .iter()
-                .chain(&p.direction)
-                .all(|v| v.is_finite());
-            if !finite || p.duration <= 0.0 || p.ramp < 0.0 || p.release < 0.0 {
-                return Err(err(format!(
-                    "push: numbers must be finite, duration > 0, ramp and release >= 0 (duration {}, ramp {}, release {})",
-                    p.duration, p.ramp, p.release
-                )));
-            }
-        }
-        let absolute_damping = match f.damping_law.as_deref() {
-            None | Some("velocity_error") => false,
-            Some("velocity") => true,
-            Some(other) => {
-                return Err(err(format!(
-                    "damping_law: expected \"velocity_error\" or \"velocity\", found \"{other}\""
-                )))
-            }
-        };
-        let acceleration_metric = match f.input_metric.as_deref() {
-            None | Some("force") => false,
-            Some("acceleration") => true,
-            Some(other) => {
-                return Err(err(format!(
-                    "input_metric: expected \"force\" or \"acceleration\", found \"{other}\""
-                )))
-            }
-        };
-        let plant_friction = match &f.plant_friction {
-            None | Some(toml::Value::Boolean(false)) => Some(Friction::None),
-            Some(toml::Value::Boolean(true)) => Some(Friction::Smooth),
-            Some(toml::Value::String(name)) => Friction::parse(name),
-            Some(_) => None,
-        }
-        .ok_or_else(|| {
-            let found = f.plant_friction.as_ref().map(|v| format!("{v:?}"));
-            err(format!(
-                "plant_friction: expected true, false, \"none\", \"smooth\" or \"sticking\", found {}",
-                found.unwrap_or_default()
-            ))
-        })?;
-        let faults = f.faults.unwrap_or_default();
-        let noise_ok = |v: f64| v.is_finite() && v >= 0.0;
-        if !noise_ok(faults.joint_noise) || !noise_ok(faults.joint_velocity_noise) {
-            return Err(err(
-                "faults: joint_noise and joint_velocity_noise must be finite and >= 0".into(),
-            ));
-        }
-        if let Some([a, b]) = faults.force_dropout {
-            if !(a.is_finite() && b.is_finite() && a < b) {
-                return Err(err(format!(
-                    "faults.force_dropout: expected [start, end] with start < end, found [{a}, {b}]"
-                )));
-            }
-        }
-        let inertials = match f.inertials.as_deref() {
-            None | Some("primary") => InertialSet::Primary,
-            Some("alternative") => InertialSet::Alternative,
-            Some(other) => {
-                return Err(err(format!(
-                    "inertials: expected \"primary\" or \"alternative\", found \"{other}\""
-                )))
-            }
-        };
+        check_numbers(&f).map_err(err)?;
+        check_geometry(&f, dim).map_err(err)?;
+        let absolute_damping = choice(
+            "damping_law",
+            f.damping_law.as_deref().or(Some("velocity_error")),
+            &[("velocity_error", false), ("velocity", true)],
+        )
+        .map_err(err)?;
+        let acceleration_metric = choice(
+            "input_metric",
+            f.input_metric.as_deref().or(Some("force")),
+            &[("force", false), ("acceleration", true)],
+        )
+        .map_err(err)?;
+        let plant_friction = plant_friction(f.plant_friction.as_ref()).map_err(err)?;
+        let faults = f.faults.clone().unwrap_or_default();
+        check_faults(&faults).map_err(err)?;
+        let inertials = choice(
+            "inertials",
+            f.inertials.as_deref().or(Some("primary")),
+            &[
+                ("primary", InertialSet::Primary),
+                ("alternative", InertialSet::Alternative),
+            ],
+        )
+        .map_err(err)?;
         Ok(Scenario {
             id: f.id,
             description: f.description,
@@ -401,6 +317,116 @@ impl Scenario {
             paper: f.paper.unwrap_or_default(),
         })
     }
+}
+
+/// `value` as one of `options`, else an error that names the key and every option.
+fn choice<T: Copy>(key: &str, value: Option<&str>, options: &[(&str, T)]) -> Result<T, String> {
+    let value = value.unwrap_or_default();
+    if let Some((_, v)) = options.iter().find(|(name, _)| *name == value) {
+        return Ok(*v);
+    }
+    let names: Vec<String> = options.iter().map(|(n, _)| format!("\"{n}\"")).collect();
+    let listed = match names.split_last() {
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+        None => String::new(),
+    };
+    Err(format!("{key}: expected {listed}, found \"{value}\""))
+}
+
+/// The keys that must be positive numbers.
+fn check_numbers(f: &File) -> Result<(), String> {
+    let positive = [
+        ("duration", f.duration),
+        ("control_period", f.control_period),
+        ("prediction_step", f.prediction_step),
+        ("gamma", f.gamma),
+        ("stiffness", f.stiffness),
+    ];
+    for (key, v) in positive {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(format!("{key}: must be a positive number, found {v}"));
+        }
+    }
+    Ok(())
+}
+
+/// The reference, the obstacles and the push, in `dim` coordinates.
+fn check_geometry(f: &File, dim: usize) -> Result<(), String> {
+    if f.reference.waypoints.is_empty()
+        || f.reference
+            .waypoints
+            .iter()
+            .any(|w| w.len() != dim + 1 || w.iter().any(|v| !v.is_finite()))
+    {
+        return Err(format!(
+            "reference.waypoints: each row must be [t, {dim} coordinates] of finite numbers"
+        ));
+    }
+    for (i, o) in f.obstacles.iter().enumerate() {
+        let bad_velocity = o.velocity.as_ref().is_some_and(|v| v.len() != dim);
+        let bad_jump = o
+            .jump
+            .as_ref()
+            .is_some_and(|j| j.centre.len() != dim || !j.time.is_finite());
+        if o.centre.len() != dim || bad_velocity || bad_jump || o.radius.is_nan() || o.radius <= 0.0
+        {
+            return Err(format!(
+                "obstacles[{i}]: centre (and velocity, jump.centre) need {dim} numbers and radius > 0"
+            ));
+        }
+    }
+    if let Some(p) = &f.push {
+        if p.direction.len() != dim || !["half_sine", "ramp_hold"].contains(&p.profile.as_str()) {
+            return Err(format!(
+                "push: direction needs {dim} numbers; profile is \"half_sine\" or \"ramp_hold\""
+            ));
+        }
+        let finite = [p.amplitude, p.start, p.duration, p.ramp, p.release]
+            .iter()
+            .chain(&p.direction)
+            .all(|v| v.is_finite());
+        if !finite || p.duration <= 0.0 || p.ramp < 0.0 || p.release < 0.0 {
+            return Err(format!(
+                "push: numbers must be finite, duration > 0, ramp and release >= 0 (duration {}, ramp {}, release {})",
+                p.duration, p.ramp, p.release
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `plant_friction`: a boolean (smooth or none) or a model's name.
+fn plant_friction(value: Option<&toml::Value>) -> Result<Friction, String> {
+    match value {
+        None | Some(toml::Value::Boolean(false)) => Some(Friction::None),
+        Some(toml::Value::Boolean(true)) => Some(Friction::Smooth),
+        Some(toml::Value::String(name)) => Friction::parse(name),
+        Some(_) => None,
+    }
+    .ok_or_else(|| {
+        let found = value.map(|v| format!("{v:?}"));
+        format!(
+            "plant_friction: expected true, false, \"none\", \"smooth\" or \"sticking\", found {}",
+            found.unwrap_or_default()
+        )
+    })
+}
+
+/// The fault section's noise levels and dropout window.
+fn check_faults(faults: &FaultSpec) -> Result<(), String> {
+    let noise_ok = |v: f64| v.is_finite() && v >= 0.0;
+    if !noise_ok(faults.joint_noise) || !noise_ok(faults.joint_velocity_noise) {
+        return Err("faults: joint_noise and joint_velocity_noise must be finite and >= 0".into());
+    }
+    if let Some([a, b]) = faults.force_dropout {
+        if !(a.is_finite() && b.is_finite() && a < b) {
+            return Err(format!(
+                "faults.force_dropout: expected [start, end] with start < end, found [{a}, {b}]"
+            ));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -62,8 +62,7 @@ pub(crate) fn emit_factor_rows_deleted(
 /// static columns, dual path) stored from `l21_base` on, after H's own
 /// entries, so that a stage's slots in H's factor move by a fixed stride and
 /// its columns roll; `None` interleaves them (the first pass, which counts,
-/// and unrolled code, where the interleaved layout measured faster: Panda,
-/// criterion 9.0 against 10.1 us).
+/// and unrolled code, where the interleaved layout runs faster).
 fn emit_factor_at(
     p: &Problem,
     kkt: &Kkt,

@@ -99,8 +99,7 @@ pub(crate) fn start_and_residuals() -> TokenStream {
             self.z.copy_from_slice(&self.step[..NZ]);
             self.nu.copy_from_slice(&self.step[NZ..NZ + NE]);
             // shifted to 1, not Mehrotra's start (the dual path's `mehrotra_start`):
-            // on the full system that start measured slower (bounded_rows: 10-22
-            // iterations against 9-16)
+            // on the full system that start takes more iterations
             let mut min_s = f64::INFINITY;
             let mut min_lam = f64::INFINITY;
             for i in 0..NI {
