@@ -23,6 +23,7 @@ use crate::paths::Paths;
 use crate::problem::Problem;
 use crate::symbolic::Symbolic;
 use dual_kernels::emit_dual_kernels;
+use factor::Factor;
 use factor_columns::{emit_factor, emit_factor_rows_deleted};
 use proc_macro2::TokenStream;
 use products::{emit_block_product, emit_hessian_product, emit_product};
@@ -144,7 +145,7 @@ pub fn emit(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Emitted {
     let tokens = runtime::module(p, kkt, &factor, &kernels, dual.as_ref(), paths);
     Emitted {
         tokens,
-        workspace_bytes: workspace_bytes(p, kkt, &stats),
+        workspace_bytes: workspace_bytes(p, kkt, &factor, paths.dual),
         stats,
     }
 }
@@ -179,18 +180,30 @@ pub(crate) struct Kernels {
     pub(crate) held_row_weight: f64,
 }
 
-/// Bytes of the emitted `Solver` workspace.
-fn workspace_bytes(p: &Problem, kkt: &Kkt, stats: &KernelStats) -> usize {
-    let nl = stats.stored_l.max(1);
-    let nk = kkt.size;
-    let (nz, ne, ni) = (kkt.num_primal, kkt.num_equalities, kkt.num_inequalities);
-    let words = p.num_constraint_matrices() * p.state_rows * (p.states + 1)
-        + 2 * nz
-        + 2 * ne
-        + 6 * ni
-        + nl
-        + 9 * nk
-        + p.horizon * (p.inputs + p.states + p.state_rows)
-        + 4;
-    8 * words
+/// Bytes of the emitted `Solver` workspace (`emit/runtime/types.rs`): its
+/// f64 arrays and scalars, the embedded `Solution` and its `Info`, and the
+/// small fields (NI bools, one bool, three u32), padded to 8 bytes.
+/// `tests/workspace_size.rs` holds it to `size_of::<Solver>()`.
+fn workspace_bytes(p: &Problem, kkt: &Kkt, factor: &Factor, dual: bool) -> usize {
+    let (n, nx, nu, nc) = (p.horizon, p.states, p.inputs, p.state_rows);
+    let (nz, ne, ni, nk) = (
+        kkt.num_primal,
+        kkt.num_equalities,
+        kkt.num_inequalities,
+        kkt.size,
+    );
+    let (nl, np) = (factor.stored_l.max(1), factor.stored_partial.max(1));
+    let na = p.num_constraint_matrices();
+    let nm = if dual { ni } else { 0 };
+    let slack = if p.soft_rows.is_some() { n * nc } else { 0 };
+    // a_s, row_scale; q, z; d, nu; eleven NI arrays; l, partial; ten NK
+    // arrays; the two scales; m_dense, m_active
+    let solver_words =
+        na * nc * nx + na * nc + 2 * nz + 2 * ne + 11 * ni + nl + np + 10 * nk + 2 + 2 * nm * nm;
+    // u, x, y, slack, objective
+    let solution_words = n * (nu + nx + nc) + slack + 1;
+    // Info: three f64, a u32 and the status, padded
+    let info_bytes = 32;
+    let small = (ni + 1 + 12).div_ceil(8) * 8;
+    8 * (solver_words + solution_words) + info_bytes + small
 }

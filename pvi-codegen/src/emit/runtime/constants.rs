@@ -91,25 +91,20 @@ pub(crate) fn constants(p: &Problem, kkt: &Kkt, factor: &Factor, is_dual: bool) 
         /// The dual residual sums G'lam and E'nu, each rounded to about eps
         /// times its size: with multipliers so large that this rounding
         /// exceeds the tolerance, the test holds it to ROUNDING_FLOOR eps
-        /// max(|lam|, |nu|) instead (a stress family with multipliers of 1e8
-        /// sat at 2 eps |lam| through 48 polish steps).
+        /// max(|lam|, |nu|) instead.
         const ROUNDING_FLOOR: f64 = 10.0;
         /// The floor never admits a dual residual above this many times the
         /// plain bound: past that, double precision cannot certify the
-        /// answer, and the solve says MaxIterations (that case: 340 times).
+        /// answer, and the solve says MaxIterations.
         const ROUNDING_CAP: f64 = 1e4;
         /// Primal-dual active-set steps of the full path's finish, per
-        /// attempt (each one a factorisation of the KKT matrix). With 3,
-        /// 5 of the 900 solved Panda instances of the equivalence suite
-        /// (range-space order) did not settle and took 12-15
-        /// interior-point iterations; with 6 none, and bounded_rows
-        /// ended 391 of its 760 solves in the finish instead of 253.
+        /// attempt (each one a factorisation of the KKT matrix): enough for
+        /// the active sets of the project's families to settle.
         const ACTIVE_SET_STEPS: usize = 6;
         /// The same steps in the dual path's finish, which takes them in
-        /// the multipliers' space (a k x k factor each, no H-solve). With 3
-        /// the set of the rows the unconstrained optimum violates did not
-        /// settle on about half the active Panda solves, which then paid
-        /// the interior point's start for a second set.
+        /// the multipliers' space (a k x k factor each, no H-solve): fewer
+        /// leave the set of the rows the unconstrained optimum violates
+        /// unsettled, and the solve pays the interior point's start.
         const MULTIPLIER_SPACE_STEPS: usize = 6;
         /// Recoveries the active-set finish may spend per solve (after them,
         /// the interior point goes on alone).

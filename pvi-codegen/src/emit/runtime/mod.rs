@@ -86,13 +86,14 @@ pub(crate) fn module(
         #[doc = #mod_doc]
         #[doc = ""]
         #[doc = #dims_doc]
+        // Kernels are emitted as written, with the parentheses and the
+        // workspace names of the general case; the emitted module is not
+        // linted by its user's clippy.
         #[allow(
             clippy::all,
             clippy::pedantic,
             unused_variables,
-            unused_mut,
             unused_parens,
-            non_snake_case,
             dead_code
         )]
         pub mod #name {
