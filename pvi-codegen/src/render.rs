@@ -4,7 +4,7 @@
 //! ([`comment`]) that [`source`] turns into `// text` after formatting.
 
 use crate::summary::Summary;
-use proc_macro2::{Ident, Span, TokenStream};
+use proc_macro2::{Group, Ident, Span, TokenStream, TokenTree};
 use quote::quote;
 
 /// The name of the marker macro of a layout comment.
@@ -14,6 +14,32 @@ pub const COMMENT_MARKER: &str = "__pvi_comment";
 pub(crate) fn comment(text: &str) -> TokenStream {
     let m = Ident::new(COMMENT_MARKER, Span::call_site());
     quote!(#m!(#text);)
+}
+
+/// The tokens without their layout-comment markers, at any depth: the
+/// module a macro expands to, which formats to the generated file's text
+/// without its comments.
+pub(crate) fn without_comments(ts: &TokenStream) -> TokenStream {
+    let tokens: Vec<TokenTree> = ts.clone().into_iter().collect();
+    let mut out = TokenStream::new();
+    let mut i = 0;
+    while i < tokens.len() {
+        match &tokens[i] {
+            // the statement `marker ! ( "text" ) ;`: four tokens
+            TokenTree::Ident(id) if id == COMMENT_MARKER => i += 4,
+            TokenTree::Group(g) => {
+                let mut group = Group::new(g.delimiter(), without_comments(&g.stream()));
+                group.set_span(g.span());
+                out.extend([TokenTree::Group(group)]);
+                i += 1;
+            }
+            other => {
+                out.extend([other.clone()]);
+                i += 1;
+            }
+        }
+    }
+    out
 }
 
 /// prettyplease's layout of the module.

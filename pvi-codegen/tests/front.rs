@@ -13,11 +13,21 @@ fn macro_expansion_equals_the_generated_file() {
     let file: syn::File = syn::parse_file(&pvi_codegen::generate(&problem).source).unwrap();
     assert_eq!(file.items.len(), 1);
     assert_eq!(expanded.items.len(), 2, "the module and the tracking item");
-    assert_eq!(
-        expanded.items[0].to_token_stream().to_string(),
-        file.items[0].to_token_stream().to_string()
-    );
+    // the same module: formatted alike, item by item (the file's comments
+    // are not tokens; its doc comments and trailing commas are layout)
     let tracking = expanded.items[1].to_token_stream().to_string();
+    let formatted = |item: syn::Item| {
+        prettyplease::unparse(&syn::File {
+            shebang: None,
+            attrs: Vec::new(),
+            items: vec![item],
+        })
+    };
+    let (mut expanded, mut file) = (expanded, file);
+    assert!(
+        formatted(expanded.items.remove(0)) == formatted(file.items.remove(0)),
+        "the macro's module differs from the generated file's"
+    );
     assert!(tracking.contains("include_bytes"), "{tracking}");
 }
 
@@ -41,6 +51,7 @@ fn inline_form_lowers_to_the_same_problem() {
         inline,
         pvi_codegen::front::module_tokens(&problem).to_string()
     );
+    assert!(!inline.contains(pvi_codegen::COMMENT_MARKER));
 }
 
 #[test]

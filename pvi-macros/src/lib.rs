@@ -9,8 +9,8 @@
 //! });
 //! ```
 //!
-//! Both expand to `pub mod <name> { ... }`, token for token the module the
-//! build-time generator writes for the same spec. Everything but parsing
+//! Both expand to `pub mod <name> { ... }`, the module the build-time
+//! generator writes for the same spec (its tokens, without rendering them). Everything but parsing
 //! lives in `pvi_codegen::front`.
 
 use proc_macro::TokenStream;

@@ -33,13 +33,11 @@ pub fn expand(input: TokenStream, manifest_dir: &str) -> TokenStream {
     }
 }
 
-/// The generated module's tokens, exactly as in the file the build-time
-/// generator writes (re-read from the formatted source, comments dropped).
+/// The generated module's tokens: the file the build-time generator writes,
+/// comments dropped, without rendering it.
 pub fn module_tokens(problem: &Problem) -> TokenStream {
-    crate::generate(problem)
-        .source
-        .parse()
-        .expect("generated source parses")
+    let (tokens, _) = crate::pipeline::emit_module(problem);
+    crate::render::without_comments(&tokens)
 }
 
 fn expand_inner(input: TokenStream, manifest_dir: &str) -> syn::Result<TokenStream> {
