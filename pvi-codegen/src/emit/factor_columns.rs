@@ -353,7 +353,14 @@ impl<'a> ColumnFactoriser<'a> {
             }
             None => {
                 let flops = pivot.flops() + 1;
-                let e = pivot.to_tokens();
+                // a constant pivot that `full` stores stands alone: no parentheses
+                let e = match pivot.value() {
+                    Some(v) if v < 0.0 => {
+                        let magnitude = proc_macro2::Literal::f64_unsuffixed(-v);
+                        quote!(-#magnitude)
+                    }
+                    _ => pivot.to_tokens(),
+                };
                 let clamp = if sign > 0.0 {
                     quote!(if dj > DELTA { dj } else { DELTA })
                 } else {

@@ -145,7 +145,7 @@ pub fn emit(p: &Problem, kkt: &Kkt, sym: &Symbolic, looped: bool) -> Emitted {
     let tokens = runtime::module(p, kkt, &factor, &kernels, dual.as_ref(), paths);
     Emitted {
         tokens,
-        workspace_bytes: workspace_bytes(p, kkt, &factor, paths.dual),
+        workspace_bytes: workspace_bytes(p, kkt, &factor, paths),
         stats,
     }
 }
@@ -182,9 +182,9 @@ pub(crate) struct Kernels {
 
 /// Bytes of the emitted `Solver` workspace (`emit/runtime/types.rs`): its
 /// f64 arrays and scalars, the embedded `Solution` and its `Info`, and the
-/// small fields (NI bools, one bool, three u32), padded to 8 bytes.
+/// small fields of the paths it has, padded to 8 bytes.
 /// `tests/workspace_size.rs` holds it to `size_of::<Solver>()`.
-fn workspace_bytes(p: &Problem, kkt: &Kkt, factor: &Factor, dual: bool) -> usize {
+fn workspace_bytes(p: &Problem, kkt: &Kkt, factor: &Factor, paths: Paths) -> usize {
     let (n, nx, nu, nc) = (p.horizon, p.states, p.inputs, p.state_rows);
     let (nz, ne, ni, nk) = (
         kkt.num_primal,
@@ -194,16 +194,25 @@ fn workspace_bytes(p: &Problem, kkt: &Kkt, factor: &Factor, dual: bool) -> usize
     );
     let (nl, np) = (factor.stored_l.max(1), factor.stored_partial.max(1));
     let na = p.num_constraint_matrices();
-    let nm = if dual { ni } else { 0 };
     let slack = if p.soft_rows.is_some() { n * nc } else { 0 };
-    // a_s, row_scale; q, z; d, nu; eleven NI arrays; l, partial; ten NK
-    // arrays; the two scales; m_dense, m_active
-    let solver_words =
-        na * nc * nx + na * nc + 2 * nz + 2 * ne + 11 * ni + nl + np + 10 * nk + 2 + 2 * nm * nm;
+    // a_s, row_scale; q, z; d, nu; nine NI arrays; l, partial; eight NK
+    // arrays; the two scales
+    let mut words = na * nc * nx + na * nc + 2 * nz + 2 * ne + 9 * ni + nl + np + 8 * nk + 2;
+    let mut small = 0;
+    if paths.full_finish {
+        // forward; finish_misses, finish_skipped
+        words += nk;
+        small += 8;
+    }
+    if paths.dual {
+        // unconstrained, c_dual, r_dual, m_dense, m_active; finish_failed,
+        // finish_recoveries, leading_factored
+        words += nk + 2 * ni + 2 * ni * ni;
+        small += ni + 4 + 1;
+    }
     // u, x, y, slack, objective
     let solution_words = n * (nu + nx + nc) + slack + 1;
     // Info: three f64, a u32 and the status, padded
     let info_bytes = 32;
-    let small = (ni + 1 + 12).div_ceil(8) * 8;
-    8 * (solver_words + solution_words) + info_bytes + small
+    8 * (words + solution_words) + info_bytes + small.div_ceil(8) * 8
 }

@@ -83,7 +83,8 @@ fn strip_comments(ts: &TokenStream) -> TokenStream {
     out
 }
 
-/// The chunk's tokens with the k-th integer literal replaced by `with(k)`.
+/// The chunk's tokens with the k-th integer literal replaced by `with(k)`,
+/// in parentheses unless it is the whole of an index (`v[3]`).
 fn substitute(
     ts: &TokenStream,
     next: &mut usize,
@@ -93,12 +94,27 @@ fn substitute(
     for tt in ts.clone() {
         match tt {
             TokenTree::Group(g) => {
-                let mut inner = Group::new(g.delimiter(), substitute(&g.stream(), next, with));
+                let items: Vec<TokenTree> = g.stream().into_iter().collect();
+                let stream = match items.as_slice() {
+                    [TokenTree::Literal(l)]
+                        if g.delimiter() == Delimiter::Bracket && integer(l).is_some() =>
+                    {
+                        *next += 1;
+                        with(*next - 1)
+                    }
+                    _ => substitute(&g.stream(), next, with),
+                };
+                let mut inner = Group::new(g.delimiter(), stream);
                 inner.set_span(g.span());
                 out.extend(std::iter::once(TokenTree::Group(inner)));
             }
             TokenTree::Literal(l) if integer(&l).is_some() => {
-                out.extend(with(*next));
+                let e = with(*next);
+                if e.clone().into_iter().count() == 1 {
+                    out.extend(e);
+                } else {
+                    out.extend(quote!((#e)));
+                }
                 *next += 1;
             }
             other => out.extend(std::iter::once(other)),
@@ -142,13 +158,13 @@ pub fn roll(chunks: &[TokenStream]) -> (TokenStream, usize) {
             } else if v1 > v0 {
                 let stride = crate::emit::expr::ix((v1 - v0) as usize);
                 if v1 - v0 == 1 {
-                    quote!((#base + rep))
+                    quote!(#base + rep)
                 } else {
-                    quote!((#base + #stride * rep))
+                    quote!(#base + #stride * rep)
                 }
             } else {
                 let stride = crate::emit::expr::ix((v0 - v1) as usize);
-                quote!((#base - #stride * rep))
+                quote!(#base - #stride * rep)
             }
         };
         let body = substitute(&bodies[i], &mut 0, &with);
@@ -246,8 +262,8 @@ mod tests {
         assert_eq!(loops, 1);
         let text = code.to_string();
         assert!(text.contains("for rep in 0 .. 5"), "{text}");
-        assert!(text.contains("(10 + 6 * rep)"), "{text}");
-        assert!(text.contains("(40 - 2 * rep)"), "{text}");
+        assert!(text.contains("[10 + 6 * rep]"), "{text}");
+        assert!(text.contains("[40 - 2 * rep]"), "{text}");
         assert!(text.contains("d [3]"), "{text}");
         assert!(text.contains("out [7] = v [1]"), "{text}");
         assert!(

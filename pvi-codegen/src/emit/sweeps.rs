@@ -4,11 +4,13 @@
 use super::expr::{ix, Mono, Sum};
 use super::factor::Factor;
 use super::roll::StageChunks;
+use super::value_numbering::names_in;
 use crate::kkt::Kkt;
 use crate::render::comment;
 use crate::symbolic::Symbolic;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
+use std::collections::HashSet;
 
 /// Straight-line solve with the block of the factor on the permuted
 /// positions `range`: forward (L y = P b), diagonal, backward, with entries
@@ -120,8 +122,8 @@ pub(crate) fn emit_triangular(
         Forward::Plain => "forward: y_k = b_{perm k} - sum_j L_kj y_j",
         Forward::Cached => "forward: y_k = cache_k - sum_{j dynamic} L_kj y_j (cache_k is y_k itself for a static k)",
     }));
-    let mut flops = 0;
-    let mut forward = StageChunks::default();
+    // (stage, y_k's name, its definition, its flops)
+    let mut definitions = Vec::with_capacity(range.len());
     for k in range.clone() {
         let src = ix(sym.perm[k] - offset);
         let (mut s, first) = match from {
@@ -139,14 +141,10 @@ pub(crate) fn emit_triangular(
                     .mul(&Mono::atom(1.0, values.value("y", j))),
             );
         }
-        flops += s.flops();
-        forward.push(
-            kkt.stage[sym.perm[k]],
-            values.define(values.value("y", k), s.to_tokens()),
-        );
+        let name = values.value("y", k);
+        let definition = values.define(name.clone(), s.to_tokens());
+        definitions.push((kkt.stage[sym.perm[k]], name, definition, s.flops()));
     }
-    body.extend(forward.finish(looped));
-    body.extend(comment("backward: x_k = y_k / D_k - sum_i L_ik x_i"));
     let base = |k: usize| {
         Sum::from(
             f.dinv[k]
@@ -155,8 +153,43 @@ pub(crate) fn emit_triangular(
         )
     };
     let (backward, backward_flops) = emit_backward(kkt, sym, f, range, offset, &values, &base);
+    if !looped {
+        // unrolled, a y_k that nothing reads (a deleted row's, whose D^-1 and
+        // L entries are 0) is not computed; looped, the stages keep one shape
+        retain_read_values(&mut definitions, &backward);
+    }
+    let mut flops = 0;
+    let mut forward = StageChunks::default();
+    for (stage, _, definition, definition_flops) in definitions {
+        flops += definition_flops;
+        forward.push(stage, definition);
+    }
+    body.extend(forward.finish(looped));
+    body.extend(comment("backward: x_k = y_k / D_k - sum_i L_ik x_i"));
     body.extend(backward);
     (body, flops + backward_flops)
+}
+
+/// The forward sweep's definitions that the backward sweep reads, directly
+/// or through later definitions.
+fn retain_read_values(
+    definitions: &mut Vec<(usize, TokenStream, TokenStream, usize)>,
+    backward: &TokenStream,
+) {
+    let mut read = HashSet::new();
+    names_in(backward, &mut read);
+    let mut keep = vec![false; definitions.len()];
+    for (at, (_, name, definition, _)) in definitions.iter().enumerate().rev() {
+        if read.contains(&name.to_string()) {
+            keep[at] = true;
+            names_in(definition, &mut read);
+        }
+    }
+    let mut at = 0;
+    definitions.retain(|_| {
+        at += 1;
+        keep[at - 1]
+    });
 }
 
 /// x = H^-1 [G' lam; 0] from the static factor alone: with the inequality

@@ -125,3 +125,27 @@ pub(crate) fn vector_tokens(v: &[f64]) -> TokenStream {
     let vals = v.iter().map(|&x| lit(x));
     quote!([#(#vals),*])
 }
+
+/// The `let` bindings of `slots` that `body` names: a kernel binds only the
+/// workspace it uses.
+pub(crate) fn used_slots(body: &TokenStream, slots: &[(&str, TokenStream)]) -> TokenStream {
+    let mut names = std::collections::HashSet::new();
+    super::value_numbering::names_in(body, &mut names);
+    slots
+        .iter()
+        .filter(|(name, _)| names.contains(*name))
+        .map(|(_, binding)| binding.clone())
+        .collect()
+}
+
+/// `name`, or `_name` when `body` does not name it: a kernel's parameter
+/// that this family's kernel has no use for.
+pub(crate) fn param(name: &str, body: &TokenStream) -> Ident {
+    let mut names = std::collections::HashSet::new();
+    super::value_numbering::names_in(body, &mut names);
+    if names.contains(name) {
+        quote::format_ident!("{name}")
+    } else {
+        quote::format_ident!("_{name}")
+    }
+}

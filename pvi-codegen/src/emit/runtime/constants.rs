@@ -6,12 +6,14 @@ use super::super::factor::{Factor, DYNAMIC_REGULARISATION};
 use super::super::tokens::{matrix_tokens, vector_tokens};
 use super::soft_rows::SoftRowTokens;
 use crate::kkt::Kkt;
+use crate::paths::Paths;
 use crate::problem::Problem;
 use proc_macro2::TokenStream;
 use quote::quote;
 
 /// Every `const` of the module.
-pub(crate) fn constants(p: &Problem, kkt: &Kkt, factor: &Factor, is_dual: bool) -> TokenStream {
+pub(crate) fn constants(p: &Problem, kkt: &Kkt, factor: &Factor, paths: Paths) -> TokenStream {
+    let path_constants = path_constants(paths);
     let (n, nx, nu, nc) = (ix(p.horizon), ix(p.states), ix(p.inputs), ix(p.state_rows));
     let (nz, ne, ni, nk) = (
         ix(kkt.num_primal),
@@ -85,9 +87,6 @@ pub(crate) fn constants(p: &Problem, kkt: &Kkt, factor: &Factor, is_dual: bool) 
         const DELTA: f64 = #delta;
         const INFEASIBILITY_TOLERANCE: f64 = 1e-3;
         const STEP_FRACTION: f64 = 0.99;
-        /// Refinement stops once the residual is below this fraction of
-        /// the convergence test's tolerance (see `refined_enough`).
-        const REFINED_FRACTION: f64 = 0.1;
         /// The dual residual sums G'lam and E'nu, each rounded to about eps
         /// times its size: with multipliers so large that this rounding
         /// exceeds the tolerance, the test holds it to ROUNDING_FLOOR eps
@@ -97,21 +96,46 @@ pub(crate) fn constants(p: &Problem, kkt: &Kkt, factor: &Factor, is_dual: bool) 
         /// plain bound: past that, double precision cannot certify the
         /// answer, and the solve says MaxIterations.
         const ROUNDING_CAP: f64 = 1e4;
-        /// Primal-dual active-set steps of the full path's finish, per
-        /// attempt (each one a factorisation of the KKT matrix): enough for
-        /// the active sets of the project's families to settle.
-        const ACTIVE_SET_STEPS: usize = 6;
-        /// The same steps in the dual path's finish, which takes them in
-        /// the multipliers' space (a k x k factor each, no H-solve): fewer
-        /// leave the set of the rows the unconstrained optimum violates
-        /// unsettled, and the solve pays the interior point's start.
-        const MULTIPLIER_SPACE_STEPS: usize = 6;
-        /// Recoveries the active-set finish may spend per solve (after them,
-        /// the interior point goes on alone).
-        const FINISH_RECOVERIES: u32 = 2;
-        /// Iterate on the inequality multipliers only (Schur order, see `solve_dual`).
-        const DUAL: bool = #is_dual;
-        /// Side of the dense M of the active-set finish (NI on the dual path, else 0).
-        const NM: usize = if DUAL { NI } else { 0 };
+        #path_constants
     }
+}
+
+/// The constants of the parts a module has: the full path's finish, the
+/// dual path, and the refinement's stop that both finishes use.
+fn path_constants(paths: Paths) -> TokenStream {
+    let mut out = TokenStream::new();
+    if paths.full_finish || paths.dual {
+        out.extend(quote! {
+            /// Refinement stops once the residual is below this fraction of
+            /// the convergence test's tolerance (see `refined_enough`).
+            const REFINED_FRACTION: f64 = 0.1;
+        });
+    }
+    if paths.full_finish {
+        out.extend(quote! {
+            /// Primal-dual active-set steps of the full path's finish, per
+            /// attempt (each one a factorisation of the KKT matrix): enough for
+            /// the active sets of the project's families to settle.
+            const ACTIVE_SET_STEPS: usize = 6;
+        });
+    }
+    if paths.dual {
+        out.extend(quote! {
+            /// The same steps in the dual path's finish, which takes them in
+            /// the multipliers' space (a k x k factor each, no H-solve): fewer
+            /// leave the set of the rows the unconstrained optimum violates
+            /// unsettled, and the solve pays the interior point's start.
+            const MULTIPLIER_SPACE_STEPS: usize = 6;
+            /// Recoveries the active-set finish may spend per solve (after them,
+            /// the interior point goes on alone).
+            const FINISH_RECOVERIES: u32 = 2;
+            /// Iterate on the inequality multipliers only (Schur order, see
+            /// `solve_dual`); the interior point on the full system after it
+            /// is the polish.
+            const DUAL: bool = true;
+            /// Side of the dense M of the dual path's active-set finish.
+            const NM: usize = NI;
+        });
+    }
+    out
 }

@@ -3,6 +3,7 @@
 //! active-set finish in the multipliers' space, and its Mehrotra start.
 
 use super::super::dual_kernels::DualKernels;
+use super::super::tokens::param;
 use proc_macro2::TokenStream;
 use quote::quote;
 
@@ -22,40 +23,52 @@ fn dual_kernel_methods(k: &DualKernels, g_mul: &TokenStream) -> TokenStream {
     let (h_solve, lam_solve, m_mul, m_fill) = (&k.h_solve, &k.lam_solve, &k.m_mul, &k.m_fill);
     let h_solve_gt = &k.h_solve_gt;
     let gt_mul = &k.gt_mul;
+    let g_mul_p = param("p", g_mul);
+    let g_mul_a_s = param("a_s", g_mul);
+    let gt_mul_p = param("p", gt_mul);
+    let gt_mul_a_s = param("a_s", gt_mul);
+    let lam_solve_l = param("l", lam_solve);
+    let lam_solve_dinv = param("dinv", lam_solve);
+    let h_solve_l = param("l", h_solve);
+    let h_solve_dinv = param("dinv", h_solve);
+    let h_solve_gt_l = param("l", h_solve_gt);
+    let h_solve_gt_lam = param("lam", h_solve_gt);
+    let m_mul_partial = param("partial", m_mul);
+    let m_fill_partial = param("partial", m_fill);
     quote! {
         /// x = H^-1 b on the cost-and-dynamics block (b, x in KKT order; lam part ignored).
-        fn h_solve(l: &[f64; NL], dinv: &[f64; NK], b: &[f64; NK], x: &mut [f64; NK]) {
+        fn h_solve(#h_solve_l: &[f64; NL], #h_solve_dinv: &[f64; NK], b: &[f64; NK], x: &mut [f64; NK]) {
             #h_solve
         }
 
         /// x = H^-1 [G' lam; 0] on the cost-and-dynamics block (x in KKT order), as
         /// L_11^-T L_21' lam: half an H-solve.
-        fn h_solve_gt(l: &[f64; NL], lam: &[f64; NI], x: &mut [f64; NK]) {
+        fn h_solve_gt(#h_solve_gt_l: &[f64; NL], #h_solve_gt_lam: &[f64; NI], x: &mut [f64; NK]) {
             #h_solve_gt
         }
 
         /// x = (-W - M)^-1 b, M = G H^-1 G', with the per-iteration factor.
-        fn lam_solve(l: &[f64; NL], dinv: &[f64; NK], b: &[f64; NI], x: &mut [f64; NI]) {
+        fn lam_solve(#lam_solve_l: &[f64; NL], #lam_solve_dinv: &[f64; NK], b: &[f64; NI], x: &mut [f64; NI]) {
             #lam_solve
         }
 
         /// out = G v: the (row-scaled) inequality rows on z.
-        fn g_mul(p: &Params, a_s: &[[[f64; NX]; NC]; NA], v: &[f64; NZ], out: &mut [f64; NI]) {
+        fn g_mul(#g_mul_p: &Params, #g_mul_a_s: &[[[f64; NX]; NC]; NA], v: &[f64; NZ], out: &mut [f64; NI]) {
             #g_mul
         }
 
         /// out = G' v: the inequality rows' transpose on the multipliers.
-        fn gt_mul(p: &Params, a_s: &[[[f64; NX]; NC]; NA], v: &[f64; NI], out: &mut [f64; NZ]) {
+        fn gt_mul(#gt_mul_p: &Params, #gt_mul_a_s: &[[[f64; NX]; NC]; NA], v: &[f64; NI], out: &mut [f64; NZ]) {
             #gt_mul
         }
 
         /// out = M v, M = G H^-1 G' (from the once-per-solve factorisation).
-        fn m_mul(partial: &[f64; NP], v: &[f64; NI], out: &mut [f64; NI]) {
+        fn m_mul(#m_mul_partial: &[f64; NP], v: &[f64; NI], out: &mut [f64; NI]) {
             #m_mul
         }
 
         /// m = M = G H^-1 G', dense (from the once-per-solve partial sums).
-        fn m_fill(partial: &[f64; NP], m: &mut [[f64; NM]; NM]) {
+        fn m_fill(#m_fill_partial: &[f64; NP], m: &mut [[f64; NM]; NM]) {
             #m_fill
         }
 

@@ -40,7 +40,7 @@ fn finish_kernels(kernels: &Kernels) -> TokenStream {
     let (forward_static, solve_cached) = (&kernels.forward_static, &kernels.solve_cached);
     let (factor_rows_deleted, solve_rows_deleted) =
         (&kernels.factor_rows_deleted, &kernels.solve_rows_deleted);
-    let slots = dynamic_slots();
+    let slots = dynamic_slots(factor_rows_deleted);
     quote! {
         /// The forward sweep of b over the static columns, which the
         /// finish's factorisations share: cache_k = y_k for a static k, and

@@ -2,7 +2,9 @@
 //! and lam = 0, checked by block products before any factorisation; and the
 //! block products it (and the finish) multiply by.
 
+use super::super::tokens::param;
 use super::super::Kernels;
+use crate::paths::Paths;
 use proc_macro2::TokenStream;
 use quote::quote;
 
@@ -12,14 +14,19 @@ pub(crate) fn primal_products(kernels: &Kernels, guesses: bool) -> TokenStream {
         return quote!();
     }
     let (rows, dynamics) = (&kernels.rows, &kernels.dynamics);
+    let rows_mul_p = param("p", rows);
+    let rows_mul_a_s = param("a_s", rows);
+    let rows_mul_v = param("v", rows);
+    let dynamics_mul_p = param("p", dynamics);
+    let dynamics_mul_v = param("v", dynamics);
     quote! {
         /// out = G v[..NZ]: the inequality rows on the primal part of a KKT vector.
-        fn rows_mul(p: &Params, a_s: &[[[f64; NX]; NC]; NA], v: &[f64; NK], out: &mut [f64; NI]) {
+        fn rows_mul(#rows_mul_p: &Params, #rows_mul_a_s: &[[[f64; NX]; NC]; NA], #rows_mul_v: &[f64; NK], out: &mut [f64; NI]) {
             #rows
         }
 
         /// out = E v: the dynamics' rows on a primal vector.
-        fn dynamics_mul(p: &Params, v: &[f64; NZ], out: &mut [f64; NE]) {
+        fn dynamics_mul(#dynamics_mul_p: &Params, #dynamics_mul_v: &[f64; NZ], out: &mut [f64; NE]) {
             #dynamics
         }
     }
@@ -98,7 +105,10 @@ pub(crate) fn full_guess(guesses: bool, full_first_finish: &TokenStream) -> Toke
 }
 
 /// `reference_guess`: z at the references.
-pub(crate) fn reference_guess() -> TokenStream {
+pub(crate) fn reference_guess(paths: Paths) -> TokenStream {
+    if !(paths.guess || paths.dual) {
+        return quote!();
+    }
     quote! {
         /// The solver's first guess: z = (u_0, x_1, ..., u_{N-1}, x_N) at the
         /// references (slacks, if any, at 0). With references that follow the

@@ -1,6 +1,7 @@
 //! The module's free functions: small vector helpers, and the emitted
 //! kernels behind their signatures (KKT and Hessian products, the LDL' solve).
 
+use super::super::tokens::param;
 use super::super::Kernels;
 use proc_macro2::TokenStream;
 use quote::quote;
@@ -10,6 +11,11 @@ use quote::quote;
 pub(crate) fn free_functions(kernels: &Kernels, primal_products: &TokenStream) -> TokenStream {
     let (solve_body, product_body, hessian_body) =
         (&kernels.solve, &kernels.product, &kernels.hessian);
+    let kkt_mul_p = param("p", product_body);
+    let kkt_mul_a_s = param("a_s", product_body);
+    let hessian_mul_v = param("v", hessian_body);
+    let ldl_solve_l = param("l", solve_body);
+    let ldl_solve_dinv = param("dinv", solve_body);
     quote! {
         #[inline]
         fn abs(x: f64) -> f64 { if x < 0.0 { -x } else { x } }
@@ -42,19 +48,19 @@ pub(crate) fn free_functions(kernels: &Kernels, primal_products: &TokenStream) -
         }
 
         /// out = K_struct v: the KKT matrix without -W and without regularisation.
-        fn kkt_mul(p: &Params, a_s: &[[[f64; NX]; NC]; NA], v: &[f64; NK], out: &mut [f64; NK]) {
+        fn kkt_mul(#kkt_mul_p: &Params, #kkt_mul_a_s: &[[[f64; NX]; NC]; NA], v: &[f64; NK], out: &mut [f64; NK]) {
             #product_body
         }
 
         /// out = P v (the cost's Hessian, weights folded in).
-        fn hessian_mul(v: &[f64; NZ], out: &mut [f64; NZ]) {
+        fn hessian_mul(#hessian_mul_v: &[f64; NZ], out: &mut [f64; NZ]) {
             #hessian_body
         }
 
         #primal_products
 
         /// x = (L D L')^{-1} b with the factor of the regularised KKT matrix.
-        fn ldl_solve(l: &[f64; NL], dinv: &[f64; NK], b: &[f64; NK], x: &mut [f64; NK]) {
+        fn ldl_solve(#ldl_solve_l: &[f64; NL], #ldl_solve_dinv: &[f64; NK], b: &[f64; NK], x: &mut [f64; NK]) {
             #solve_body
         }
 

@@ -24,15 +24,33 @@ use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
 /// The workspace a dynamic factorisation (`factor_dynamic`,
-/// `factor_rows_deleted`) names.
-fn dynamic_slots() -> TokenStream {
-    quote! {
-        let w = &self.w;
-        let l = &mut self.l;
-        let partial = &self.partial;
-        let d = &mut self.dd;
-        let dinv = &mut self.dinv;
-    }
+/// `factor_rows_deleted`) may name, bound where `body` names it.
+fn dynamic_slots(body: &TokenStream) -> TokenStream {
+    super::tokens::used_slots(
+        body,
+        &[
+            ("w", quote!(let w = &self.w;)),
+            ("l", quote!(let l = &mut self.l;)),
+            ("partial", quote!(let partial = &self.partial;)),
+            ("d", quote!(let d = &mut self.dd;)),
+            ("dinv", quote!(let dinv = &mut self.dinv;)),
+        ],
+    )
+}
+
+/// The workspace the static factorisation's parts may name, bound where
+/// `body` names it.
+fn static_slots(body: &TokenStream) -> TokenStream {
+    super::tokens::used_slots(
+        body,
+        &[
+            ("a_s", quote!(let a_s = &self.a_s;)),
+            ("l", quote!(let l = &mut self.l;)),
+            ("partial", quote!(let partial = &mut self.partial;)),
+            ("d", quote!(let d = &mut self.dd;)),
+            ("dinv", quote!(let dinv = &mut self.dinv;)),
+        ],
+    )
 }
 
 /// The whole `pub mod <name> { ... }`.
@@ -59,24 +77,24 @@ pub(crate) fn module(
         &full_first_finish,
     );
     let items = [
-        constants::constants(p, kkt, factor, paths.dual),
+        constants::constants(p, kkt, factor, paths),
         params::params(p),
         types::result_types(p),
-        types::solver_struct(),
+        types::solver_struct(paths),
         kernels::free_functions(kernels, &primal_products),
     ];
     let methods = [
-        types::solver_new(p),
+        types::solver_new(p, paths),
         solve,
         driver::setup_method(p),
         dual_code,
         full_code,
         newton::factor_methods(factor),
-        newton::start_and_residuals(),
+        newton::start_and_residuals(paths),
         newton::step_methods(p),
     ];
     let free_after = [
-        guess::reference_guess(),
+        guess::reference_guess(paths),
         driver::objective_function(p),
         params::params_finite(p),
     ];
@@ -86,16 +104,10 @@ pub(crate) fn module(
         #[doc = #mod_doc]
         #[doc = ""]
         #[doc = #dims_doc]
-        // Kernels are emitted as written, with the parentheses and the
-        // workspace names of the general case; the emitted module is not
-        // linted by its user's clippy.
-        #[allow(
-            clippy::all,
-            clippy::pedantic,
-            unused_variables,
-            unused_parens,
-            dead_code
-        )]
+        // rustc's lints hold (the module emits only what it uses); clippy's
+        // style lints do not fit straight-line kernels, and the user's
+        // clippy should not lint generated code
+        #[allow(clippy::all, clippy::pedantic)]
         pub mod #name {
             #(#items)*
 

@@ -5,8 +5,10 @@
 //! solution.
 
 use super::super::factor::Factor;
-use super::dynamic_slots;
+use super::super::tokens::param;
 use super::soft_rows::SoftRowTokens;
+use super::{dynamic_slots, static_slots};
+use crate::paths::Paths;
 use crate::problem::Problem;
 use proc_macro2::TokenStream;
 use quote::quote;
@@ -15,16 +17,10 @@ use quote::quote;
 pub(crate) fn factor_methods(factor: &Factor) -> TokenStream {
     let static_body = &factor.static_body;
     let coupling_body = &factor.coupling_body;
-    // the workspace slots both parts of the static factorisation write
-    let static_slots = quote! {
-        let a_s = &self.a_s;
-        let l = &mut self.l;
-        let partial = &mut self.partial;
-        let d = &mut self.dd;
-        let dinv = &mut self.dinv;
-    };
+    let (leading_slots, coupling_slots) = (static_slots(static_body), static_slots(coupling_body));
+    let (leading_p, coupling_p) = (param("p", static_body), param("p", coupling_body));
     let dynamic_body = &factor.dynamic_body;
-    let dynamic_slots = dynamic_slots();
+    let dynamic_slots = dynamic_slots(dynamic_body);
     quote! {
         /// The part of the LDL' factorisation that does not depend on W:
         /// once per solve.
@@ -35,16 +31,16 @@ pub(crate) fn factor_methods(factor: &Factor) -> TokenStream {
 
         /// The leading block of the static part: the factor of H, the
         /// cost-and-dynamics block (all of the static part off the dual path).
-        fn factor_leading(&mut self, p: &Params) {
-            #static_slots
+        fn factor_leading(&mut self, #leading_p: &Params) {
+            #leading_slots
             #static_body
         }
 
         /// On the dual path, the rest of the static part: the rows of the
         /// inequality multipliers, L21 = G L11^-T D^-1, and the partial sums
         /// of M = G H^-1 G'. Only needed once some row is violated.
-        fn factor_coupling(&mut self, p: &Params) {
-            #static_slots
+        fn factor_coupling(&mut self, #coupling_p: &Params) {
+            #coupling_slots
             #coupling_body
         }
 
@@ -86,7 +82,19 @@ pub(crate) fn factor_methods(factor: &Factor) -> TokenStream {
 }
 
 /// The starting point, the residuals and the convergence test.
-pub(crate) fn start_and_residuals() -> TokenStream {
+pub(crate) fn start_and_residuals(paths: Paths) -> TokenStream {
+    // the finishes' refinement stop
+    let refined_enough = if paths.full_finish || paths.dual {
+        quote! {
+            /// A residual at which refinement stops: REFINED_FRACTION of the
+            /// test's tolerance at the smaller of its two scales.
+            fn refined_enough(&self) -> f64 {
+                REFINED_FRACTION * TOLERANCE * self.primal_scale.min(self.dual_scale)
+            }
+        }
+    } else {
+        quote!()
+    };
     quote! {
         /// Starting point, from the static factor already computed: solve the
         /// KKT system with W = I (as CVXOPT's coneqp), then shift s and lam
@@ -142,11 +150,7 @@ pub(crate) fn start_and_residuals() -> TokenStream {
             Residuals { primal, dual, gap, objective: objective(p, &self.z) }
         }
 
-        /// A residual at which refinement stops: REFINED_FRACTION of the
-        /// test's tolerance at the smaller of its two scales.
-        fn refined_enough(&self) -> f64 {
-            REFINED_FRACTION * TOLERANCE * self.primal_scale.min(self.dual_scale)
-        }
+        #refined_enough
 
         /// The full test: primal residual, dual residual and gap, each
         /// relative to its scale; the dual residual no tighter than
@@ -274,7 +278,7 @@ pub(crate) fn step_methods(p: &Problem) -> TokenStream {
             }
         }
 
-        fn extract(&mut self, p: &Params, status: Status, iterations: u32, r: &Residuals) {
+        fn extract(&mut self, _p: &Params, status: Status, iterations: u32, r: &Residuals) {
             let sol = &mut self.solution;
             for j in 0..N {
                 let u0 = j * (NU + NX);

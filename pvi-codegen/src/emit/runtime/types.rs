@@ -2,6 +2,7 @@
 //! `Solver` workspace with its constructor.
 
 use super::soft_rows::SoftRowTokens;
+use crate::paths::Paths;
 use crate::problem::Problem;
 use proc_macro2::TokenStream;
 use quote::quote;
@@ -56,7 +57,8 @@ pub(crate) fn result_types(p: &Problem) -> TokenStream {
 }
 
 /// The `Solver` struct: a fixed-size workspace.
-pub(crate) fn solver_struct() -> TokenStream {
+pub(crate) fn solver_struct(paths: Paths) -> TokenStream {
+    let path_fields = path_fields(paths).0;
     quote! {
         /// Fixed-size workspace; build it once, solve many times.
         #[derive(Clone, Debug)]
@@ -81,31 +83,15 @@ pub(crate) fn solver_struct() -> TokenStream {
             kres: [f64; NK],
             corr: [f64; NK],
             tmp: [f64; NK],
-            /// The finish's right-hand side, swept over the static columns (`forward_static`).
-            forward: [f64; NK],
-            /// [z; nu] at lam = 0 (the dual path's recovery starts from it).
-            unconstrained: [f64; NK],
             ds_aff: [f64; NI],
             dlam_aff: [f64; NI],
             ds: [f64; NI],
             dlam: [f64; NI],
             rc: [f64; NI],
-            c_dual: [f64; NI],
-            r_dual: [f64; NI],
             /// 1 + max(|d|, |h|) and 1 + |q| (infinity norms), set by `setup`.
             primal_scale: f64,
             dual_scale: f64,
-            /// The active-set finish's last failed set, and its recoveries this solve.
-            finish_failed: [bool; NI],
-            finish_recoveries: u32,
-            /// The dual path: H's factor (`factor_leading`) is current for this solve.
-            leading_factored: bool,
-            /// The full path's finish: failed attempts in a row, solves since it was last tried in full.
-            finish_misses: u32,
-            finish_skipped: u32,
-            /// M = G H^-1 G' in full, and the LDL' factor of its active block.
-            m_dense: [[f64; NM]; NM],
-            m_active: [[f64; NM]; NM],
+            #path_fields
             solution: Solution,
         }
 
@@ -116,8 +102,9 @@ pub(crate) fn solver_struct() -> TokenStream {
 }
 
 /// `Solver::new` and `Solver::solution`.
-pub(crate) fn solver_new(p: &Problem) -> TokenStream {
+pub(crate) fn solver_new(p: &Problem, paths: Paths) -> TokenStream {
     let slack_zero = SoftRowTokens::of(p).zero;
+    let path_zeros = path_fields(paths).1;
     quote! {
             /// A zeroed workspace.
             pub fn new() -> Self {
@@ -142,24 +129,14 @@ pub(crate) fn solver_new(p: &Problem) -> TokenStream {
                     kres: [0.0; NK],
                     corr: [0.0; NK],
                     tmp: [0.0; NK],
-                    forward: [0.0; NK],
-                    unconstrained: [0.0; NK],
                     ds_aff: [0.0; NI],
                     dlam_aff: [0.0; NI],
                     ds: [0.0; NI],
                     dlam: [0.0; NI],
                     rc: [0.0; NI],
-                    c_dual: [0.0; NI],
-                    r_dual: [0.0; NI],
                     primal_scale: 1.0,
                     dual_scale: 1.0,
-                    finish_failed: [false; NI],
-                    finish_recoveries: 0,
-                    leading_factored: false,
-                    finish_misses: 0,
-                    finish_skipped: 0,
-                    m_dense: [[0.0; NM]; NM],
-                    m_active: [[0.0; NM]; NM],
+                    #path_zeros
                     solution: Solution {
                         u: [[0.0; NU]; N],
                         x: [[0.0; NX]; N],
@@ -174,4 +151,52 @@ pub(crate) fn solver_new(p: &Problem) -> TokenStream {
             /// The last solution.
             pub fn solution(&self) -> &Solution { &self.solution }
     }
+}
+
+/// The workspace of the parts a module has, and its zero values: the full
+/// path's finish and the dual path.
+fn path_fields(paths: Paths) -> (TokenStream, TokenStream) {
+    let (mut fields, mut zeros) = (TokenStream::new(), TokenStream::new());
+    if paths.full_finish {
+        fields.extend(quote! {
+            /// The finish's right-hand side, swept over the static columns (`forward_static`).
+            forward: [f64; NK],
+            /// The full path's finish: failed attempts in a row, solves since it was last tried in full.
+            finish_misses: u32,
+            finish_skipped: u32,
+        });
+        zeros.extend(quote! {
+            forward: [0.0; NK],
+            finish_misses: 0,
+            finish_skipped: 0,
+        });
+    }
+    if paths.dual {
+        fields.extend(quote! {
+            /// [z; nu] at lam = 0 (the dual path's recovery starts from it).
+            unconstrained: [f64; NK],
+            /// c = h - G z_unc and the dual residual of the multipliers' iteration.
+            c_dual: [f64; NI],
+            r_dual: [f64; NI],
+            /// The active-set finish's last failed set, and its recoveries this solve.
+            finish_failed: [bool; NI],
+            finish_recoveries: u32,
+            /// H's factor (`factor_leading`) is current for this solve.
+            leading_factored: bool,
+            /// M = G H^-1 G' in full, and the LDL' factor of its active block.
+            m_dense: [[f64; NM]; NM],
+            m_active: [[f64; NM]; NM],
+        });
+        zeros.extend(quote! {
+            unconstrained: [0.0; NK],
+            c_dual: [0.0; NI],
+            r_dual: [0.0; NI],
+            finish_failed: [false; NI],
+            finish_recoveries: 0,
+            leading_factored: false,
+            m_dense: [[0.0; NM]; NM],
+            m_active: [[0.0; NM]; NM],
+        });
+    }
+    (fields, zeros)
 }
