@@ -104,10 +104,12 @@ pub(crate) fn module(
         #[doc = #mod_doc]
         #[doc = ""]
         #[doc = #dims_doc]
-        // rustc's lints hold (the module emits only what it uses); clippy's
-        // style lints do not fit straight-line kernels, and the user's
-        // clippy should not lint generated code
-        #[allow(clippy::all, clippy::pedantic)]
+        // rustc's lints hold inside the module, which emits only what it
+        // uses; dead_code, for a binary crate that includes the module and
+        // uses part of its public API; clippy's style lints do not fit
+        // straight-line kernels, and a user's clippy should not lint
+        // generated code
+        #[allow(dead_code, clippy::all, clippy::pedantic)]
         pub mod #name {
             #(#items)*
 
