@@ -40,11 +40,18 @@ fn spec(name: &str) -> pvi_codegen::Problem {
     .expect("valid spec")
 }
 
+/// Feasible instances of `p`'s family from the generator `verify` and the
+/// equivalence suites use: rows active at no, some and all stages in turn,
+/// input bounds binding in every other instance, each checked at the
+/// reference optimum.
 fn instances(p: &pvi_codegen::Problem, count: usize, seed: u64) -> Vec<Instance> {
     (0..count)
         .map(|i| {
-            let a = verify::feasible_activity(i);
-            verify::random_instance(p, seed + i as u64, a)
+            let target = verify::Target {
+                activity: verify::feasible_activity(i),
+                bounds_bind: p.input_bounds.is_some() && i % 2 == 1,
+            };
+            verify::targeted_instance(p, seed + i as u64, target).1
         })
         .collect()
 }

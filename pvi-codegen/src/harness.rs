@@ -56,7 +56,7 @@ pub fn build_many(crate_dir: &str, modules: &[(&str, &str)], mode: Mode) -> Resu
         codegen.display().to_string()
     );
     let entry = match mode {
-        Mode::Verify => "pvi_codegen::verify::harness_main(solver, &args).map(|all| if !all { std::process::exit(1) })",
+        Mode::Verify => "pvi_codegen::verify::harness_main(solver, &args).map(|verdict| match verdict { pvi_codegen::verify::Verdict::Passed => {} pvi_codegen::verify::Verdict::Disagreed => std::process::exit(1), pvi_codegen::verify::Verdict::Weak => std::process::exit(3) })",
         Mode::Timing => "pvi_codegen::verify::timing::timing_main(&mut solvers, &args)",
     };
     let mut main = format!("//! @generated harness for {} solver(s).\n", modules.len());

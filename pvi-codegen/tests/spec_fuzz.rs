@@ -303,8 +303,8 @@ fn random_valid_specs_generate_compile_and_agree_with_clarabel() {
             modes[k],
             report.lines().next().unwrap_or("")
         );
-        // Strict bars (objective 1e-7, solution 1e-5, multipliers 1e-4): at
-        // most one instance of the 30 outside them, and none stalled twice.
+        // The family's bars (objective 1e-7, solution 1e-5, multipliers 1e-4,
+        // 1e-2 with soft rows): every instance within them.
         let agreed: usize = report
             .split("instances agreed: ")
             .nth(1)
@@ -313,7 +313,7 @@ fn random_valid_specs_generate_compile_and_agree_with_clarabel() {
             .unwrap_or(0);
         let total: usize = INSTANCES.parse().unwrap();
         assert!(
-            agreed + 1 >= total,
+            agreed == total,
             "fuzz_{k}: {agreed} / {total} agree\n{report}\n{}\n{spec}",
             String::from_utf8_lossy(&out.stderr)
         );

@@ -58,3 +58,73 @@ fn verify_passes_catches_a_perturbed_constant_and_rejects_bad_params() {
     assert!(ok, "{report}");
     assert!(report.contains("instances agreed: 2 / 2"), "{report}");
 }
+
+/// The coverage line of a verify run, parsed: (rows active %, infeasible %, iterations max).
+fn coverage(report: &str) -> (f64, f64, u32) {
+    let line = report
+        .lines()
+        .find(|l| l.starts_with("coverage: rows active in "))
+        .unwrap_or_else(|| panic!("no coverage line:\n{report}"));
+    let number_after = |key: &str| -> f64 {
+        let rest = &line[line
+            .find(key)
+            .unwrap_or_else(|| panic!("`{key}` in {line}"))
+            + key.len()..];
+        rest.trim_start()
+            .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .next()
+            .and_then(|n| n.parse().ok())
+            .unwrap_or_else(|| panic!("a number after `{key}` in {line}"))
+    };
+    (
+        number_after("rows active in"),
+        number_after("infeasible"),
+        number_after("iterations max") as u32,
+    )
+}
+
+/// Issue 26's two shapes, which the generator once left unexercised: a
+/// long time-varying family with per-stage rows and tight input bounds, and
+/// the 12-state, 6-input one. Their instances activate rows and bounds,
+/// stay mostly feasible, take iterations, and all agree with Clarabel.
+#[test]
+fn verify_exercises_long_varying_and_six_dof_families() {
+    for spec in ["tests/specs/long_varying.toml", "tests/specs/six_dof.toml"] {
+        let (ok, report, err) = verify(&[spec, "--instances", "200"]);
+        assert!(ok, "{spec}:\n{report}\n{err}");
+        assert!(report.contains("instances agreed: 200 / 200"), "{report}");
+        let (rows, infeasible, iterations) = coverage(&report);
+        assert!(rows >= 40.0, "{spec}: rows active in {rows} %:\n{report}");
+        assert!(
+            infeasible <= 20.0,
+            "{spec}: {infeasible} % infeasible:\n{report}"
+        );
+        assert!(iterations > 0, "{spec}: no iteration taken:\n{report}");
+        assert!(!report.contains("warning: weak run"), "{report}");
+    }
+}
+
+/// Instances that activate nothing (a user's parameter sets at rest, far
+/// inside every row and bound) make a weak run: it says so and fails,
+/// unless --allow-weak.
+#[test]
+fn a_weak_run_is_reported_and_fails_unless_allowed() {
+    let args = [
+        "tests/specs/tiny.toml",
+        "--params",
+        "tests/specs/tiny_inactive.json",
+    ];
+    let (ok, report, err) = verify(&args);
+    assert!(!ok, "a weak run must fail:\n{report}\n{err}");
+    assert!(report.contains("instances agreed: 2 / 2"), "{report}");
+    assert!(
+        report
+            .contains("warning: weak run: no feasible instance exercised state rows, input bounds"),
+        "{report}"
+    );
+    assert!(err.contains("did not exercise"), "{err}");
+    let mut allowed = args.to_vec();
+    allowed.push("--allow-weak");
+    let (ok, report, err) = verify(&allowed);
+    assert!(ok, "--allow-weak accepts it:\n{report}\n{err}");
+}

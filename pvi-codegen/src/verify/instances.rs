@@ -84,10 +84,40 @@ pub(crate) fn random_dynamics(p: &Problem, rng: &mut Rng) -> (Matrix, Matrix) {
     zero_order_hold(&a, &b, ts)
 }
 
+/// How a draw places its rows and inputs (the defaults: [`random_instance`]'s).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Knobs {
+    /// Scales the margin by which a row cuts (or clears) the optimum
+    /// without rows: smaller cuts keep more instances feasible.
+    pub(crate) cut_margin: f64,
+    /// Input references pushed past the bounds at about a third of the
+    /// entries, so that bounds bind at the optimum.
+    pub(crate) push_inputs: bool,
+    /// Scales the margin by which an infeasible instance's rows cannot be
+    /// met: larger margins are easier for the reference to certify.
+    pub(crate) infeasibility: f64,
+}
+
+impl Default for Knobs {
+    fn default() -> Self {
+        Knobs {
+            cut_margin: 1.0,
+            push_inputs: false,
+            infeasibility: 1.0,
+        }
+    }
+}
+
 /// A seeded random instance of `p`'s family with the given activity.
 /// Feasible instances are built around the optimum without state rows
-/// (solved by Clarabel), so that rows cut it where `activity` says.
+/// (solved by Clarabel), so that rows cut it where `activity` says; the
+/// activity is aimed at, not checked ([`super::targeted_instance`] checks it).
 pub fn random_instance(p: &Problem, seed: u64, activity: Activity) -> Instance {
+    draw(p, seed, activity, Knobs::default())
+}
+
+/// [`random_instance`] with its placement set by `knobs`.
+pub(crate) fn draw(p: &Problem, seed: u64, activity: Activity, knobs: Knobs) -> Instance {
     let mut rng = Rng::new(seed);
     let (n, nx, nu, nc) = (p.horizon, p.states, p.inputs, p.state_rows);
     let mechanical = nx == 2 * nu;
@@ -132,6 +162,23 @@ pub fn random_instance(p: &Problem, seed: u64, activity: Activity) -> Instance {
         inst.u_ref = (0..n)
             .map(|_| (0..nu).map(|_| force * rng.normal()).collect())
             .collect();
+    }
+    if let (true, Some(bounds)) = (knobs.push_inputs, &p.input_bounds) {
+        // a stream of its own, so that the rest of the draw is unchanged
+        let mut push = Rng::new(seed ^ 0x5EED_B0DE_u64);
+        for u in inst.u_ref.iter_mut() {
+            for (i, v) in u.iter_mut().enumerate() {
+                if push.uniform() < 0.35 {
+                    let (lo, hi) = (bounds.lower[i], bounds.upper[i]);
+                    let width = hi - lo;
+                    *v = if push.uniform() < 0.5 {
+                        hi + push.range(0.2, 0.6) * width
+                    } else {
+                        lo - push.range(0.2, 0.6) * width
+                    };
+                }
+            }
+        }
     }
     // State reference: the nominal rollout, perturbed in half of the instances.
     let noisy = rng.uniform() < 0.5;
@@ -204,21 +251,23 @@ pub fn random_instance(p: &Problem, seed: u64, activity: Activity) -> Instance {
             let scale =
                 row.iter().map(|v| v.abs()).sum::<f64>() * if mechanical { pos } else { 1.0 };
             let cut = cut_stage && (i == 0 || rng.uniform() < 0.5 || activity == Activity::All);
-            let margin = scale * rng.range(0.05, 0.5);
+            let margin = scale * rng.range(0.05, 0.5) * knobs.cut_margin;
             inst.b[j - 1][i] = if cut { value - margin } else { value + margin };
         }
     }
     match activity {
-        Activity::Infeasible => make_infeasible(p, &mut inst, &mut rng),
+        Activity::Infeasible => make_infeasible(p, &mut inst, &mut rng, knobs.infeasibility),
         Activity::NonFinite => poison(&mut inst, &mut rng),
         _ => {}
     }
     inst
 }
 
-/// b_1 below the smallest value a_1' x_1 takes over the input box.
-pub(crate) fn make_infeasible(p: &Problem, inst: &mut Instance, rng: &mut Rng) {
+/// b_1 below the smallest value a_1' x_1 takes over the input box; without
+/// bounds, stage 1's second row the first one's opposite, beyond it.
+pub(crate) fn make_infeasible(p: &Problem, inst: &mut Instance, rng: &mut Rng, margin: f64) {
     let Some(bounds) = &p.input_bounds else {
+        contradict_rows(p, inst, rng, margin);
         return;
     };
     let row = inst.a[0][0].clone();
@@ -234,7 +283,7 @@ pub(crate) fn make_infeasible(p: &Problem, inst: &mut Instance, rng: &mut Rng) {
         least += (g * bounds.lower[u]).min(g * bounds.upper[u]);
     }
     let scale = row.iter().map(|v| v.abs()).sum::<f64>();
-    inst.b[0][0] = least - scale * rng.range(0.01, 0.2);
+    inst.b[0][0] = least - scale * rng.range(0.01, 0.2) * margin;
 }
 
 /// Replace one parameter by NaN, +inf or -inf.
@@ -254,6 +303,23 @@ pub(crate) fn poison(inst: &mut Instance, rng: &mut Rng) {
         _ => {
             let j = rng.below(inst.x_ref.len());
             inst.x_ref[j][0] = bad;
+        }
+    }
+}
+
+/// Rows 0 and 1 of stage 1 made contradictory: a'x <= b and -a'x <= -b - m,
+/// m > 0. With a shared A, row 1 is loosened at the other stages.
+fn contradict_rows(p: &Problem, inst: &mut Instance, rng: &mut Rng, margin: f64) {
+    if p.state_rows < 2 {
+        return;
+    }
+    let row: Vec<f64> = inst.a[0][0].iter().map(|v| -v).collect();
+    let scale = row.iter().map(|v| v.abs()).sum::<f64>().max(1e-12);
+    inst.a[0][1] = row;
+    inst.b[0][1] = -inst.b[0][0] - scale * rng.range(0.01, 0.2) * margin;
+    if !p.per_stage_constraints {
+        for b in inst.b.iter_mut().skip(1) {
+            b[1] = 1e3 * scale;
         }
     }
 }

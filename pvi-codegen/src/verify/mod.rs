@@ -8,24 +8,28 @@
 //! in the contract's layout, with dense `Vec`s.
 
 mod compare;
+mod coverage;
 mod instances;
 mod linalg;
 mod params_json;
 mod reference;
 mod report;
 mod rng;
+mod targets;
 #[doc(hidden)]
 pub mod timing;
 
 pub use crate::problem::{Matrix, Problem};
 pub use clarabel::algebra::CscMatrix;
 pub use compare::{compare, Bars, Comparison};
+pub use coverage::{exercised, Coverage, Exercised};
 pub use instances::{activity_for, feasible_activity, random_instance, Activity};
 pub use linalg::{expm, random_spd, zero_order_hold};
 pub use params_json::{has_non_finite, parse_params};
 pub use reference::{prepare_reference, qp_data, reference_solve, QpData, ReferenceQp};
-pub use report::{harness_main, median, run, run_instances, Report};
+pub use report::{harness_main, median, run, run_instances, targeted, Report, Verdict};
 pub use rng::Rng;
+pub use targets::{can_be_infeasible, target_for, targeted_instance, Target};
 
 /// One parameter set of a QP family, in the layout of the generated `Params`.
 #[derive(Clone, Debug, Default, PartialEq)]

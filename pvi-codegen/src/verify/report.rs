@@ -18,12 +18,18 @@ pub struct Report {
     /// (instance index, reason) of the first disagreements (at most 20).
     pub disagreements: Vec<(usize, String)>,
     /// Disagreements where the generated solver hit its iteration bound
-    /// (a clearly reported failure, not a wrong answer).
+    /// while the reference solved or proved infeasibility (a failure,
+    /// reported apart from the wrong answers).
     pub stalled: usize,
+    /// Instances the reference could not settle (neither solved nor proved
+    /// infeasible): they verify nothing, and do not count as agreed.
+    pub inconclusive: usize,
     /// Generated solver time per instance (us, `solve` alone).
     pub ours_us: Vec<f64>,
     /// Clarabel setup + solve time per instance (us).
     pub reference_us: Vec<f64>,
+    /// What the instances exercised.
+    pub coverage: Coverage,
 }
 
 impl Report {
@@ -36,7 +42,9 @@ impl Report {
         match &c.disagreement {
             None => self.agreed += 1,
             Some(reason) => {
-                if c.ours == Status::MaxIterations {
+                if c.inconclusive {
+                    self.inconclusive += 1;
+                } else if c.ours == Status::MaxIterations {
                     self.stalled += 1;
                 }
                 if self.disagreements.len() < 20 {
@@ -57,10 +65,10 @@ impl Report {
         self.agreed == self.instances
     }
 
-    /// Disagreements other than hitting the iteration bound: a wrong status,
-    /// an inaccurate solution, a NaN.
+    /// Disagreements other than hitting the iteration bound or an
+    /// inconclusive reference: a wrong status, an inaccurate solution, a NaN.
     pub fn wrong_answers(&self) -> usize {
-        self.instances - self.agreed - self.stalled
+        self.instances - self.agreed - self.stalled - self.inconclusive
     }
 }
 
@@ -68,11 +76,12 @@ impl std::fmt::Display for Report {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(
             f,
-            "instances agreed: {} / {} ({} stalled at the iteration bound, {} wrong answers)",
+            "instances agreed: {} / {} ({} stalled at the iteration bound, {} wrong answers, {} the reference could not settle)",
             self.agreed,
             self.instances,
             self.stalled,
-            self.wrong_answers()
+            self.wrong_answers(),
+            self.inconclusive
         )?;
         writeln!(
             f,
@@ -85,6 +94,10 @@ impl std::fmt::Display for Report {
             .map(|(k, v)| format!("{k}: {v}"))
             .collect();
         writeln!(f, "statuses (ours/reference): {}", statuses.join(", "))?;
+        writeln!(f, "{}", self.coverage)?;
+        if let Some(weak) = self.coverage.weakness() {
+            writeln!(f, "warning: {weak}")?;
+        }
         let hist: Vec<String> = self
             .iteration_histogram
             .iter()
@@ -99,7 +112,7 @@ impl std::fmt::Display for Report {
         let (ours, reference) = (median(&self.ours_us), median(&self.reference_us));
         writeln!(
             f,
-            "median time per instance: generated {ours:.1} us, Clarabel (setup + solve) {reference:.1} us, ratio {:.1}",
+            "median time per instance: generated {ours:.1} us, Clarabel (setup + solve, the reference's settings: tolerances 1e-11) {reference:.1} us, ratio {:.1}",
             reference / ours
         )?;
         if let Some((i, reason)) = self.disagreements.first() {
@@ -113,7 +126,8 @@ impl std::fmt::Display for Report {
 }
 
 /// Runs `count` seeded instances of `p`'s family through `solver` and Clarabel.
-/// Instance `i` uses seed `seed + i` and [`activity_for`]`(p, i)`.
+/// Instance `i` uses seed `seed + i` and aims at [`target_for`]`(p, i)`
+/// ([`targeted_instance`]).
 pub fn run(
     p: &Problem,
     solver: &mut dyn GeneratedSolver,
@@ -121,14 +135,20 @@ pub fn run(
     seed: u64,
     bars: &Bars,
 ) -> Report {
-    let instances = (0..count).map(|i| {
-        let activity = activity_for(p, i);
-        (
-            activity,
-            random_instance(p, seed.wrapping_add(i as u64), activity),
-        )
-    });
-    run_instances(p, solver, instances, bars, &mut |_, _| {})
+    run_instances(p, solver, targeted(p, count, seed), bars, &mut |_, _| {})
+}
+
+/// The `count` targeted instances from `seed` on, with their activity class.
+pub fn targeted(
+    p: &Problem,
+    count: usize,
+    seed: u64,
+) -> impl Iterator<Item = (Activity, Instance)> + '_ {
+    (0..count).map(move |i| {
+        let target = target_for(p, i);
+        let (activity, inst, _) = targeted_instance(p, seed.wrapping_add(i as u64), target);
+        (activity, inst)
+    })
 }
 
 /// Runs the given (activity, instance) pairs through `solver` and Clarabel;
@@ -140,7 +160,10 @@ pub fn run_instances(
     bars: &Bars,
     progress: &mut dyn FnMut(usize, &Report),
 ) -> Report {
-    let mut report = Report::default();
+    let mut report = Report {
+        coverage: Coverage::new(p),
+        ..Default::default()
+    };
     for (i, (activity, inst)) in instances.enumerate() {
         let (ours, us) = solver.solve_timed(&inst);
         report.ours_us.push(us);
@@ -154,6 +177,9 @@ pub fn run_instances(
         });
         let c = compare(activity, &ours, reference.as_ref(), bars);
         report.add(i, &c);
+        report
+            .coverage
+            .add(p, activity, &inst, reference.as_ref(), ours.iterations);
         progress(i + 1, &report);
     }
     report
@@ -169,12 +195,31 @@ pub fn median(v: &[f64]) -> f64 {
     v[v.len() / 2]
 }
 
+/// How a verify run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// Every instance agreed, and the run exercised what the spec has.
+    Passed,
+    /// Some instance disagreed with the reference.
+    Disagreed,
+    /// Every instance agreed, but no feasible instance exercised a kind of
+    /// constraint the spec has (see the coverage lines).
+    Weak,
+}
+
 /// The body of `pvi-codegen verify`, run inside the harness crate that holds
-/// the generated solver: arguments `SPEC COUNT SEED [PARAMS]`; progress on
-/// stderr, the report on stdout. Ok(true) when every instance agreed.
-pub fn harness_main(solver: &mut dyn GeneratedSolver, args: &[String]) -> Result<bool, String> {
-    let [spec, count, seed, rest @ ..] = args else {
-        return Err("harness: expected SPEC COUNT SEED [PARAMS]".into());
+/// the generated solver: arguments `SPEC COUNT SEED [PARAMS] [--allow-weak]`;
+/// progress on stderr, the report on stdout. A weak run is `Weak` unless
+/// `--allow-weak` is given.
+pub fn harness_main(solver: &mut dyn GeneratedSolver, args: &[String]) -> Result<Verdict, String> {
+    let allow_weak = args.iter().any(|a| a == "--allow-weak");
+    let args: Vec<String> = args
+        .iter()
+        .filter(|a| *a != "--allow-weak")
+        .cloned()
+        .collect();
+    let [spec, count, seed, rest @ ..] = args.as_slice() else {
+        return Err("harness: expected SPEC COUNT SEED [PARAMS] [--allow-weak]".into());
     };
     let p = crate::load(spec).map_err(|e| e.to_string())?;
     let count: usize = count
@@ -199,12 +244,7 @@ pub fn harness_main(solver: &mut dyn GeneratedSolver, args: &[String]) -> Result
                 })
                 .collect()
         }
-        None => (0..count)
-            .map(|i| {
-                let a = activity_for(&p, i);
-                (a, random_instance(&p, seed.wrapping_add(i as u64), a))
-            })
-            .collect(),
+        None => targeted(&p, count, seed).collect(),
     };
     let total = instances.len();
     let step = (total / 10).max(1);
@@ -212,7 +252,7 @@ pub fn harness_main(solver: &mut dyn GeneratedSolver, args: &[String]) -> Result
         &p,
         solver,
         instances.into_iter(),
-        &Bars::default(),
+        &Bars::for_family(&p),
         &mut |done, r| {
             if done % step == 0 || done == total {
                 eprintln!(
@@ -223,5 +263,14 @@ pub fn harness_main(solver: &mut dyn GeneratedSolver, args: &[String]) -> Result
         },
     );
     print!("{report}");
-    Ok(report.all_agree())
+    if !report.all_agree() {
+        return Ok(Verdict::Disagreed);
+    }
+    match report.coverage.weakness() {
+        Some(weak) if !allow_weak => {
+            eprintln!("warning: {weak} (pass --allow-weak to accept it)");
+            Ok(Verdict::Weak)
+        }
+        _ => Ok(Verdict::Passed),
+    }
 }

@@ -569,6 +569,25 @@ pub mod tiny {
                 iterations += 1;
                 r = self.residuals(p);
             }
+            if status == Status::Solved && iterations > 0 {
+                let mut predicted = [false; NI];
+                for i in 0..NI {
+                    predicted[i] = self.lam[i] > self.s[i];
+                }
+                let (z, nu, s, lam) = (self.z, self.nu, self.s, self.lam);
+                if let Some(polished) = self
+                    .full_finish(p, &predicted, ACTIVE_SET_STEPS + 1)
+                {
+                    r = polished;
+                } else {
+                    // the finish left its own point: the iterate's, and its residuals, stand
+                    self.z = z;
+                    self.nu = nu;
+                    self.s = s;
+                    self.lam = lam;
+                    r = self.residuals(p);
+                }
+            }
             self.extract(p, status, iterations, &r);
             &self.solution
         }

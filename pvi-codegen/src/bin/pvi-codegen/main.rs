@@ -6,7 +6,7 @@ mod verify;
 
 use std::process::ExitCode;
 
-pub(crate) const USAGE: &str = "usage: pvi-codegen generate SPEC -o FILE | pvi-codegen check SPEC | pvi-codegen verify SPEC [--instances N] [--seed S] [--params FILE] [--out REPORT] | pvi-codegen scaling [--horizons 5,10,20,40] [--instances N] [--ordering auto|min_degree|stagewise|schur|range_space] [--code auto|unrolled|looped]";
+pub(crate) const USAGE: &str = "usage: pvi-codegen generate SPEC -o FILE | pvi-codegen check SPEC | pvi-codegen verify SPEC [--instances N] [--seed S] [--params FILE] [--out REPORT] [--allow-weak] | pvi-codegen scaling [--horizons 5,10,20,40] [--instances N] [--ordering auto|min_degree|stagewise|schur|range_space] [--code auto|unrolled|looped]";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();

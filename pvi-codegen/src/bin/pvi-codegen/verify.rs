@@ -9,6 +9,7 @@ use std::process::{Command, ExitCode};
 pub(crate) fn verify(args: &[String]) -> Result<ExitCode, String> {
     let (mut spec, mut count, mut seed, mut params, mut out, mut perturb) =
         (None, 1000usize, 1u64, None, None, false);
+    let mut allow_weak = false;
     let mut i = 0;
     while i < args.len() {
         match args[i].as_str() {
@@ -20,6 +21,7 @@ pub(crate) fn verify(args: &[String]) -> Result<ExitCode, String> {
             }
             "--params" => params = Some(flag_value(args, &mut i, "--params")?.to_owned()),
             "--out" => out = Some(flag_value(args, &mut i, "--out")?.to_owned()),
+            "--allow-weak" => allow_weak = true,
             // Test-only: perturb one emitted constant (Q[0][0] by 1 %) to show that a wrong solver is caught.
             "--perturb-constant" => perturb = true,
             flag if flag.starts_with("--") => {
@@ -53,6 +55,9 @@ pub(crate) fn verify(args: &[String]) -> Result<ExitCode, String> {
     if let Some(path) = &params {
         cmd.arg(std::fs::canonicalize(path).map_err(|e| format!("{path}: {e}"))?);
     }
+    if allow_weak {
+        cmd.arg("--allow-weak");
+    }
     eprintln!(
         "verify {}: {} instances against Clarabel",
         problem.name,
@@ -73,6 +78,13 @@ pub(crate) fn verify(args: &[String]) -> Result<ExitCode, String> {
         Some(0) => Ok(ExitCode::SUCCESS),
         Some(1) => {
             eprintln!("verify {}: instances disagree with Clarabel", problem.name);
+            Ok(ExitCode::FAILURE)
+        }
+        Some(3) => {
+            eprintln!(
+                "verify {}: the instances agree but did not exercise what the spec has (see the coverage lines)",
+                problem.name
+            );
             Ok(ExitCode::FAILURE)
         }
         // The harness printed its one-line error (a malformed params file names entry and field).

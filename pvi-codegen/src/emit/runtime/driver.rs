@@ -47,6 +47,7 @@ pub(crate) fn solve_method(
     dual_dispatch: &TokenStream,
     full_guess: &TokenStream,
     full_first_finish: &TokenStream,
+    polish: &TokenStream,
 ) -> TokenStream {
     quote! {
         /// Solves one instance: infeasible-start primal-dual interior point
@@ -80,6 +81,7 @@ pub(crate) fn solve_method(
                 iterations += 1;
                 r = self.residuals(p);
             }
+            #polish
             self.extract(p, status, iterations, &r);
             &self.solution
         }

@@ -27,11 +27,37 @@ use quote::quote;
 /// ([`crate::symbolic::Symbolic::rows_follow_their_variables`]), so that the factor is
 /// exact and the refinement usually stops at its first residual; else a
 /// small positive weight, refined away.
-pub(crate) fn full_finish_code(kernels: &Kernels) -> (TokenStream, TokenStream) {
+pub(crate) fn full_finish_code(kernels: &Kernels) -> (TokenStream, TokenStream, TokenStream) {
     let mut methods = finish_kernels(kernels);
     methods.extend(full_finish_method(kernels.held_row_weight));
     methods.extend(finish_steps_method());
-    (methods, first_attempt())
+    (methods, first_attempt(), polish())
+}
+
+/// After an interior-point solve that converged, the finish from the active
+/// set the iterate predicts (lam_i > s_i): the interior point's answer is
+/// accurate to its tolerance, the finish's to rounding, which matters where
+/// input bounds and rows bind together over a long horizon. Where the
+/// finish does not pass the full test, the iterate stands. It counts as
+/// part of the last iteration.
+fn polish() -> TokenStream {
+    quote! {
+        if status == Status::Solved && iterations > 0 {
+            let mut predicted = [false; NI];
+            for i in 0..NI { predicted[i] = self.lam[i] > self.s[i]; }
+            let (z, nu, s, lam) = (self.z, self.nu, self.s, self.lam);
+            if let Some(polished) = self.full_finish(p, &predicted, ACTIVE_SET_STEPS + 1) {
+                r = polished;
+            } else {
+                __pvi_comment!("the finish left its own point: the iterate's, and its residuals, stand");
+                self.z = z;
+                self.nu = nu;
+                self.s = s;
+                self.lam = lam;
+                r = self.residuals(p);
+            }
+        }
+    }
 }
 
 /// The kernels only the finish calls: the shared forward sweep, the

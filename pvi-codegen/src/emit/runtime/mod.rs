@@ -65,16 +65,17 @@ pub(crate) fn module(
     let dual_code = dual
         .map(|d| dual::dual_solver_code(d, &kernels.rows))
         .unwrap_or_default();
-    let (full_code, full_first_finish) = if paths.full_finish {
+    let (full_code, full_first_finish, polish) = if paths.full_finish {
         finish::full_finish_code(kernels)
     } else {
-        (quote!(), quote!())
+        (quote!(), quote!(), quote!())
     };
     let primal_products = guess::primal_products(kernels, paths.guess);
     let solve = driver::solve_method(
         &driver::dual_dispatch(paths.dual),
         &guess::full_guess(paths.guess, &full_first_finish),
         &full_first_finish,
+        &polish,
     );
     let items = [
         constants::constants(p, kkt, factor, paths),
