@@ -22,7 +22,7 @@ fn main() {
 }
 
 /// Specs that exercise every feature of the format (equivalence tests only).
-const TEST_SPECS: [&str; 9] = [
+const TEST_SPECS: [&str; 10] = [
     "specs/tests/bounded_rows.toml",
     "specs/tests/full_weights_terminal.toml",
     "specs/tests/time_varying_affine.toml",
@@ -32,4 +32,5 @@ const TEST_SPECS: [&str; 9] = [
     "specs/tests/looped_stagewise.toml",
     "specs/tests/unrolled_stagewise.toml",
     "specs/tests/looped_schur.toml",
+    "specs/tests/box_only.toml",
 ];

@@ -24,7 +24,9 @@ fn family_report(
 ) -> (pvi_codegen::Problem, verify::Report) {
     let path = format!("{}/generated/specs/{spec}", env!("CARGO_MANIFEST_DIR"));
     let problem = pvi_codegen::load(&path).expect("the project's specs are valid");
-    let bars = if spec.starts_with("tests/") {
+    // box_only is the common MPC family, not a stress family: default bars
+    let stress = spec.starts_with("tests/") && spec != "tests/box_only.toml";
+    let bars = if stress {
         STRESS_BARS
     } else {
         Bars::for_family(&problem)
@@ -49,7 +51,7 @@ fn assert_covers(problem: &pvi_codegen::Problem, report: &verify::Report) {
     let c = &report.coverage;
     let share = |part: usize, whole: usize| part as f64 / whole.max(1) as f64;
     assert!(share(c.feasible, c.instances) >= 0.6, "{report}");
-    if problem.state_rows > 0 && problem.soft_rows.is_none() {
+    if problem.state_rows > 0 {
         assert!(share(c.with_rows, c.feasible) >= 0.4, "rows: {report}");
     }
     if problem.input_bounds.is_some() {
@@ -134,6 +136,13 @@ equivalence_test!(
     pvi_generated::test_specs::looped_stagewise,
     "tests/looped_stagewise.toml",
     10000
+);
+equivalence_test!(
+    box_only,
+    BoxOnly,
+    pvi_generated::test_specs::box_only,
+    "tests/box_only.toml",
+    12000
 );
 equivalence_test!(
     looped_schur,

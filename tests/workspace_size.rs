@@ -36,6 +36,7 @@ fn stated_workspace_is_the_solvers_size() {
         "tests/looped_stagewise.toml" => test_specs::looped_stagewise,
         "tests/unrolled_stagewise.toml" => test_specs::unrolled_stagewise,
         "tests/looped_schur.toml" => test_specs::looped_schur,
+        "tests/box_only.toml" => test_specs::box_only,
     );
-    assert_eq!(checked, 13);
+    assert_eq!(checked, 14);
 }

@@ -24,4 +24,5 @@ pub mod test_specs {
     include!(concat!(env!("OUT_DIR"), "/looped_stagewise.rs"));
     include!(concat!(env!("OUT_DIR"), "/unrolled_stagewise.rs"));
     include!(concat!(env!("OUT_DIR"), "/looped_schur.rs"));
+    include!(concat!(env!("OUT_DIR"), "/box_only.rs"));
 }

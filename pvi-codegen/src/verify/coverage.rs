@@ -25,17 +25,24 @@ pub struct Exercised {
 /// and whether an input bound binds.
 pub fn exercised(p: &Problem, inst: &Instance, reference: &Outcome) -> Exercised {
     let mut out = Exercised::default();
-    if p.state_rows > 0 && p.soft_rows.is_none() {
-        for j in 0..p.horizon {
-            let k = if p.per_stage_constraints { j } else { 0 };
-            let active = (0..p.state_rows).any(|i| {
-                let row = &inst.a[k][i];
-                let value: f64 = row.iter().zip(&reference.x[j]).map(|(a, x)| a * x).sum();
-                let b = inst.b[j][i];
-                b - value <= ACTIVE_SLACK * (1.0 + b.abs() + value.abs())
-            });
-            out.row_stages += usize::from(active);
-        }
+    // a soft row's slack moves with it, so its activity is its multiplier's
+    let yscale = reference
+        .y
+        .iter()
+        .flatten()
+        .fold(1.0f64, |m, v| m.max(v.abs()));
+    for j in 0..p.horizon {
+        let k = if p.per_stage_constraints { j } else { 0 };
+        let active = (0..p.state_rows).any(|i| {
+            if p.soft_rows.is_some() {
+                return reference.y[j][i] > ACTIVE_SLACK * yscale;
+            }
+            let row = &inst.a[k][i];
+            let value: f64 = row.iter().zip(&reference.x[j]).map(|(a, x)| a * x).sum();
+            let b = inst.b[j][i];
+            b - value <= ACTIVE_SLACK * (1.0 + b.abs() + value.abs())
+        });
+        out.row_stages += usize::from(active);
     }
     if let Some(bounds) = &p.input_bounds {
         out.bound = reference.u.iter().any(|u| {
@@ -67,7 +74,7 @@ pub struct Coverage {
     /// Our iterations on every instance the reference solved.
     pub iterations: Vec<u32>,
     pub histogram: BTreeMap<u32, usize>,
-    /// The family has hard state rows, input bounds.
+    /// The family has state rows (hard or soft), input bounds.
     has_rows: bool,
     has_bounds: bool,
 }
@@ -75,7 +82,7 @@ pub struct Coverage {
 impl Coverage {
     pub fn new(p: &Problem) -> Coverage {
         Coverage {
-            has_rows: p.state_rows > 0 && p.soft_rows.is_none(),
+            has_rows: p.state_rows > 0,
             has_bounds: p.input_bounds.is_some(),
             ..Default::default()
         }

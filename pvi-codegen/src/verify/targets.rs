@@ -57,8 +57,7 @@ fn hits(p: &Problem, target: Target, inst: &Instance, reference: &Outcome) -> bo
         return false;
     }
     let e = exercised(p, inst, reference);
-    let rows = p.state_rows > 0 && p.soft_rows.is_none();
-    let rows_hit = !rows
+    let rows_hit = p.state_rows == 0
         || match target.activity {
             Activity::None => e.row_stages == 0,
             Activity::Some => e.row_stages > 0 && (e.row_stages < p.horizon || p.horizon == 1),
