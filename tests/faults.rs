@@ -11,9 +11,6 @@ use pvi::sim::metrics::Metrics;
 use pvi::sim::report::metrics;
 use pvi::sim::{run, Plant, RunResult, Scenario};
 
-/// The Panda's largest effort limit (joints 1-4), N m.
-const EFFORT: f64 = 87.0;
-
 fn run_fault(file: &str) -> (Scenario, RunResult, Metrics) {
     let path = format!("{}/scenarios/faults/{file}", env!("CARGO_MANIFEST_DIR"));
     let s = Scenario::load(&path).expect("fault scenario parses");
@@ -23,9 +20,16 @@ fn run_fault(file: &str) -> (Scenario, RunResult, Metrics) {
     (s, r, m)
 }
 
+/// No NaN, and every joint within its own effort limit (panda.toml) at
+/// every tick: joints 5-7 have 12 N m, not the 87 of joints 1-4.
 fn assert_outputs_sane(m: &Metrics) {
     assert_eq!(m.non_finite_outputs, 0, "{}: NaN or infinite torque", m.id);
-    assert!(m.tau_max <= EFFORT, "{}: torque {} N m", m.id, m.tau_max);
+    assert!(
+        m.effort_ratio_max <= 1.0 + 1e-12,
+        "{}: a joint at {} of its effort limit",
+        m.id,
+        m.effort_ratio_max
+    );
 }
 
 #[test]
@@ -81,6 +85,10 @@ fn a_stretched_arm_is_flagged_clipped_and_never_nan() {
     let (_, _, m) = run_fault("singularity.toml");
     assert_outputs_sane(&m);
     assert!(m.fault_ticks.get("model").copied().unwrap_or(0) > 100);
+    // the reference beyond reach asks for more than the drives give: clipped, and said so
+    let clipped = m.fault_ticks.get("torque_clipped").copied().unwrap_or(0);
+    assert!(clipped >= 1, "no tick clipped: {:?}", m.fault_ticks);
+    assert!(m.effort_ratio_max > 0.999, "the clip bound: {}", m.effort_ratio_max);
     assert_eq!(m.violations, 0);
     assert!(m.min_h >= -1e-6, "h reached {:e}", m.min_h);
 }

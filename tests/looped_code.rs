@@ -24,13 +24,11 @@ fn looped_and_unrolled_solvers_agree_bit_for_bit() {
     let problem = spec("looped_stagewise.toml");
     let (mut looped, mut unrolled) = (Looped::new(), Unrolled::new());
     let mut statuses = std::collections::BTreeMap::new();
+    let mut iterated = 0;
     for i in 0..400 {
         // inactive, active, all-active, infeasible and non-finite instances in turn
-        let inst = verify::random_instance(
-            &problem,
-            77_000 + i as u64,
-            verify::activity_for(&problem, i),
-        );
+        let activity = verify::activity_for(&problem, i);
+        let inst = verify::random_instance(&problem, 77_000 + i as u64, activity);
         let (a, b) = (
             verify::GeneratedSolver::solve_instance(&mut looped, &inst),
             verify::GeneratedSolver::solve_instance(&mut unrolled, &inst),
@@ -41,13 +39,22 @@ fn looped_and_unrolled_solvers_agree_bit_for_bit() {
         assert_eq!(bits(&a.u), bits(&b.u), "instance {i}: u");
         assert_eq!(bits(&a.x), bits(&b.x), "instance {i}: x");
         assert_eq!(bits(&a.y), bits(&b.y), "instance {i}: y");
+        // InvalidInput exactly on the non-finite instances
+        assert_eq!(
+            a.status == Some(verify::Status::InvalidInput),
+            activity == verify::Activity::NonFinite,
+            "instance {i}: {:?} for {activity:?}",
+            a.status
+        );
+        iterated += usize::from(a.iterations > 1);
         *statuses.entry(format!("{:?}", a.status)).or_insert(0) += 1;
     }
-    println!("statuses: {statuses:?}");
-    assert!(
-        statuses.len() > 1,
-        "the instances should not all end alike: {statuses:?}"
-    );
+    println!("statuses: {statuses:?}, {iterated} solves past the finish");
+    // the comparison covers every ending and the interior point's loops
+    for status in ["Some(Solved)", "Some(Infeasible)", "Some(InvalidInput)"] {
+        assert!(statuses.contains_key(status), "no {status}: {statuses:?}");
+    }
+    assert!(iterated >= 10, "{iterated} solves iterated: {statuses:?}");
 }
 
 /// The Schur strategy's looped code: H's factor and its solves (the code

@@ -72,6 +72,9 @@ pub struct Metrics {
     pub faults: usize,
     pub fault_ticks: BTreeMap<&'static str, usize>,
     pub tau_max: f64,
+    /// Largest |tau_i| / effort_i of any joint at any tick (at most 1 when
+    /// every joint stays within its own effort limit).
+    pub effort_ratio_max: f64,
     pub non_finite_outputs: usize,
     pub samples: usize,
 }
@@ -140,6 +143,7 @@ pub fn compute(id: &str, run: &RunResult, dt: f64, radius: Option<f64>) -> Metri
         faults: samples.iter().filter(|s| s.faults.any()).count(),
         fault_ticks,
         tau_max: samples.iter().map(|s| s.tau_max).fold(0.0, f64::max),
+        effort_ratio_max: samples.iter().map(|s| s.effort_ratio).fold(0.0, f64::max),
         non_finite_outputs: samples.iter().filter(|s| !s.output_finite).count(),
         samples: samples.len(),
     }

@@ -39,6 +39,9 @@ pub struct Sample {
     pub faults: Faults,
     /// Largest commanded joint torque magnitude (N m; 0 for the double integrator).
     pub tau_max: f64,
+    /// Largest |tau_i| / effort_i over the joints (Panda): at most 1 when
+    /// every joint is within its own limit. 0 for the double integrator.
+    pub effort_ratio: f64,
     /// Every commanded value was finite.
     pub output_finite: bool,
 }
@@ -180,6 +183,7 @@ fn simulate_panda<S: MpcQp + Default>(
     let q0 = ik::solve_locked(&controller_model, &p0, &orientation, &ready)
         .map_err(|e| format!("{}: start pose: {e}", s.id))?;
     let plant_params = PandaParams::load(s.inertials)?;
+    let efforts: Vec<f64> = plant_params.joints.iter().take(6).map(|j| j.effort).collect();
     let mut plant = Plant::new(
         Panda::<6>::with_params(plant_params, controller_model.locked_angle),
         q0,
@@ -245,6 +249,12 @@ fn simulate_panda<S: MpcQp + Default>(
             tick_us_best: tick_us,
             faults: tick.record.faults,
             tau_max: tick.tau.amax(),
+            effort_ratio: tick
+                .tau
+                .iter()
+                .zip(&efforts)
+                .map(|(t, e)| t.abs() / e)
+                .fold(0.0, f64::max),
             output_finite: tick.tau.iter().all(|v| v.is_finite()),
         });
         let wrench = Vector6::new(f_true.x, f_true.y, f_true.z, 0.0, 0.0, 0.0);
@@ -324,6 +334,7 @@ fn simulate_di2d(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunRe
             tick_us_best: tick_us,
             faults: r.faults,
             tau_max: 0.0,
+            effort_ratio: 0.0,
             output_finite: r.f_mod.iter().all(|v| v.is_finite()),
         });
         // The reference moves at constant velocity within a segment, so the
