@@ -88,7 +88,11 @@ fn a_stretched_arm_is_flagged_clipped_and_never_nan() {
     // the reference beyond reach asks for more than the drives give: clipped, and said so
     let clipped = m.fault_ticks.get("torque_clipped").copied().unwrap_or(0);
     assert!(clipped >= 1, "no tick clipped: {:?}", m.fault_ticks);
-    assert!(m.effort_ratio_max > 0.999, "the clip bound: {}", m.effort_ratio_max);
+    assert!(
+        m.effort_ratio_max > 0.999,
+        "the clip bound: {}",
+        m.effort_ratio_max
+    );
     assert_eq!(m.violations, 0);
     assert!(m.min_h >= -1e-6, "h reached {:e}", m.min_h);
 }

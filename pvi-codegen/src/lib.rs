@@ -50,6 +50,8 @@ pub mod verify;
 
 pub use api::builder::{compile, write_if_changed, Builder};
 pub use pipeline::{generate, load, parse_spec, Generated};
+#[doc(hidden)]
+pub use problem::Mutation;
 pub use problem::{CodeChoice, InputBounds, Matrix, OrderingChoice, Problem, Settings, SoftRows};
 pub use spec::diagnostic::{Diagnostic, SpecErrors};
 pub use summary::Summary;

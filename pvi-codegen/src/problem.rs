@@ -81,6 +81,34 @@ pub struct Settings {
     pub ordering: OrderingChoice,
     /// Straight-line code, loops over stages, or the generator's choice.
     pub code: CodeChoice,
+    /// A deliberate fault in the emitted solver, to show that the checks
+    /// catch it (`pvi-codegen verify --mutate`); no spec sets it.
+    #[doc(hidden)]
+    pub mutation: Option<Mutation>,
+}
+
+/// A deliberate fault the emitter can plant, for testing the tests.
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mutation {
+    /// The first row of the KKT product `kkt_mul` with its sign flipped.
+    KernelSign,
+    /// The row multipliers unscaled by dividing instead of multiplying.
+    MultiplierScale,
+    /// Every refinement pass computes its correction and drops it.
+    DroppedRefinement,
+}
+
+impl Mutation {
+    /// The command line's spelling.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "kernel-sign" => Some(Self::KernelSign),
+            "multiplier-scale" => Some(Self::MultiplierScale),
+            "dropped-refinement" => Some(Self::DroppedRefinement),
+            _ => None,
+        }
+    }
 }
 
 impl Default for Settings {
@@ -94,6 +122,7 @@ impl Default for Settings {
             regularisation: 1e-14,
             ordering: OrderingChoice::Auto,
             code: CodeChoice::Auto,
+            mutation: None,
         }
     }
 }

@@ -128,3 +128,29 @@ fn a_weak_run_is_reported_and_fails_unless_allowed() {
     let (ok, report, err) = verify(&allowed);
     assert!(ok, "--allow-weak accepts it:\n{report}\n{err}");
 }
+
+/// Tests of the tests: a generator with a planted fault (a sign flipped in
+/// the KKT product kernel, the multipliers scaled the wrong way, every
+/// refinement correction dropped) must fail verify, with the first
+/// disagreeing instance named. Dropped refinement shows on extreme_weights
+/// (weights 1e-6 to 1e6); on bounded_rows the exact factor leaves nothing
+/// for it to correct at these bars.
+#[test]
+fn verify_catches_a_deliberately_broken_generator() {
+    for (spec, mutation) in [
+        ("../generated/specs/panda_pvi.toml", "kernel-sign"),
+        ("../generated/specs/panda_pvi.toml", "multiplier-scale"),
+        (
+            "../generated/specs/tests/extreme_weights.toml",
+            "dropped-refinement",
+        ),
+    ] {
+        let (ok, report, err) = verify(&[spec, "--instances", "200", "--mutate", mutation]);
+        assert!(!ok, "{mutation} must be caught on {spec}:\n{report}\n{err}");
+        assert!(
+            report.contains("first disagreeing instance: "),
+            "{mutation}: {report}"
+        );
+        println!("{mutation}: {}", report.lines().next().unwrap_or(""));
+    }
+}

@@ -183,7 +183,12 @@ fn simulate_panda<S: MpcQp + Default>(
     let q0 = ik::solve_locked(&controller_model, &p0, &orientation, &ready)
         .map_err(|e| format!("{}: start pose: {e}", s.id))?;
     let plant_params = PandaParams::load(s.inertials)?;
-    let efforts: Vec<f64> = plant_params.joints.iter().take(6).map(|j| j.effort).collect();
+    let efforts: Vec<f64> = plant_params
+        .joints
+        .iter()
+        .take(6)
+        .map(|j| j.effort)
+        .collect();
     let mut plant = Plant::new(
         Panda::<6>::with_params(plant_params, controller_model.locked_angle),
         q0,

@@ -60,6 +60,9 @@ pub(crate) fn emit_product(p: &Problem, kkt: &Kkt, looped: bool) -> (TokenStream
     let mut body = comment("rows: z (P, E', G'), then nu (E), then lam (G)");
     let (rows, flops) = emit_block_product(p, kkt, 0..kkt.size, 0..kkt.size, looped);
     body.extend(rows);
+    if p.settings.mutation == Some(crate::problem::Mutation::KernelSign) {
+        body.extend(quote!(out[0] = -out[0];));
+    }
     (body, flops)
 }
 

@@ -118,7 +118,7 @@ macro_rules! adapt_solver {
                 }
                 for (k, a) in inst.a.iter().enumerate() {
                     if let Some(dst) = p.stage_constraint_mut(k) {
-                        for i in 0..m::NC { dst[i].copy_from_slice(&a[i]); }
+                        for (row, src) in dst.iter_mut().zip(a) { row.copy_from_slice(src); }
                     }
                 }
                 for (k, b) in inst.b.iter().enumerate() {

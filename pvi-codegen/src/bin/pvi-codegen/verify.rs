@@ -10,6 +10,7 @@ pub(crate) fn verify(args: &[String]) -> Result<ExitCode, String> {
     let (mut spec, mut count, mut seed, mut params, mut out, mut perturb) =
         (None, 1000usize, 1u64, None, None, false);
     let mut allow_weak = false;
+    let mut mutation = None;
     let mut i = 0;
     while i < args.len() {
         match args[i].as_str() {
@@ -24,6 +25,13 @@ pub(crate) fn verify(args: &[String]) -> Result<ExitCode, String> {
             "--allow-weak" => allow_weak = true,
             // Test-only: perturb one emitted constant (Q[0][0] by 1 %) to show that a wrong solver is caught.
             "--perturb-constant" => perturb = true,
+            // Test-only: plant a fault in the emitted solver (`pvi_codegen::Mutation`).
+            "--mutate" => {
+                let name = flag_value(args, &mut i, "--mutate")?;
+                mutation = Some(pvi_codegen::Mutation::parse(name).ok_or(format!(
+                    "--mutate: `{name}` is not one of kernel-sign, multiplier-scale, dropped-refinement"
+                ))?);
+            }
             flag if flag.starts_with("--") => {
                 return Err(format!("unknown argument `{flag}`; {USAGE}"))
             }
@@ -40,6 +48,7 @@ pub(crate) fn verify(args: &[String]) -> Result<ExitCode, String> {
     if perturb {
         problem.state_weight[0][0] *= 1.01;
     }
+    problem.settings.mutation = mutation;
     let generated = pvi_codegen::generate(&problem);
     eprintln!(
         "verify {}: building the generated solver (release, cached in {})",

@@ -90,7 +90,7 @@ pub(crate) fn module(
         driver::setup_method(p),
         dual_code,
         full_code,
-        newton::factor_methods(factor),
+        newton::factor_methods(p, factor),
         newton::start_and_residuals(paths),
         newton::step_methods(p),
     ];

@@ -14,7 +14,14 @@ use proc_macro2::TokenStream;
 use quote::quote;
 
 /// The factorisation's parts, the refined solve and the QP's right-hand side.
-pub(crate) fn factor_methods(factor: &Factor) -> TokenStream {
+pub(crate) fn factor_methods(p: &Problem, factor: &Factor) -> TokenStream {
+    let correct = if p.settings.mutation == Some(crate::problem::Mutation::DroppedRefinement) {
+        quote!()
+    } else {
+        quote!(for i in 0..NK {
+            self.step[i] += self.corr[i];
+        })
+    };
     let static_body = &factor.static_body;
     let coupling_body = &factor.coupling_body;
     let (leading_slots, coupling_slots) = (static_slots(static_body), static_slots(coupling_body));
@@ -68,7 +75,7 @@ pub(crate) fn factor_methods(factor: &Factor) -> TokenStream {
                 for i in 0..NK { self.kres[i] = self.rhs[i] - self.kres[i]; }
                 if norm_inf(&self.kres) <= accurate { break; }
                 ldl_solve(&self.l, &self.dinv, &self.kres, &mut self.corr);
-                for i in 0..NK { self.step[i] += self.corr[i]; }
+                #correct
             }
         }
 
@@ -187,12 +194,17 @@ pub(crate) fn start_and_residuals(paths: Paths) -> TokenStream {
 /// The infeasibility test, the Newton step and the extraction.
 pub(crate) fn step_methods(p: &Problem) -> TokenStream {
     let has_rows = p.state_rows > 0;
+    let y_scaled = if p.settings.mutation == Some(crate::problem::Mutation::MultiplierScale) {
+        quote!(sol.y[j][i] = self.lam[j * NC + i] / self.row_scale[k][i];)
+    } else {
+        quote!(sol.y[j][i] = self.lam[j * NC + i] * self.row_scale[k][i];)
+    };
     let y_out = if has_rows {
         quote! {
             for j in 0..N {
                 let k = if NA == N { j } else { 0 };
                 for i in 0..NC {
-                    sol.y[j][i] = self.lam[j * NC + i] * self.row_scale[k][i];
+                    #y_scaled
                 }
             }
         }
