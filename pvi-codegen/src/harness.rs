@@ -52,7 +52,7 @@ pub fn build_many(crate_dir: &str, modules: &[(&str, &str)], mode: Mode) -> Resu
     let codegen = Path::new(env!("CARGO_MANIFEST_DIR"));
     let package = format!("pvi-harness-{}", crate_dir.replace('_', "-"));
     let manifest = format!(
-        "[package]\nname = \"{package}\"\nversion = \"0.0.0\"\nedition = \"2021\"\npublish = false\n\n[dependencies]\npvi-codegen = {{ path = {:?}, features = [\"verify\"] }}\n\n[workspace]\n",
+        "[package]\nname = \"{package}\"\nversion = \"0.0.0\"\nedition = \"2021\"\npublish = false\n\n[dependencies]\npvi-codegen = {{ path = {:?}, default-features = false, features = [\"verify\"] }}\n\n[workspace]\n",
         codegen.display().to_string()
     );
     let entry = match mode {

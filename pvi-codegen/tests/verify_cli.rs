@@ -6,6 +6,12 @@
 use std::process::Command;
 
 fn verify(args: &[&str]) -> (bool, String, String) {
+    let (code, stdout, stderr) = verify_code(args);
+    (code == 0, stdout, stderr)
+}
+
+/// The exit code and the outputs of `pvi-codegen verify ARGS`.
+fn verify_code(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_pvi-codegen"))
         .arg("verify")
         .args(args)
@@ -17,7 +23,7 @@ fn verify(args: &[&str]) -> (bool, String, String) {
         .output()
         .expect("runs");
     (
-        out.status.success(),
+        out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
@@ -145,8 +151,12 @@ fn verify_catches_a_deliberately_broken_generator() {
             "dropped-refinement",
         ),
     ] {
-        let (ok, report, err) = verify(&[spec, "--instances", "200", "--mutate", mutation]);
-        assert!(!ok, "{mutation} must be caught on {spec}:\n{report}\n{err}");
+        let (code, report, err) = verify_code(&[spec, "--instances", "200", "--mutate", mutation]);
+        // exit 1: the job ran and the solver disagrees
+        assert_eq!(
+            code, 1,
+            "{mutation} must be caught on {spec}:\n{report}\n{err}"
+        );
         assert!(
             report.contains("first disagreeing instance: "),
             "{mutation}: {report}"

@@ -3,16 +3,35 @@
 pub mod panda;
 pub mod simulate;
 
-/// Usage, printed for `--help` and on a bad command.
-pub const USAGE: &str = "usage: pvi simulate SCENARIO|--all [--out DIR] [--timing-runs K] [--pace free|sleep|spin] [--plant-inertials primary|alternative] [--plant-friction | --plant-stiction] | pvi panda --q q1,...,q7 [--qd ...] [--qdd ...] [--locked]";
+use clap::{Parser, Subcommand};
 
-/// Dispatches `args` (without the program name).
-pub fn run(args: &[String]) -> Result<String, String> {
-    match args.first().map(String::as_str) {
-        Some("panda") => panda::run(&args[1..]),
-        Some("simulate") => simulate::run_command(&args[1..]),
-        Some("-h" | "--help") => Ok(USAGE.to_owned()),
-        Some(other) => Err(format!("unknown command `{other}`; {USAGE}")),
-        None => Err(USAGE.to_owned()),
+/// Model-predictive variable impedance control for the Franka Emika Panda:
+/// the paper's scenarios on the simulated arm, and the Panda model.
+#[derive(Parser, Debug)]
+#[command(
+    name = "pvi",
+    version,
+    about,
+    after_help = "Exit codes: 0 success, 1 the job ran and failed, 2 usage error."
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run a scenario (or --all) and write its log, metrics and figures.
+    Simulate(simulate::SimulateArgs),
+    /// The Panda model at one state, as JSON.
+    Panda(panda::PandaArgs),
+}
+
+/// Runs a parsed command line: the text for standard output, or a one-line error.
+pub fn run(cli: Cli) -> Result<String, String> {
+    match cli.command {
+        Command::Simulate(args) => simulate::run(args),
+        Command::Panda(args) => panda::run(args),
     }
 }

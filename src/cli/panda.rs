@@ -6,18 +6,6 @@ use crate::panda::{ModelState, Panda};
 use nalgebra::{SMatrix, SVector};
 use serde_json::{json, Map, Value};
 
-fn parse_list(flag: &str, text: &str) -> Result<Vec<f64>, String> {
-    text.split(',')
-        .map(|t| {
-            let t = t.trim();
-            match t.parse::<f64>() {
-                Ok(v) if v.is_finite() => Ok(v),
-                _ => Err(format!("{flag}: `{t}` is not a finite number")),
-            }
-        })
-        .collect()
-}
-
 fn matrix<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Value {
     Value::Array(
         (0..R)
@@ -38,24 +26,33 @@ struct Request {
     locked: bool,
 }
 
-fn parse(args: &[String]) -> Result<Request, String> {
-    let (mut q, mut qd, mut qdd, mut locked) = (None, None, None, false);
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut value = |flag: &str| it.next().ok_or_else(|| format!("{flag} needs a value"));
-        match a.as_str() {
-            "--q" => q = Some(parse_list("--q", value("--q")?)?),
-            "--qd" => qd = Some(parse_list("--qd", value("--qd")?)?),
-            "--qdd" => qdd = Some(parse_list("--qdd", value("--qdd")?)?),
-            "--locked" => locked = true,
-            other => {
-                return Err(format!(
-                    "unknown argument `{other}` (expected --q, --qd, --qdd, --locked)"
-                ))
-            }
-        }
+/// `pvi panda`'s arguments.
+#[derive(clap::Args, Debug)]
+pub struct PandaArgs {
+    /// Joint angles q1,...,q7 [rad].
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, required = true, value_parser = finite)]
+    pub q: Vec<f64>,
+    /// Joint velocities [rad/s] (default 0).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, value_parser = finite)]
+    pub qd: Option<Vec<f64>>,
+    /// Joint accelerations [rad/s^2] (default 0).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, value_parser = finite)]
+    pub qdd: Option<Vec<f64>>,
+    /// The locked model the controller uses (joint 7 held at q7).
+    #[arg(long)]
+    pub locked: bool,
+}
+
+/// A finite number.
+fn finite(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("`{}` is not a finite number", text.trim())),
     }
-    let q = q.ok_or("--q q1,...,q7 is required")?;
+}
+
+fn parse(args: PandaArgs) -> Result<Request, String> {
+    let PandaArgs { q, qd, qdd, locked } = args;
     let qd = qd.unwrap_or_else(|| vec![0.0; 7]);
     let qdd = qdd.unwrap_or_else(|| vec![0.0; 7]);
     for (flag, v) in [("--q", &q), ("--qd", &qd), ("--qdd", &qdd)] {
@@ -101,7 +98,7 @@ fn common<const N: usize>(
 }
 
 /// Runs the command; the JSON text on success, a one-line message on error.
-pub fn run(args: &[String]) -> Result<String, String> {
+pub fn run(args: PandaArgs) -> Result<String, String> {
     let req = parse(args)?;
     let full = Panda::full();
     for (i, (v, j)) in req.q.iter().zip(&full.params.joints).enumerate() {

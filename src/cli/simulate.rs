@@ -12,6 +12,7 @@ use crate::sim::{report, run_timed, Pace, RunResult, Scenario};
 use nalgebra::Vector3;
 use serde_json::json;
 use std::fmt::Write as _;
+use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
 
 /// Force-prediction error per horizon step for the three predictors (Fig. 9):
@@ -151,56 +152,68 @@ pub const DEFAULT_TIMING_RUNS: usize = 3;
 const MAX_TIMING_RUNS: usize = 100;
 
 /// Runs the command; text to print on success, a one-line message on error.
-pub fn run_command(args: &[String]) -> Result<String, String> {
-    let (mut scenario, mut out, mut all, mut plant) = (None, None, false, None);
-    let mut friction = None;
-    let mut timing_runs = DEFAULT_TIMING_RUNS;
-    let mut pace = Pace::Free;
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        match a.as_str() {
-            "--out" => out = Some(PathBuf::from(it.next().ok_or("--out needs a directory")?)),
-            "--all" => all = true,
-            "--plant-friction" => friction = Some(Friction::Smooth),
-            "--plant-stiction" => friction = Some(Friction::Sticking),
-            "--pace" => {
-                let value = it.next().map(String::as_str).unwrap_or("");
-                pace = Pace::parse(value).ok_or_else(|| {
-                    format!("--pace: expected `free`, `sleep` or `spin`, found `{value}`")
-                })?
-            }
-            "--timing-runs" => {
-                let value = it.next().map(String::as_str).unwrap_or("");
-                timing_runs = match value.parse::<usize>() {
-                    Ok(k) if (1..=MAX_TIMING_RUNS).contains(&k) => k,
-                    _ => {
-                        return Err(format!(
-                            "--timing-runs: expected a whole number from 1 to {MAX_TIMING_RUNS}, found `{value}`"
-                        ))
-                    }
-                }
-            }
-            "--plant-inertials" => {
-                plant = Some(match it.next().map(String::as_str) {
-                    Some("primary") => InertialSet::Primary,
-                    Some("alternative") => InertialSet::Alternative,
-                    other => {
-                        return Err(format!(
-                            "--plant-inertials: expected `primary` or `alternative`, found `{}`",
-                            other.unwrap_or("")
-                        ))
-                    }
-                })
-            }
-            flag if flag.starts_with("--") => {
-                return Err(format!(
-                    "unknown argument `{flag}` (expected SCENARIO, --out DIR, --all, --plant-inertials SET, --plant-friction, --plant-stiction, --timing-runs K, --pace free|sleep|spin)"
-                ))
-            }
-            name if scenario.is_none() => scenario = Some(name.to_owned()),
-            extra => return Err(format!("unexpected argument `{extra}`: give one scenario")),
-        }
+/// `pvi simulate`'s arguments.
+#[derive(clap::Args, Debug)]
+pub struct SimulateArgs {
+    /// A built-in scenario id (free-gamma-5, ...) or a scenario TOML file.
+    pub scenario: Option<String>,
+    /// Every built-in scenario, and DIR/summary.md.
+    #[arg(long, conflicts_with = "scenario")]
+    pub all: bool,
+    /// Where the log, metrics and figures go (default: out/ID, or out with --all).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Time each controlled run K times (the motion is the same each time).
+    #[arg(long, value_name = "K", default_value_t = DEFAULT_TIMING_RUNS, value_parser = timing_runs, allow_hyphen_values = true)]
+    pub timing_runs: usize,
+    /// Start each tick on its control period (`spin` or `sleep` between ticks) or back to back (`free`).
+    #[arg(long, default_value = "free", value_parser = ["free", "sleep", "spin"])]
+    pub pace: String,
+    /// The plant's inertial set of panda.toml (the controller keeps the primary one).
+    #[arg(long, value_name = "SET", value_parser = ["primary", "alternative"])]
+    pub plant_inertials: Option<String>,
+    /// Give the simulated arm the Panda's identified smooth joint friction.
+    #[arg(long, conflicts_with = "plant_stiction")]
+    pub plant_friction: bool,
+    /// Give the simulated arm sticking joint friction.
+    #[arg(long)]
+    pub plant_stiction: bool,
+}
+
+/// `--timing-runs`: a whole number from 1 to MAX_TIMING_RUNS.
+fn timing_runs(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(k) if (1..=MAX_TIMING_RUNS).contains(&k) => Ok(k),
+        _ => Err(format!(
+            "expected a whole number from 1 to {MAX_TIMING_RUNS}"
+        )),
     }
+}
+
+/// Runs `pvi simulate`: the metrics as text for standard output.
+pub fn run(args: SimulateArgs) -> Result<String, String> {
+    let SimulateArgs {
+        scenario,
+        all,
+        out,
+        timing_runs,
+        pace,
+        plant_inertials,
+        plant_friction,
+        plant_stiction,
+    } = args;
+    let pace = Pace::parse(&pace).ok_or_else(|| format!("--pace: `{pace}`"))?;
+    let plant = plant_inertials.as_deref().map(|set| match set {
+        "alternative" => InertialSet::Alternative,
+        _ => InertialSet::Primary,
+    });
+    let friction = if plant_stiction {
+        Some(Friction::Sticking)
+    } else if plant_friction {
+        Some(Friction::Smooth)
+    } else {
+        None
+    };
     if all {
         if scenario.is_some() {
             return Err("--all runs every built-in scenario: give no SCENARIO".into());
@@ -208,9 +221,20 @@ pub fn run_command(args: &[String]) -> Result<String, String> {
         let dir = out.unwrap_or_else(|| PathBuf::from("out"));
         let mut rows = Vec::new();
         let mut text = String::new();
-        for (id, _) in BUILT_IN {
+        let progress = std::io::stderr().is_terminal();
+        for (k, (id, _)) in BUILT_IN.iter().enumerate() {
+            let start = std::time::Instant::now();
             let s = with_plant(Scenario::load(id)?, plant, friction);
             let (m, _) = run_one(&s, &dir.join(id), timing_runs, pace)?;
+            if progress {
+                eprintln!(
+                    "[{}/{}] {id}: d_min {:.4} m, {:.1} s",
+                    k + 1,
+                    BUILT_IN.len(),
+                    m.d_min,
+                    start.elapsed().as_secs_f64()
+                );
+            }
             let _ = writeln!(text, "{}", print_metrics(&m));
             rows.push((s, m));
         }
@@ -242,26 +266,26 @@ pub fn run_command(args: &[String]) -> Result<String, String> {
 
 #[cfg(test)]
 mod tests {
-    use super::run_command;
+    use crate::cli::Cli;
+    use clap::Parser;
 
     fn error_of(args: &[&str]) -> String {
-        let args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
-        run_command(&args).expect_err("a bad argument is an error")
+        let argv = ["pvi", "simulate"].iter().chain(args);
+        match Cli::try_parse_from(argv) {
+            Ok(_) => panic!("{args:?} parsed"),
+            Err(e) => e.to_string(),
+        }
     }
 
     #[test]
-    fn a_bad_timing_run_count_is_a_one_line_error() {
+    fn a_bad_timing_run_count_or_pace_is_refused() {
         for bad in ["0", "-1", "x", "101", ""] {
             let e = error_of(&["free-gamma-5", "--timing-runs", bad]);
-            assert!(e.starts_with("--timing-runs: expected"), "{e}");
-            assert!(!e.contains('\n'), "{e}");
+            assert!(e.contains("--timing-runs"), "{e}");
         }
-        let e = error_of(&["free-gamma-5", "--timing-runs"]);
-        assert!(e.contains("found ``"), "{e}");
         let e = error_of(&["free-gamma-5", "--pace", "fast"]);
-        assert_eq!(
-            e,
-            "--pace: expected `free`, `sleep` or `spin`, found `fast`"
-        );
+        assert!(e.contains("'fast'") && e.contains("--pace"), "{e}");
+        let e = error_of(&["free-gamma-5", "--all"]);
+        assert!(e.contains("cannot be used with"), "{e}");
     }
 }

@@ -12,10 +12,17 @@ pub fn compile(spec: impl AsRef<Path>) -> Result<Summary, Error> {
 }
 
 /// Options of the `build.rs` front end.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct Builder {
     out_dir: Option<PathBuf>,
     emit_rerun: bool,
+}
+
+impl Default for Builder {
+    /// The same as [`Builder::new`].
+    fn default() -> Self {
+        Builder::new()
+    }
 }
 
 impl Builder {

@@ -1,74 +1,134 @@
-//! `pvi-codegen generate SPEC -o FILE`, `pvi-codegen check SPEC`,
-//! `pvi-codegen verify SPEC [...]` and `pvi-codegen scaling [...]`.
+//! The `pvi-codegen` command line: `generate`, `check`, `verify`, `scaling`.
+//!
+//! Exit codes: 0 success; 1 the job ran and failed (a spec refused or
+//! unreadable, `verify`: the solver disagrees with Clarabel or the run was
+//! weak); 2 a usage error, in one line; 3 the tool itself could not run
+//! (`verify`'s harness does not build or run).
 
 mod scaling;
 mod verify;
 
+use clap::error::ErrorKind;
+use clap::{Parser, Subcommand};
+use std::io::Write as _;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
-pub(crate) const USAGE: &str = "usage: pvi-codegen generate SPEC -o FILE | pvi-codegen check SPEC | pvi-codegen verify SPEC [--instances N] [--seed S] [--params FILE] [--out REPORT] [--allow-weak] | pvi-codegen scaling [--horizons 5,10,20,40] [--instances N] [--ordering auto|min_degree|stagewise|schur|range_space] [--code auto|unrolled|looped]";
+/// The job ran and failed.
+pub(crate) const FAILED: u8 = 1;
+/// The tool could not run.
+pub(crate) const COULD_NOT_RUN: u8 = 3;
+
+/// Spec file in, Rust source for a specialised interior-point QP solver out.
+#[derive(Parser)]
+#[command(
+    name = "pvi-codegen",
+    version,
+    about,
+    after_help = "Exit codes: 0 success, 1 the job ran and failed (a spec refused; verify: a disagreement or a weak run), 2 usage error, 3 the tool could not run (verify's harness)."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Write the generated module for SPEC to FILE (`-o -`: standard output).
+    Generate {
+        /// The spec file (TOML).
+        spec: PathBuf,
+        /// Where to write the module; `-` for standard output.
+        #[arg(short, long, value_name = "FILE")]
+        output: PathBuf,
+    },
+    /// Print what the generator would build for SPEC, and why.
+    Check {
+        /// The spec file (TOML).
+        spec: PathBuf,
+    },
+    /// Build SPEC's solver and check it against Clarabel on seeded instances.
+    Verify(verify::VerifyArgs),
+    /// Time the Panda family at several horizons (generation, compile, solve).
+    Scaling(scaling::ScalingArgs),
+}
+
+/// The usage error's exit code.
+const USAGE: u8 = 2;
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    match run(&args) {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return usage(&e),
+    };
+    let result = match cli.command {
+        Command::Generate { spec, output } => generate(&spec, &output),
+        Command::Check { spec } => check(&spec),
+        Command::Verify(args) => verify::verify(args),
+        Command::Scaling(args) => scaling::scaling(args),
+    };
+    match result {
         Ok(code) => code,
         Err(message) => {
             eprintln!("error: {message}");
-            ExitCode::FAILURE
+            ExitCode::from(FAILED)
         }
     }
 }
 
-/// `--instances`: a positive integer.
-pub(crate) fn instance_count(text: &str) -> Result<usize, String> {
-    match text.parse::<usize>() {
-        Ok(n) if n > 0 => Ok(n),
-        _ => Err(format!("--instances: `{text}` is not a positive integer")),
+/// `--help` and `--version` on standard output, exit 0; a usage error as
+/// one line on standard error, exit 2.
+pub(crate) fn usage(e: &clap::Error) -> ExitCode {
+    match e.kind() {
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
+            print_out(&e.to_string());
+            ExitCode::SUCCESS
+        }
+        _ => {
+            // clap's first line, with the argument it names when that is on the next
+            let text = e.to_string();
+            let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
+            let mut first = lines.next().unwrap_or("error").to_owned();
+            if first.ends_with(':') {
+                first = format!("{first} {}", lines.next().unwrap_or_default());
+            }
+            eprintln!("{first} (see --help)");
+            ExitCode::from(USAGE)
+        }
     }
 }
 
-pub(crate) fn flag_value<'a>(
-    args: &'a [String],
-    i: &mut usize,
-    flag: &str,
-) -> Result<&'a str, String> {
-    *i += 1;
-    args.get(*i)
-        .map(String::as_str)
-        .ok_or(format!("{flag} needs a value"))
+/// Text to standard output; a closed pipe ends the program quietly.
+pub(crate) fn print_out(text: &str) {
+    let mut out = std::io::stdout().lock();
+    if out
+        .write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .is_err()
+    {
+        std::process::exit(0);
+    }
 }
 
-fn run(args: &[String]) -> Result<ExitCode, String> {
-    match args.first().map(String::as_str) {
-        Some("check") => {
-            let [_, spec] = args else {
-                return Err(format!("`check` takes one spec path; {USAGE}"));
-            };
-            let problem = pvi_codegen::load(spec).map_err(|e| e.to_string())?;
-            println!("{}", pvi_codegen::generate(&problem).summary);
-            Ok(ExitCode::SUCCESS)
-        }
-        Some("generate") => {
-            let (spec, out) = match args {
-                [_, spec, flag, out] if flag == "-o" || flag == "--output" => (spec, out),
-                [_, flag, out, spec] if flag == "-o" || flag == "--output" => (spec, out),
-                _ => return Err(format!("`generate` takes SPEC -o FILE; {USAGE}")),
-            };
-            let problem = pvi_codegen::load(spec).map_err(|e| e.to_string())?;
-            let generated = pvi_codegen::generate(&problem);
-            pvi_codegen::write_if_changed(std::path::Path::new(out), &generated.source)
-                .map_err(|e| e.to_string())?;
-            let first = generated.summary.to_string();
-            eprintln!("wrote {out}: {}", first.lines().next().unwrap_or_default());
-            Ok(ExitCode::SUCCESS)
-        }
-        Some("verify") => verify::verify(&args[1..]),
-        Some("scaling") => scaling::scaling(&args[1..]),
-        Some("-h" | "--help") => {
-            println!("{USAGE}");
-            Ok(ExitCode::SUCCESS)
-        }
-        Some(other) => Err(format!("unknown command `{other}`; {USAGE}")),
-        None => Err(USAGE.to_owned()),
+fn check(spec: &std::path::Path) -> Result<ExitCode, String> {
+    let problem = pvi_codegen::load(spec).map_err(|e| e.to_string())?;
+    print_out(&format!("{}\n", pvi_codegen::generate(&problem).summary));
+    Ok(ExitCode::SUCCESS)
+}
+
+fn generate(spec: &std::path::Path, output: &std::path::Path) -> Result<ExitCode, String> {
+    let problem = pvi_codegen::load(spec).map_err(|e| e.to_string())?;
+    let generated = pvi_codegen::generate(&problem);
+    if output.as_os_str() == "-" {
+        print_out(&generated.source);
+        return Ok(ExitCode::SUCCESS);
     }
+    pvi_codegen::write_if_changed(output, &generated.source).map_err(|e| e.to_string())?;
+    let first = generated.summary.to_string();
+    eprintln!(
+        "wrote {}: {}",
+        output.display(),
+        first.lines().next().unwrap_or_default()
+    );
+    Ok(ExitCode::SUCCESS)
 }

@@ -1,51 +1,36 @@
 //! `pvi-codegen scaling`: the Panda family at several horizons, timed in
 //! one harness binary, interleaved.
 
-use crate::{flag_value, instance_count, USAGE};
 use pvi_codegen::harness::{self, Mode};
 use std::process::{Command, ExitCode};
 use std::time::Instant;
 
 /// The Panda QP family at several horizons: generation time, generated lines,
 /// compile time and solve time, as a table.
-pub(crate) fn scaling(args: &[String]) -> Result<ExitCode, String> {
-    let (mut horizons, mut count) = (vec![5usize, 10, 20, 40], 900usize);
-    let mut ordering = "auto".to_owned();
-    let mut code = "auto".to_owned();
-    let mut i = 0;
-    while i < args.len() {
-        match args[i].as_str() {
-            "--horizons" => {
-                horizons = flag_value(args, &mut i, "--horizons")?
-                    .split(',')
-                    .map(|h| {
-                        h.trim()
-                            .parse::<usize>()
-                            .map_err(|_| format!("--horizons: `{h}` is not a horizon"))
-                    })
-                    .collect::<Result<_, _>>()?
-            }
-            "--instances" => count = instance_count(flag_value(args, &mut i, "--instances")?)?,
-            "--ordering" => {
-                ordering = flag_value(args, &mut i, "--ordering")?.to_owned();
-                if pvi_codegen::OrderingChoice::parse(&ordering).is_none() {
-                    return Err(format!(
-                        "--ordering: `{ordering}` is not one of auto, min_degree, stagewise, schur, range_space"
-                    ));
-                }
-            }
-            "--code" => {
-                code = flag_value(args, &mut i, "--code")?.to_owned();
-                if pvi_codegen::CodeChoice::parse(&code).is_none() {
-                    return Err(format!(
-                        "--code: `{code}` is not one of auto, unrolled, looped"
-                    ));
-                }
-            }
-            other => return Err(format!("unknown argument `{other}`; {USAGE}")),
-        }
-        i += 1;
-    }
+/// `pvi-codegen scaling`'s arguments.
+#[derive(clap::Args)]
+pub(crate) struct ScalingArgs {
+    /// The horizons, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "5,10,20,40")]
+    horizons: Vec<usize>,
+    /// Instances timed at each horizon.
+    #[arg(long, default_value_t = 900, value_parser = clap::value_parser!(u64).range(1..))]
+    instances: u64,
+    /// The elimination order.
+    #[arg(long, default_value = "auto", value_parser = ["auto", "min_degree", "stagewise", "schur", "range_space"])]
+    ordering: String,
+    /// The code mode.
+    #[arg(long, default_value = "auto", value_parser = ["auto", "unrolled", "looped"])]
+    code: String,
+}
+
+pub(crate) fn scaling(args: ScalingArgs) -> Result<ExitCode, String> {
+    let ScalingArgs {
+        horizons,
+        instances: count,
+        ordering,
+        code,
+    } = args;
     let dir = harness::harness_dir().join("specs");
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     println!("| N | strategy | code | generation [ms] | lines | nnz(L) | compile [s] | solve median [us] | p99 [us] | iterations (median) | median, rows cut at none / some / all stages [us] |");

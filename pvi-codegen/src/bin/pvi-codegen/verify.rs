@@ -1,46 +1,51 @@
 //! `pvi-codegen verify`: the generated solver against Clarabel, in a harness crate.
 
-use crate::{flag_value, instance_count, USAGE};
+use crate::{print_out, FAILED};
 use pvi_codegen::harness::{self, Mode};
 use std::process::{Command, ExitCode};
 
+/// `pvi-codegen verify`'s arguments.
+#[derive(clap::Args)]
+pub(crate) struct VerifyArgs {
+    /// The spec file (TOML).
+    spec: String,
+    /// Seeded instances to solve.
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u64).range(1..))]
+    instances: u64,
+    /// The first instance's seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// A JSON list of parameter sets in the layout of `Params`, instead of seeded instances.
+    #[arg(long, value_name = "FILE")]
+    params: Option<String>,
+    /// Also write the report to REPORT.
+    #[arg(long, value_name = "REPORT")]
+    out: Option<String>,
+    /// Accept a run whose instances exercised no row or bound the spec has.
+    #[arg(long)]
+    allow_weak: bool,
+    /// Test only: perturb one emitted constant (Q[0][0] by 1 %).
+    #[arg(long, hide = true)]
+    perturb_constant: bool,
+    /// Test only: plant a fault in the emitted solver.
+    #[arg(long, hide = true, value_parser = ["kernel-sign", "multiplier-scale", "dropped-refinement"])]
+    mutate: Option<String>,
+}
+
 /// Generates the solver for SPEC, builds it in a harness crate and checks it
 /// against Clarabel on random or user instances (`pvi_codegen::verify`).
-pub(crate) fn verify(args: &[String]) -> Result<ExitCode, String> {
-    let (mut spec, mut count, mut seed, mut params, mut out, mut perturb) =
-        (None, 1000usize, 1u64, None, None, false);
-    let mut allow_weak = false;
-    let mut mutation = None;
-    let mut i = 0;
-    while i < args.len() {
-        match args[i].as_str() {
-            "--instances" => count = instance_count(flag_value(args, &mut i, "--instances")?)?,
-            "--seed" => {
-                seed = flag_value(args, &mut i, "--seed")?
-                    .parse()
-                    .map_err(|_| "--seed: expected an integer")?
-            }
-            "--params" => params = Some(flag_value(args, &mut i, "--params")?.to_owned()),
-            "--out" => out = Some(flag_value(args, &mut i, "--out")?.to_owned()),
-            "--allow-weak" => allow_weak = true,
-            // Test-only: perturb one emitted constant (Q[0][0] by 1 %) to show that a wrong solver is caught.
-            "--perturb-constant" => perturb = true,
-            // Test-only: plant a fault in the emitted solver (`pvi_codegen::Mutation`).
-            "--mutate" => {
-                let name = flag_value(args, &mut i, "--mutate")?;
-                mutation = Some(pvi_codegen::Mutation::parse(name).ok_or(format!(
-                    "--mutate: `{name}` is not one of kernel-sign, multiplier-scale, dropped-refinement"
-                ))?);
-            }
-            flag if flag.starts_with("--") => {
-                return Err(format!("unknown argument `{flag}`; {USAGE}"))
-            }
-            path if spec.is_none() => spec = Some(path.to_owned()),
-            extra => return Err(format!("unexpected argument `{extra}`; {USAGE}")),
-        }
-        i += 1;
-    }
-    let spec = spec.ok_or(format!("`verify` needs a SPEC; {USAGE}"))?;
+pub(crate) fn verify(args: VerifyArgs) -> Result<ExitCode, String> {
+    let VerifyArgs {
+        spec,
+        instances: count,
+        seed,
+        params,
+        out,
+        allow_weak,
+        perturb_constant: perturb,
+        mutate,
+    } = args;
+    let mutation = mutate.as_deref().and_then(pvi_codegen::Mutation::parse);
     let mut problem = pvi_codegen::load(&spec).map_err(|e| e.to_string())?;
     if let Some(path) = &params {
         std::fs::metadata(path).map_err(|e| format!("{path}: {e}"))?;
@@ -55,7 +60,13 @@ pub(crate) fn verify(args: &[String]) -> Result<ExitCode, String> {
         problem.name,
         harness::harness_dir().display()
     );
-    let built = harness::build(&problem.name, &generated.source, Mode::Verify)?;
+    let built = match harness::build(&problem.name, &generated.source, Mode::Verify) {
+        Ok(built) => built,
+        Err(e) => {
+            eprintln!("error: the harness does not build: {e}");
+            return Ok(ExitCode::from(crate::COULD_NOT_RUN));
+        }
+    };
     let spec_abs = std::fs::canonicalize(&spec).map_err(|e| format!("{spec}: {e}"))?;
     let mut cmd = Command::new(&built.binary);
     cmd.arg(&spec_abs)
@@ -79,7 +90,7 @@ pub(crate) fn verify(args: &[String]) -> Result<ExitCode, String> {
         .output()
         .map_err(|e| format!("running the harness: {e}"))?;
     let report = String::from_utf8_lossy(&output.stdout).into_owned();
-    print!("{report}");
+    print_out(&report);
     if let Some(path) = &out {
         std::fs::write(path, &report).map_err(|e| format!("{path}: {e}"))?;
     }
@@ -87,16 +98,16 @@ pub(crate) fn verify(args: &[String]) -> Result<ExitCode, String> {
         Some(0) => Ok(ExitCode::SUCCESS),
         Some(1) => {
             eprintln!("verify {}: instances disagree with Clarabel", problem.name);
-            Ok(ExitCode::FAILURE)
+            Ok(ExitCode::from(FAILED))
         }
         Some(3) => {
             eprintln!(
                 "verify {}: the instances agree but did not exercise what the spec has (see the coverage lines)",
                 problem.name
             );
-            Ok(ExitCode::FAILURE)
+            Ok(ExitCode::from(FAILED))
         }
         // The harness printed its one-line error (a malformed params file names entry and field).
-        _ => Ok(ExitCode::FAILURE),
+        _ => Ok(ExitCode::from(crate::COULD_NOT_RUN)),
     }
 }
