@@ -79,3 +79,80 @@ impl<const D: usize> BarrierRow<D> {
         self.normal.dot(&(p_d + v_d / self.gamma - p_int))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    fn sphere() -> Obstacle<3> {
+        Obstacle {
+            centre: Vector3::new(0.5, 0.1, 0.2),
+            velocity: Vector3::new(0.1, -0.2, 0.0),
+            radius: 0.05,
+        }
+    }
+
+    /// h (26) is zero on the sphere, positive outside, negative inside, at
+    /// the centre's position at that time; the distance is the norm.
+    #[test]
+    fn h_and_distance_follow_the_moving_centre() {
+        let o = sphere();
+        let t = 2.0;
+        let centre = Vector3::new(0.7, -0.3, 0.2);
+        assert!((o.centre_at(t) - centre).norm() < 1e-15);
+        assert_eq!(o.centre_at(0.0), o.centre);
+        let on = centre + Vector3::new(0.03, 0.04, 0.0); // |.| = 0.05
+        assert!(o.h(&on, t).abs() < 1e-15, "{}", o.h(&on, t));
+        let out = centre + Vector3::new(0.3, 0.4, 0.0); // |.| = 0.5
+        assert!((o.h(&out, t) - (0.25 - 0.0025)).abs() < 1e-14);
+        assert!(o.h(&centre, t) + 0.0025 < 1e-15);
+        assert!((o.distance(&out, t) - 0.5).abs() < 1e-15);
+        let fixed = Obstacle::fixed(o.centre, o.radius);
+        assert_eq!(fixed.centre_at(5.0), o.centre);
+        assert_eq!(fixed.velocity, Vector3::zeros());
+    }
+
+    /// n = p_int - p_obs has the length D_s and points from the centre to
+    /// p; at the centre (or a non-finite p) it is undefined.
+    #[test]
+    fn the_normal_has_the_safety_length_and_points_outward() {
+        let o = sphere();
+        let p = o.centre + Vector3::new(0.0, 0.3, 0.4);
+        let n = o.normal(&p, 0.0).expect("defined away from the centre");
+        assert!((n.norm() - o.radius).abs() < 1e-15);
+        assert!((n - Vector3::new(0.0, 0.03, 0.04)).norm() < 1e-15);
+        assert_eq!(o.normal(&o.centre, 0.0), None);
+        assert_eq!(o.normal(&Vector3::new(f64::NAN, 0.0, 0.0), 0.0), None);
+        let close = o.centre + Vector3::new(1e-11, 0.0, 0.0);
+        assert!(
+            o.normal(&close, 0.0).is_some(),
+            "only the centre itself is excluded"
+        );
+    }
+
+    /// a = [n', n' / gamma] and b_j = n'(p_d + v_d / gamma - p_int): the
+    /// row a'x_j <= b_j with x_j = [p_d - p; v_d - v] is (36),
+    /// n'(p + v / gamma - p_int) >= 0.
+    #[test]
+    fn the_row_is_the_linearised_barrier() {
+        let o = sphere();
+        let (p, v) = (Vector3::new(0.6, 0.2, 0.3), Vector3::new(-0.2, 0.1, 0.05));
+        let n = o.normal(&p, 0.0).unwrap();
+        let row = BarrierRow {
+            normal: n,
+            gamma: 4.0,
+        };
+        for k in 0..3 {
+            assert_eq!(row.a(k), n[k]);
+            assert_eq!(row.a(3 + k), n[k] / 4.0);
+        }
+        let (p_d, v_d) = (Vector3::new(0.55, 0.12, 0.25), Vector3::new(0.1, 0.0, -0.1));
+        let x: Vec<f64> = (p_d - p).iter().chain((v_d - v).iter()).copied().collect();
+        let lhs: f64 = (0..6).map(|k| row.a(k) * x[k]).sum();
+        let b = row.b(&p_d, &v_d, &o.centre);
+        let barrier = n.dot(&(p + v / 4.0 - (o.centre + n)));
+        // a'x <= b  <=>  barrier >= 0, with the same slack
+        assert!((b - lhs - barrier).abs() < 1e-15, "{b} {lhs} {barrier}");
+    }
+}
