@@ -147,7 +147,12 @@ mod tests {
             assert_eq!(row.a(k), n[k]);
             assert_eq!(row.a(3 + k), n[k] / 4.0);
         }
-        let (p_d, v_d) = (Vector3::new(0.55, 0.12, 0.25), Vector3::new(0.1, 0.0, -0.1));
+        // n'v_d != 0, so that b's velocity term counts
+        let (p_d, v_d) = (
+            Vector3::new(0.55, 0.12, 0.25),
+            Vector3::new(0.1, 0.05, -0.02),
+        );
+        assert!(n.dot(&v_d).abs() > 1e-3);
         let x: Vec<f64> = (p_d - p).iter().chain((v_d - v).iter()).copied().collect();
         let lhs: f64 = (0..6).map(|k| row.a(k) * x[k]).sum();
         let b = row.b(&p_d, &v_d, &o.centre);

@@ -190,4 +190,67 @@ mod tests {
         }
         assert!((phi * x0 + gamma * u - x).amax() < 1e-9);
     }
+    /// Critical damping for unit inertia: D = 2 sqrt(K), damping ratio 1.
+    #[test]
+    fn critically_damped_gains_have_damping_ratio_one() {
+        let g = Gains::<3>::critically_damped(150.0);
+        for i in 0..3 {
+            assert_eq!(g.stiffness[i], 150.0);
+            let zeta = g.damping[i] / (2.0 * g.stiffness[i].sqrt());
+            assert!((zeta - 1.0).abs() < 1e-15, "{zeta}");
+        }
+    }
+
+    /// The model written as block matrices, independently of the loops:
+    /// A = [[0, I], [-Lambda^-1 K, -(Lambda^-1 D + Xi)]], B = [0; -Lambda^-1]
+    /// (pvi-math.md section 1), with a full Lambda^-1, a non-zero Xi and
+    /// distinct gains per axis.
+    #[test]
+    fn the_continuous_model_is_the_block_impedance_model() {
+        let lambda_inv = Matrix3::new(0.5, 0.1, 0.0, 0.1, 0.4, 0.05, 0.0, 0.05, 0.8);
+        let xi = Matrix3::new(0.01, 0.2, 0.02, -0.1, -0.01, 0.0, 0.0, 0.03, 0.3);
+        let gains = Gains {
+            stiffness: nalgebra::Vector3::new(100.0, 150.0, 200.0),
+            damping: nalgebra::Vector3::new(20.0, 25.0, 30.0),
+        };
+        let (a, b) = continuous_model::<3, 6>(&lambda_inv, &xi, &gains);
+        let k = Matrix3::from_diagonal(&gains.stiffness);
+        let d = Matrix3::from_diagonal(&gains.damping);
+        let lower_left = -lambda_inv * k;
+        let lower_right = -(lambda_inv * d + xi);
+        for i in 0..3 {
+            for j in 0..3 {
+                assert_eq!(a[(i, j)], 0.0);
+                assert_eq!(a[(i, 3 + j)], if i == j { 1.0 } else { 0.0 });
+                assert!((a[(3 + i, j)] - lower_left[(i, j)]).abs() < 1e-12);
+                assert!((a[(3 + i, 3 + j)] - lower_right[(i, j)]).abs() < 1e-12);
+                assert_eq!(b[(i, j)], 0.0);
+                assert_eq!(b[(3 + i, j)], -lambda_inv[(i, j)]);
+            }
+        }
+    }
+
+    /// A large norm needs the scaling and squaring: exp of a rotation
+    /// generator by 20 rad is still the rotation, to rounding.
+    #[test]
+    fn expm_scales_and_squares_a_large_norm() {
+        let t = 20.0f64;
+        let e = expm(&Matrix2::new(0.0, -t, t, 0.0)).unwrap();
+        assert!((e - Matrix2::new(t.cos(), -t.sin(), t.sin(), t.cos())).amax() < 1e-12);
+        // and a diagonal with a large entry: exp(-30) and exp(3)
+        let d = expm(&Matrix2::new(-30.0, 0.0, 0.0, 3.0)).unwrap();
+        assert!((d[(0, 0)] / (-30.0f64).exp() - 1.0).abs() < 1e-12);
+        assert!((d[(1, 1)] / 3.0f64.exp() - 1.0).abs() < 1e-13);
+    }
+
+    /// A singular system has no solution (a zero pivot is refused, not divided by).
+    #[test]
+    fn a_singular_system_is_refused() {
+        let zero = Matrix2::<f64>::zeros();
+        assert!(solve_square(zero, Matrix2::identity()).is_none());
+        let rank_one = Matrix2::new(1.0, 2.0, 2.0, 4.0);
+        assert!(solve_square(rank_one, Matrix2::identity()).is_none());
+        let x = solve_square(Matrix2::new(2.0, 1.0, 1.0, 3.0), Matrix2::identity()).unwrap();
+        assert!((x * Matrix2::new(2.0, 1.0, 1.0, 3.0) - Matrix2::identity()).amax() < 1e-15);
+    }
 }
