@@ -10,14 +10,12 @@ fn main() {
     if std::env::var_os("CARGO_FEATURE_TEST_SPECS").is_some() {
         specs.extend(TEST_SPECS);
     }
-    for spec in specs {
-        if let Err(e) = pvi_codegen::compile(spec) {
-            // One line per problem, each naming the spec, key and line.
-            for line in e.to_string().lines() {
-                println!("cargo:warning={line}");
-            }
-            std::process::exit(1);
+    if let Err(e) = pvi_codegen::compile_all(&specs) {
+        // One line per problem, each naming the spec, key and line.
+        for line in e.to_string().lines() {
+            println!("cargo:warning={line}");
         }
+        std::process::exit(1);
     }
 }
 

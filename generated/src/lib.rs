@@ -9,7 +9,7 @@
 
 include!(concat!(env!("OUT_DIR"), "/panda_pvi.rs"));
 include!(concat!(env!("OUT_DIR"), "/panda_one_step.rs"));
-include!(concat!(env!("OUT_DIR"), "/di2d.rs"));
+pvi_macros::include_solver!("di2d");
 include!(concat!(env!("OUT_DIR"), "/panda_pvi_soft.rs"));
 
 /// Solvers for the extra test specs in `specs/tests/` (feature `test-specs`).

@@ -48,7 +48,7 @@ pub mod harness;
 #[cfg(feature = "verify")]
 pub mod verify;
 
-pub use api::builder::{compile, write_if_changed, Builder};
+pub use api::builder::{compile, compile_all, write_if_changed, Builder};
 pub use pipeline::{generate, load, parse_spec, Generated};
 #[doc(hidden)]
 pub use problem::Mutation;

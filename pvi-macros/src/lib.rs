@@ -21,3 +21,25 @@ pub fn pvi_solver(input: TokenStream) -> TokenStream {
     let manifest_dir = std::env::var("CARGO_MANIFEST_DIR").unwrap_or_default();
     pvi_codegen::front::expand(input.into(), &manifest_dir).into()
 }
+
+/// Includes the module that `pvi_codegen::compile` (or `Builder`) wrote to
+/// `OUT_DIR` from `build.rs`: `pvi_macros::include_solver!("my_robot");` is
+/// `include!(concat!(env!("OUT_DIR"), "/my_robot.rs"));`, as
+/// `tonic::include_proto!` is for protobuf.
+#[proc_macro]
+pub fn include_solver(input: TokenStream) -> TokenStream {
+    let name = input.to_string();
+    let name = name.trim();
+    let valid = name.len() > 2
+        && name.starts_with('"')
+        && name.ends_with('"')
+        && name[1..name.len() - 1]
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_');
+    let code = if valid {
+        format!("include!(concat!(env!(\"OUT_DIR\"), \"/\", {name}, \".rs\"));")
+    } else {
+        "compile_error!(\"include_solver! takes the spec's name as a string literal: include_solver!(\\\"my_robot\\\")\");".to_owned()
+    };
+    code.parse().expect("valid tokens")
+}

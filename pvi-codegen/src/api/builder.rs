@@ -11,6 +11,14 @@ pub fn compile(spec: impl AsRef<Path>) -> Result<Summary, Error> {
     Builder::new().compile(spec)
 }
 
+/// Generate the solvers for several specs into `OUT_DIR`, one module each
+/// (from `build.rs`); the summaries in the specs' order.
+///
+/// **Arguments**: `specs`, spec paths relative to the crate's manifest directory.
+pub fn compile_all<P: AsRef<Path>>(specs: &[P]) -> Result<Vec<Summary>, Error> {
+    Builder::new().compile_all(specs)
+}
+
 /// Options of the `build.rs` front end.
 #[derive(Clone, Debug)]
 pub struct Builder {
@@ -69,6 +77,13 @@ impl Builder {
         let path = dir.join(format!("{}.rs", problem.name));
         write_if_changed(&path, &generated.source)?;
         Ok(generated.summary)
+    }
+}
+
+impl Builder {
+    /// [`Builder::compile`] for each spec, in order; the first error stops it.
+    pub fn compile_all<P: AsRef<Path>>(&self, specs: &[P]) -> Result<Vec<Summary>, Error> {
+        specs.iter().map(|spec| self.compile(spec)).collect()
     }
 }
 
