@@ -26,7 +26,10 @@ pub use coverage::{exercised, Coverage, Exercised};
 pub use instances::{activity_for, feasible_activity, random_instance, Activity};
 pub use linalg::{expm, random_spd, zero_order_hold};
 pub use params_json::{has_non_finite, parse_params};
-pub use reference::{prepare_reference, qp_data, reference_solve, QpData, ReferenceQp};
+pub use reference::{
+    prepare_clarabel, prepare_reference, qp_data, reference_solve, ClarabelSettings, QpData,
+    ReferenceQp,
+};
 pub use report::{harness_main, median, run, run_instances, targeted, Report, Verdict};
 pub use rng::Rng;
 pub use targets::{can_be_infeasible, target_for, targeted_instance, Target};

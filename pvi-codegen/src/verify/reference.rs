@@ -143,8 +143,28 @@ pub fn qp_data(p: &Problem, inst: &Instance) -> QpData {
     }
 }
 
-/// The QP in Clarabel's form: [E; G] z + s = [d; h], s in {0}^NE x R+^NI.
+/// The QP in Clarabel's form: [E; G] z + s = [d; h], s in {0}^NE x R+^NI,
+/// at the reference's tolerances (1e-11: for checking answers).
 pub fn prepare_reference(p: &Problem, inst: &Instance) -> Option<ReferenceQp> {
+    prepare_clarabel(p, inst, ClarabelSettings::Reference)
+}
+
+/// Which Clarabel settings a solve uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ClarabelSettings {
+    /// Gap and feasibility tolerances 1e-11: the reference answers are checked against.
+    Reference,
+    /// Clarabel's defaults: what a user who switches from Clarabel had, the
+    /// settings speed ratios are quoted against.
+    Default,
+}
+
+/// The QP in Clarabel's form with the given settings.
+pub fn prepare_clarabel(
+    p: &Problem,
+    inst: &Instance,
+    which: ClarabelSettings,
+) -> Option<ReferenceQp> {
     let (n, nx, nu, nc) = (p.horizon, p.states, p.inputs, p.state_rows);
     let QpData {
         p: pm,
@@ -159,15 +179,18 @@ pub fn prepare_reference(p: &Problem, inst: &Instance) -> Option<ReferenceQp> {
     if ni > 0 {
         cones.push(NonnegativeConeT(ni));
     }
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .tol_gap_abs(1e-11)
-        .tol_gap_rel(1e-11)
-        .tol_feas(1e-11)
-        .tol_ktratio(1e-9)
-        .max_iter(200)
-        .build()
-        .expect("valid settings");
+    let settings = match which {
+        ClarabelSettings::Reference => DefaultSettingsBuilder::default()
+            .verbose(false)
+            .tol_gap_abs(1e-11)
+            .tol_gap_rel(1e-11)
+            .tol_feas(1e-11)
+            .tol_ktratio(1e-9)
+            .max_iter(200)
+            .build(),
+        ClarabelSettings::Default => DefaultSettingsBuilder::default().verbose(false).build(),
+    }
+    .expect("valid settings");
     let solver = DefaultSolver::new(&pm, &q, &am, &rhs, &cones, settings).ok()?;
     Some(ReferenceQp {
         solver,

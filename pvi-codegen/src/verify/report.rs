@@ -26,8 +26,12 @@ pub struct Report {
     pub inconclusive: usize,
     /// Generated solver time per instance (us, `solve` alone).
     pub ours_us: Vec<f64>,
-    /// Clarabel setup + solve time per instance (us).
+    /// Clarabel setup + solve time per instance at the reference's tolerances (us).
     pub reference_us: Vec<f64>,
+    /// Clarabel setup + solve time at its default settings (us), and the
+    /// largest relative distance of its solutions from the reference's.
+    pub default_us: Vec<f64>,
+    pub default_solution_error: f64,
     /// What the instances exercised.
     pub coverage: Coverage,
 }
@@ -110,9 +114,13 @@ impl std::fmt::Display for Report {
             hist.join(", ")
         )?;
         let (ours, reference) = (median(&self.ours_us), median(&self.reference_us));
+        let default = median(&self.default_us);
         writeln!(
             f,
-            "median time per instance: generated {ours:.1} us, Clarabel (setup + solve, the reference's settings: tolerances 1e-11) {reference:.1} us, ratio {:.1}",
+            "median time per instance: generated {ours:.1} us (solution within {:.1e} of the reference); Clarabel at its default settings (setup + solve) {default:.1} us, ratio {:.1} (its solution within {:.1e}); Clarabel at tolerances 1e-11 (the reference) {reference:.1} us, ratio {:.1}",
+            self.worst_solution,
+            default / ours,
+            self.default_solution_error,
             reference / ours
         )?;
         if let Some((i, reason)) = self.disagreements.first() {
@@ -175,6 +183,19 @@ pub fn run_instances(
                 .push(start.elapsed().as_secs_f64() * 1e6);
             r
         });
+        if let Some(r) = reference
+            .as_ref()
+            .filter(|r| r.status == Some(Status::Solved))
+        {
+            let start = std::time::Instant::now();
+            let default =
+                prepare_clarabel(p, &inst, ClarabelSettings::Default).map(|mut q| q.solve());
+            report.default_us.push(start.elapsed().as_secs_f64() * 1e6);
+            if let Some(d) = default.filter(|d| d.status == Some(Status::Solved)) {
+                report.default_solution_error =
+                    report.default_solution_error.max(solution_distance(&d, r));
+            }
+        }
         let c = compare(activity, &ours, reference.as_ref(), bars);
         report.add(i, &c);
         report
@@ -183,6 +204,17 @@ pub fn run_instances(
         progress(i + 1, &report);
     }
     report
+}
+
+/// ||(u, x) - (u, x)_ref||_inf relative to max(1, ||(u, x)_ref||_inf).
+fn solution_distance(a: &Outcome, r: &Outcome) -> f64 {
+    let flat = |o: &Outcome| -> Vec<f64> { o.u.iter().chain(&o.x).flatten().copied().collect() };
+    let (a, r) = (flat(a), flat(r));
+    let scale = r.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+    a.iter()
+        .zip(&r)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+        / scale
 }
 
 /// The median of `v` (NaN when empty).
