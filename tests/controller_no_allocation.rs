@@ -1,5 +1,7 @@
 //! The controller's `step` never allocates: a counting global allocator
-//! around many control periods of the PVI controller on the Panda.
+//! around many control periods of the PVI controller on the Panda, with an
+//! obstacle between the flange and the reference so that the constrained
+//! path (rows active, the finish, the interior point) runs too.
 
 use nalgebra::{SVector, Vector3};
 use pvi::barrier::Obstacle;
@@ -33,7 +35,12 @@ fn controller_step_does_not_allocate() {
         0.0,
         10.0,
     );
-    let obstacle = Obstacle::fixed(Vector3::new(0.4, 0.0, 0.45), 0.05);
+    let model = Panda::locked();
+    let q = SVector::<f64, 6>::from([0.0, -0.6, 0.0, -2.3, 0.0, 1.7]);
+    // 1 cm outside D_s = 5 cm, on the way from the flange to the reference
+    let flange = model.flange_pose(&q).0;
+    let towards = (reference.at(0.0).0 - flange).normalize();
+    let obstacle = Obstacle::fixed(flange + towards * 0.06, 0.05);
     let mpc = CartesianMpc::<PandaPviQp, 3, 6, 9>::new(
         PandaPviQp::new(),
         settings,
@@ -41,8 +48,6 @@ fn controller_step_does_not_allocate() {
         &[obstacle],
     )
     .unwrap();
-    let model = Panda::locked();
-    let q = SVector::<f64, 6>::from([0.0, -0.6, 0.0, -2.3, 0.0, 1.7]);
     let orientation = model.flange_pose(&q).1;
     let mut controller = PandaController::new(
         model,
@@ -56,16 +61,22 @@ fn controller_step_does_not_allocate() {
     let qd = SVector::<f64, 6>::from([0.05, -0.02, 0.0, 0.03, 0.0, 0.01]);
     controller.step(0.0, &q, &qd, &Vector3::zeros());
     let before = common::allocations();
-    let mut solved = 0;
+    let (mut solved, mut constrained) = (0, 0);
     for k in 1..500 {
         let t = k as f64 * 1e-3;
         let tick = controller.step(t, &q, &qd, &Vector3::new(0.0, 0.0, -5.0 * t));
         if !tick.record.fallback {
             solved += 1;
+            constrained += usize::from(tick.record.iterations > 0);
         }
         assert!(tick.tau.iter().all(|v| v.is_finite()));
     }
     let after = common::allocations();
     assert_eq!(after - before, 0, "step allocated {} times", after - before);
-    assert!(solved > 400);
+    assert!(solved > 400, "{solved} solved");
+    println!("{solved} solved, {constrained} on the constrained path");
+    assert!(
+        constrained > 100,
+        "only {constrained} ticks took the constrained path"
+    );
 }
