@@ -1,7 +1,7 @@
 //! The `pvi` binary: help at every level, the version, usage errors as one
 //! line with exit code 2, and a closed standard output without a panic.
 
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 fn run(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_pvi"))
@@ -57,21 +57,15 @@ fn usage_errors_are_one_line_and_exit_2() {
     assert_eq!((code, stderr.trim().lines().count()), (1, 1), "{stderr}");
 }
 
+#[path = "../pvi-codegen/tests/common/closed_pipe.rs"]
+mod closed_pipe;
+
 #[test]
 fn a_closed_pipe_ends_quietly() {
-    for _ in 0..200 {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_pvi"))
-            .args(["panda", "--q", Q])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("runs");
-        let mut first = [0u8; 1];
-        std::io::Read::read_exact(child.stdout.as_mut().unwrap(), &mut first).unwrap();
-        drop(child.stdout.take());
-        let out = child.wait_with_output().unwrap();
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(!stderr.contains("panicked"), "{stderr}");
-        assert_eq!(out.status.code(), Some(0), "{stderr}");
-    }
+    closed_pipe::assert_quiet_into_a_closed_pipe(
+        env!("CARGO_BIN_EXE_pvi"),
+        &["panda", "--q", Q],
+        env!("CARGO_MANIFEST_DIR"),
+        200,
+    );
 }

@@ -2,29 +2,18 @@
 //! failed, 2 a usage error (one line on standard error); a closed standard
 //! output ends the program quietly.
 
-use clap::error::ErrorKind;
+// the same terminal conventions as pvi-codegen's, from one file
+#[path = "../../pvi-codegen/src/bin/pvi-codegen/terminal.rs"]
+mod terminal;
+
 use clap::Parser;
-use std::io::Write as _;
 use std::process::ExitCode;
+use terminal::{print_out, usage};
 
 fn main() -> ExitCode {
     let cli = match pvi::cli::Cli::try_parse() {
         Ok(cli) => cli,
-        Err(e) if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) => {
-            print_out(&e.to_string());
-            return ExitCode::SUCCESS;
-        }
-        Err(e) => {
-            // clap's first line, with the argument it names when that is on the next
-            let text = e.to_string();
-            let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
-            let mut first = lines.next().unwrap_or("error").to_owned();
-            if first.ends_with(':') {
-                first = format!("{first} {}", lines.next().unwrap_or_default());
-            }
-            eprintln!("{first} (see --help)");
-            return ExitCode::from(2);
-        }
+        Err(e) => return usage(&e),
     };
     match pvi::cli::run(cli) {
         Ok(out) => {
@@ -35,17 +24,5 @@ fn main() -> ExitCode {
             eprintln!("error: {message}");
             ExitCode::FAILURE
         }
-    }
-}
-
-/// Text to standard output; a closed pipe ends the program quietly.
-fn print_out(text: &str) {
-    let mut out = std::io::stdout().lock();
-    if out
-        .write_all(text.as_bytes())
-        .and_then(|()| out.flush())
-        .is_err()
-    {
-        std::process::exit(0);
     }
 }

@@ -6,13 +6,14 @@
 //! (`verify`'s harness does not build or run).
 
 mod scaling;
+mod terminal;
 mod verify;
 
-use clap::error::ErrorKind;
 use clap::{Parser, Subcommand};
-use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
+pub(crate) use terminal::print_out;
+use terminal::usage;
 
 /// The job ran and failed.
 pub(crate) const FAILED: u8 = 1;
@@ -53,9 +54,6 @@ enum Command {
     Scaling(scaling::ScalingArgs),
 }
 
-/// The usage error's exit code.
-const USAGE: u8 = 2;
-
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -73,40 +71,6 @@ fn main() -> ExitCode {
             eprintln!("error: {message}");
             ExitCode::from(FAILED)
         }
-    }
-}
-
-/// `--help` and `--version` on standard output, exit 0; a usage error as
-/// one line on standard error, exit 2.
-pub(crate) fn usage(e: &clap::Error) -> ExitCode {
-    match e.kind() {
-        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
-            print_out(&e.to_string());
-            ExitCode::SUCCESS
-        }
-        _ => {
-            // clap's first line, with the argument it names when that is on the next
-            let text = e.to_string();
-            let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
-            let mut first = lines.next().unwrap_or("error").to_owned();
-            if first.ends_with(':') {
-                first = format!("{first} {}", lines.next().unwrap_or_default());
-            }
-            eprintln!("{first} (see --help)");
-            ExitCode::from(USAGE)
-        }
-    }
-}
-
-/// Text to standard output; a closed pipe ends the program quietly.
-pub(crate) fn print_out(text: &str) {
-    let mut out = std::io::stdout().lock();
-    if out
-        .write_all(text.as_bytes())
-        .and_then(|()| out.flush())
-        .is_err()
-    {
-        std::process::exit(0);
     }
 }
 
