@@ -1,6 +1,7 @@
-//! Median and p99 solve time of the generated Panda solver beside Clarabel on
-//! the same seeded instances, in one run (a quick figure; the criterion bench
-//! is issue 3's).
+//! Median and p99 solve time of the generated Panda solver beside Clarabel at
+//! its default settings on the same seeded instances, in one run, with each
+//! solver's distance from a Clarabel solve at tolerances 1e-11 (a quick
+//! figure; `cargo bench --bench solvers` is the bench).
 //!
 //! `cargo run --release --example solve_times [INSTANCES]`
 
@@ -21,6 +22,7 @@ fn main() {
     let problem = common::panda_problem();
     let mut adapter = PandaPvi::new();
     let (mut ours, mut reference, mut iterations) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut our_error, mut clarabel_error) = (0.0f64, 0.0f64);
     for i in 0..count {
         let activity = verify::feasible_activity(i);
         let inst = verify::random_instance(&problem, 10_000 + i as u64, activity);
@@ -36,10 +38,21 @@ fn main() {
         }
         ours.push(start.elapsed().as_secs_f64() / f64::from(reps) * 1e6);
         iterations.push(f64::from(it));
+        assert_eq!(
+            solver.solution().info.status,
+            pvi_generated::panda_pvi::Status::Solved,
+            "instance {i}"
+        );
+        let ours_outcome = verify::GeneratedSolver::solve_instance(&mut adapter, &inst);
+        let exact = verify::reference_solve(&problem, &inst);
         let start = Instant::now();
-        let r = verify::reference_solve(&problem, &inst);
+        let clarabel = verify::prepare_clarabel(&problem, &inst, verify::ClarabelSettings::Default)
+            .map(|mut qp| qp.solve());
         reference.push(start.elapsed().as_secs_f64() * 1e6);
-        std::hint::black_box(r);
+        our_error = our_error.max(verify::solution_distance(&ours_outcome, &exact));
+        if let Some(c) = clarabel {
+            clarabel_error = clarabel_error.max(verify::solution_distance(&c, &exact));
+        }
     }
     let (m_ours, p_ours) = (percentile(&mut ours, 0.5), percentile(&mut ours, 0.99));
     let (m_ref, p_ref) = (
@@ -49,6 +62,13 @@ fn main() {
     let max_ours = ours.iter().copied().fold(0.0, f64::max);
     println!("panda_pvi, {count} instances (0 / some / all stages active)");
     println!("generated: median {m_ours:.1} us, p99 {p_ours:.1} us, max {max_ours:.1} us, iterations median {} max {}", percentile(&mut iterations, 0.5), iterations.iter().copied().fold(0.0, f64::max));
-    println!("clarabel (setup + solve): median {m_ref:.1} us, p99 {p_ref:.1} us");
-    println!("ratio of medians: {:.1}x", m_ref / m_ours);
+    println!("  solution within {our_error:.1e} of Clarabel at 1e-11");
+    println!(
+        "clarabel at its default settings (setup + solve): median {m_ref:.1} us, p99 {p_ref:.1} us"
+    );
+    println!("  solution within {clarabel_error:.1e} of Clarabel at 1e-11");
+    println!(
+        "ratio of medians, at these accuracies: {:.1}x",
+        m_ref / m_ours
+    );
 }

@@ -1,4 +1,4 @@
-//! Degenerate but feasible QPs (issue 7), each family against Clarabel with
+//! Degenerate but feasible QPs, each family against Clarabel with
 //! the equivalence suite's bars: every row active at every stage, nearly
 //! parallel rows, a row tangent to the unconstrained optimum (a zero
 //! multiplier on an active row), an ill-conditioned Cartesian inertia

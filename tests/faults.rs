@@ -1,4 +1,4 @@
-//! The controller under faults (issue 7): sensor noise, a frozen force
+//! The controller under faults: sensor noise, a frozen force
 //! sensor, an obstacle jumping inside the safety distance, and the arm
 //! driven towards a singularity (scenarios in `scenarios/faults/`). In every
 //! case: no NaN, no torque beyond the effort limits, the fault reported, and

@@ -1,7 +1,7 @@
-//! Model mismatch (issue 7): the plant runs the alternative inertial set of
+//! Model mismatch: the plant runs the alternative inertial set of
 //! panda.toml (about 18 % lighter) while the controller keeps the primary
 //! one. The safety distance must hold in the paper's Panda scenarios; the
-//! metrics' shifts are printed (`--nocapture`) for the README.
+//! metrics' shifts are printed (`--nocapture`) for docs/faults.md.
 
 use pvi::panda::InertialSet;
 use pvi::sim::report::metrics;

@@ -1,4 +1,4 @@
-//! Spec fuzzing (issue 7): arbitrary bytes and mutated valid specs go through
+//! Spec fuzzing: arbitrary bytes and mutated valid specs go through
 //! the parser, the checks and the generator: an error or a solver, never a
 //! panic. And a property test over random valid specs: every one generates,
 //! compiles (all in one release harness crate) and agrees with Clarabel.

@@ -30,7 +30,9 @@ pub use reference::{
     prepare_clarabel, prepare_reference, qp_data, reference_solve, ClarabelSettings, QpData,
     ReferenceQp,
 };
-pub use report::{harness_main, median, run, run_instances, targeted, Report, Verdict};
+pub use report::{
+    harness_main, median, run, run_instances, solution_distance, targeted, Report, Verdict,
+};
 pub use rng::Rng;
 pub use targets::{can_be_infeasible, target_for, targeted_instance, Target};
 

@@ -207,7 +207,7 @@ pub fn run_instances(
 }
 
 /// ||(u, x) - (u, x)_ref||_inf relative to max(1, ||(u, x)_ref||_inf).
-fn solution_distance(a: &Outcome, r: &Outcome) -> f64 {
+pub fn solution_distance(a: &Outcome, r: &Outcome) -> f64 {
     let flat = |o: &Outcome| -> Vec<f64> { o.u.iter().chain(&o.x).flatten().copied().collect() };
     let (a, r) = (flat(a), flat(r));
     let scale = r.iter().fold(1.0f64, |m, v| m.max(v.abs()));
