@@ -32,22 +32,37 @@ fn load(spec: &str) -> pvi_codegen::Problem {
     .unwrap()
 }
 
-/// Runs `cases` instances; returns (agreeing, worst objective, solution, multiplier error).
+/// Runs the instances; returns (agreeing, with a row active at the reference optimum).
 fn family(
     name: &str,
     bars: Bars,
     problem: &pvi_codegen::Problem,
     solver: &mut dyn GeneratedSolver,
     instances: impl Iterator<Item = Instance>,
-) -> usize {
-    let (mut agreed, mut total) = (0, 0);
+) -> (usize, usize) {
+    let (mut agreed, mut total, mut active) = (0, 0, 0);
     let (mut obj, mut sol, mut mult) = (0.0f64, 0.0f64, 0.0f64);
     let mut first_bad = None;
     for (i, inst) in instances.enumerate() {
         let ours = solver.solve_instance(&inst);
         let reference = verify::reference_solve(problem, &inst);
-        let c = verify::compare(Activity::Some, &ours, Some(&reference), &bars);
+        let c = verify::compare(
+            problem,
+            &inst,
+            Activity::Some,
+            &ours,
+            Some(&reference),
+            &bars,
+        );
         total += 1;
+        let scale = reference
+            .y
+            .iter()
+            .flatten()
+            .fold(1.0f64, |m, v| m.max(v.abs()));
+        if reference.y.iter().flatten().any(|&y| y > 1e-7 * scale) {
+            active += 1;
+        }
         if c.disagreement.is_none() {
             agreed += 1;
             obj = obj.max(c.objective_error);
@@ -58,9 +73,9 @@ fn family(
         }
     }
     println!(
-        "{name}: {agreed} / {total} agree with Clarabel; worst among them: objective {obj:.1e}, solution {sol:.1e}, multipliers {mult:.1e}; first other: {first_bad:?}"
+        "{name}: {agreed} / {total} agree with Clarabel ({active} with a row active); worst among them: objective {obj:.1e}, solution {sol:.1e}, multipliers {mult:.1e}; first other: {first_bad:?}"
     );
-    agreed
+    (agreed, active)
 }
 
 #[test]
@@ -79,7 +94,7 @@ fn every_row_active_at_every_stage() {
             &mut PandaPvi::new(),
             instances
         ),
-        CASES
+        (CASES, CASES)
     );
 }
 
@@ -100,7 +115,7 @@ fn nearly_parallel_rows() {
         }
         inst
     });
-    let agreed = family(
+    let (agreed, active) = family(
         "nearly parallel rows (bounded_rows)",
         Bars {
             multiplier: 1e-2,
@@ -111,6 +126,7 @@ fn nearly_parallel_rows() {
         instances,
     );
     assert!(agreed as f64 >= 0.98 * CASES as f64, "{agreed} / {CASES}");
+    assert_eq!(active, CASES, "every instance has a row active");
 }
 
 #[test]
@@ -138,7 +154,7 @@ fn a_row_tangent_to_the_unconstrained_optimum() {
     // positive definite, y* = 0 is the only solution of the dual. An
     // interior-point method stops near the centre of the optimal face, so
     // Clarabel's y sits about 1e-2 away from it (printed below).
-    let agreed = family(
+    let (agreed, active) = family(
         "tangent row (panda_pvi)",
         Bars {
             multiplier: f64::INFINITY,
@@ -149,6 +165,7 @@ fn a_row_tangent_to_the_unconstrained_optimum() {
         instances.iter().cloned(),
     );
     assert!(agreed as f64 >= 0.98 * CASES as f64, "{agreed} / {CASES}");
+    assert_eq!(active, CASES, "every instance has a row active");
     let largest = |y: &[Vec<f64>]| y.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
     let (mut ours_worst, mut reference_worst) = (0.0f64, 0.0f64);
     for inst in &instances {
@@ -169,7 +186,6 @@ fn a_row_tangent_to_the_unconstrained_optimum() {
 fn ill_conditioned_cartesian_inertia() {
     let p = load("panda_pvi.toml");
     let instances = (0..CASES).map(|i| {
-        let mut inst = verify::random_instance(&p, 70_000 + i as u64, Activity::Some);
         // Lambda_inv with eigenvalues 1e-6 .. 1 (condition 1e6) in a random basis.
         let mut rng = verify::Rng::new(70_000 + i as u64);
         let q = nalgebra::Matrix3::from_fn(|_, _| rng.normal()).qr().q();
@@ -180,15 +196,16 @@ fn ill_conditioned_cartesian_inertia() {
             &Gains::critically_damped(150.0),
         );
         let (phi, gamma) = discretise::<6, 3, 9>(&a, &b, 0.1).unwrap();
-        inst.phi = vec![(0..6)
+        let phi = (0..6)
             .map(|r| (0..6).map(|c| phi[(r, c)]).collect())
-            .collect()];
-        inst.gamma = vec![(0..6)
+            .collect();
+        let gamma = (0..6)
             .map(|r| (0..3).map(|c| gamma[(r, c)]).collect())
-            .collect()];
-        inst
+            .collect();
+        // references and rows drawn for these dynamics, so that the rows cut where aimed
+        verify::instance_with_dynamics(&p, 70_000 + i as u64, Activity::Some, phi, gamma)
     });
-    let agreed = family(
+    let (agreed, active) = family(
         "Lambda_inv condition 1e6 (panda_pvi)",
         Bars {
             multiplier: 1e-4,
@@ -199,6 +216,11 @@ fn ill_conditioned_cartesian_inertia() {
         instances,
     );
     assert!(agreed as f64 >= 0.98 * CASES as f64, "{agreed} / {CASES}");
+    // measured 193 / 200: a stage is cut with probability 0.3, so some instances have none
+    assert!(
+        active as f64 >= 0.9 * CASES as f64,
+        "{active} / {CASES} with a row active"
+    );
 }
 
 #[test]
@@ -208,7 +230,7 @@ fn weights_from_1e_minus_6_to_1e6() {
         let a = verify::feasible_activity(i);
         verify::random_instance(&p, 80_000 + i as u64, a)
     });
-    let agreed = family(
+    let (agreed, active) = family(
         "extreme weights",
         // Twelve decades of weights: at the strict bars 167 / 200 agree
         // (objective apart by up to 2e-7).
@@ -224,4 +246,5 @@ fn weights_from_1e_minus_6_to_1e6() {
     // Measured 190 / 200 at these bars: in the 1e-6-weighted directions the
     // optimum is barely determined and the two solvers stop apart (up to 3e-4).
     assert!(agreed as f64 >= 0.9 * CASES as f64, "{agreed} / {CASES}");
+    assert_eq!(active, CASES, "every instance has a row active");
 }

@@ -234,6 +234,13 @@ fn huge_multipliers_end_solved_at_the_rounding_floor() {
         "{} iterations",
         ours.iterations
     );
-    let comparison = verify::compare(activity, &ours, Some(&reference), &Bars::default());
+    let comparison = verify::compare(
+        &problem,
+        &instance,
+        activity,
+        &ours,
+        Some(&reference),
+        &Bars::default(),
+    );
     assert!(comparison.disagreement.is_none(), "{comparison:?}");
 }

@@ -76,6 +76,8 @@ struct RecordingQp {
     rhs: [[f64; 2]; H + 1],
     answer: (QpStatus, u32),
     plan: [[f64; 2]; H],
+    /// How long `solve` busy-waits (us).
+    spin_us: f64,
 }
 
 const H: usize = 5;
@@ -92,6 +94,7 @@ impl RecordingQp {
             rhs: [[f64::NAN; 2]; H + 1],
             answer: (status, 7),
             plan,
+            spin_us: 0.0,
         }
     }
 }
@@ -122,6 +125,8 @@ impl MpcQp for RecordingQp {
         self.rhs[j][row] = v;
     }
     fn solve(&mut self) -> (QpStatus, u32) {
+        let start = Instant::now();
+        while start.elapsed().as_secs_f64() * 1e6 < self.spin_us {}
         self.answer
     }
     fn input(&self, j: usize, i: usize) -> f64 {
@@ -277,8 +282,9 @@ fn with_history(m: &mut CartesianMpc<RecordingQp, 2, 4, 6>, t: f64) {
 fn step_loads_the_model_references_and_barrier_as_defined() {
     for (absolute, acceleration) in [(false, false), (true, false), (false, true), (true, true)] {
         let mut m = recording(QpStatus::Solved, absolute, acceleration);
-        with_history(&mut m, 0.7);
-        let s = measurement(0.71);
+        // the horizon (0.5 s) crosses the waypoint at 1.2 s: the reference's velocity changes in it
+        with_history(&mut m, 1.0);
+        let s = measurement(1.01);
         let r = step(&mut m, &s);
         assert_eq!((r.status, r.iterations), (QpStatus::Solved, 7));
         assert!(
@@ -439,4 +445,25 @@ fn an_obstacle_at_the_position_itself_gets_the_unused_row() {
     step(&mut m, &s);
     assert_eq!(m.qp.rows[0], [0.0; 4]);
     assert!((1..=H).all(|j| m.qp.rhs[j][0] == 1.0));
+}
+
+#[test]
+fn the_boundary_of_the_safety_distance_is_safe() {
+    let mut m = recording(QpStatus::Solved, false, false);
+    assert!(m.update_obstacle(0, Obstacle::fixed(Vector2::zeros(), 0.25)));
+    assert!(!m.update_obstacle(1, Obstacle::fixed(Vector2::zeros(), 0.25)));
+    let mut s = measurement(0.5);
+    s.p = Vector2::new(0.25, 0.0);
+    let r = step(&mut m, &s);
+    assert_eq!(r.h, 0.0);
+    assert_eq!(r.faults, Faults::default(), "h = 0 is on the safe side");
+}
+
+#[test]
+fn the_solve_time_is_reported_in_microseconds() {
+    let mut m = recording(QpStatus::Solved, false, false);
+    m.qp.spin_us = 300.0;
+    let r = step(&mut m, &measurement(0.5));
+    // a units check, not a timing bar: at least the spin, far below a second
+    assert!(r.solve_us >= 300.0 && r.solve_us < 5e5, "{} us", r.solve_us);
 }

@@ -5,3 +5,6 @@
 pub mod diagnostic;
 pub(crate) mod syntax;
 pub(crate) mod validate;
+
+#[cfg(test)]
+mod tests;

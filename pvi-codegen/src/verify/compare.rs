@@ -1,6 +1,7 @@
 //! The comparison of a generated solver's outcome with the reference's.
 
-use super::{Activity, Outcome, Status};
+use super::{Activity, Instance, Outcome, Status};
+use crate::problem::Problem;
 
 /// Agreement bars (defaults: the equivalence suite's).
 #[derive(Clone, Copy, Debug)]
@@ -9,8 +10,10 @@ pub struct Bars {
     pub objective: f64,
     /// ||(u, x) - (u, x)_ref||_inf <= solution * max(1, ||(u, x)_ref||_inf).
     pub solution: f64,
-    /// |y - y_ref| <= multiplier * max(1, ||y_ref||_inf) on every row, and
-    /// y >= -multiplier * max(1, ||y_ref||_inf).
+    /// |y - y_ref| <= multiplier * max(1, ||y_ref||_inf) on every row and
+    /// bound, y >= -multiplier * max(1, ||y_ref||_inf), and complementarity:
+    /// on every row and bound, the multiplier (relative to that scale) or
+    /// the slack (relative to the row's size) at most `multiplier`.
     pub multiplier: f64,
 }
 
@@ -51,6 +54,10 @@ pub struct Comparison {
     pub objective_error: f64,
     pub solution_error: f64,
     pub multiplier_error: f64,
+    /// The largest min(multiplier, slack) over the rows and bounds, relative.
+    pub complementarity_error: f64,
+    /// The largest violation of a row or bound by our solution, relative.
+    pub violation: f64,
     pub iterations: u32,
     /// Why the instance disagrees, if it does.
     pub disagreement: Option<String>,
@@ -63,9 +70,70 @@ pub(crate) fn flat(v: &[Vec<f64>]) -> impl Iterator<Item = f64> + '_ {
     v.iter().flatten().copied()
 }
 
-/// Compare a generated solver's outcome with the reference on one instance.
-/// `reference` is ignored for non-finite instances (InvalidInput is expected).
+/// Every multiplier of an outcome: the state rows', then the bounds'.
+fn multipliers(o: &Outcome) -> impl Iterator<Item = f64> + '_ {
+    flat(&o.y).chain(flat(&o.y_lower)).chain(flat(&o.y_upper))
+}
+
+/// (slack, size) of every constraint at our solution, in the order of
+/// [`multipliers`]: b_j - A_j x_j for the hard state rows (soft rows are
+/// skipped: their slack variables are not in the outcome), u_j - u_lo and
+/// u_hi - u_j for the bounds. `size` is what a slack is measured against.
+fn slacks(p: &Problem, inst: &Instance, o: &Outcome) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    if p.soft_rows.is_none() {
+        for (j, x) in o.x.iter().enumerate() {
+            let k = if p.per_stage_constraints { j } else { 0 };
+            for (row, b) in inst.a[k].iter().zip(&inst.b[j]) {
+                let ax: f64 = row.iter().zip(x).map(|(a, x)| a * x).sum();
+                let size =
+                    1.0 + b.abs() + row.iter().zip(x).map(|(a, x)| (a * x).abs()).sum::<f64>();
+                out.push((b - ax, size));
+            }
+        }
+    }
+    if let Some(bounds) = &p.input_bounds {
+        for (side, limit) in [(-1.0, &bounds.lower), (1.0, &bounds.upper)] {
+            for u in &o.u {
+                for (u, l) in u.iter().zip(limit.iter()) {
+                    out.push((side * (l - u), 1.0 + l.abs()));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// (largest violation, largest complementarity error) of `o`, relative.
+fn feasibility_and_complementarity(
+    p: &Problem,
+    inst: &Instance,
+    o: &Outcome,
+    yscale: f64,
+) -> (f64, f64) {
+    let rows = if p.soft_rows.is_none() {
+        flat(&o.y).count()
+    } else {
+        0
+    };
+    let ys = flat(&o.y)
+        .take(rows)
+        .chain(flat(&o.y_lower))
+        .chain(flat(&o.y_upper));
+    let (mut violation, mut complementarity) = (0.0f64, 0.0f64);
+    for ((slack, size), y) in slacks(p, inst, o).into_iter().zip(ys) {
+        violation = violation.max(-slack / size);
+        complementarity = complementarity.max((y.abs() / yscale).min(slack.abs() / size));
+    }
+    (violation, complementarity)
+}
+
+/// Compare a generated solver's outcome with the reference on one instance
+/// of `p`'s family. `reference` is ignored for non-finite instances
+/// (InvalidInput is expected).
 pub fn compare(
+    p: &Problem,
+    inst: &Instance,
     activity: Activity,
     ours: &Outcome,
     reference: Option<&Outcome>,
@@ -78,6 +146,8 @@ pub fn compare(
         objective_error: 0.0,
         solution_error: 0.0,
         multiplier_error: 0.0,
+        complementarity_error: 0.0,
+        violation: 0.0,
         iterations: ours.iterations,
         disagreement: None,
         inconclusive: false,
@@ -125,14 +195,19 @@ pub fn compare(
         .zip(flat(&r.u).chain(flat(&r.x)))
         .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
         / scale;
-    let yscale = flat(&r.y).fold(0.0f64, |m, v| m.max(v.abs())).max(1.0);
-    // every row: a multiplier on a row the reference leaves inactive is as
+    let yscale = multipliers(r).fold(0.0f64, |m, v| m.max(v.abs())).max(1.0);
+    // every row and bound: a multiplier where the reference has none is as
     // wrong as a missing one
-    c.multiplier_error = flat(&ours.y)
-        .zip(flat(&r.y))
-        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
-        / yscale;
-    let negative = flat(&ours.y).fold(0.0f64, |m, v| m.max(-v)) / yscale;
+    c.multiplier_error = if multipliers(ours).count() == multipliers(r).count() {
+        multipliers(ours)
+            .zip(multipliers(r))
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+            / yscale
+    } else {
+        f64::INFINITY
+    };
+    let negative = multipliers(ours).fold(0.0f64, |m, v| m.max(-v)) / yscale;
+    (c.violation, c.complementarity_error) = feasibility_and_complementarity(p, inst, ours, yscale);
     let nan =
         !ours.objective.is_finite() || flat(&ours.u).chain(flat(&ours.x)).any(|v| !v.is_finite());
     if nan {
@@ -141,6 +216,16 @@ pub fn compare(
         c.disagreement = Some(format!(
             "a multiplier is negative: {:.2e} (relative)",
             -negative
+        ));
+    } else if c.violation > bars.solution {
+        c.disagreement = Some(format!(
+            "a row or bound is violated by {:.2e} (relative)",
+            c.violation
+        ));
+    } else if c.complementarity_error > bars.multiplier {
+        c.disagreement = Some(format!(
+            "complementarity: a multiplier and its slack are both {:.2e} (relative)",
+            c.complementarity_error
         ));
     } else if c.objective_error > bars.objective {
         c.disagreement = Some(format!(
@@ -159,4 +244,301 @@ pub fn compare(
         ));
     }
     c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn problem(soft: bool) -> Problem {
+        let soft = if soft { "soft_penalty = 100\n" } else { "" };
+        crate::parse_spec(
+            &format!(
+                "name = \"t\"\nhorizon = 2\nstates = 1\ninputs = 1\n[cost]\nstate = [1]\ninput = [1]\n\
+                 [constraints]\nstate_rows = 1\ninput_lower = [-1]\ninput_upper = [1]\n{soft}"
+            ),
+            "t.toml",
+        )
+        .expect("valid")
+    }
+
+    /// Row 1 binds at stage 1 (slack 0) and not at stage 2 (slack 1.2);
+    /// u_1 sits on its upper bound.
+    fn instance() -> Instance {
+        Instance {
+            phi: vec![vec![vec![1.0]]],
+            gamma: vec![vec![vec![1.0]]],
+            c: Vec::new(),
+            x0: vec![0.0],
+            x_ref: vec![vec![0.0]; 2],
+            u_ref: vec![vec![0.0]; 2],
+            a: vec![vec![vec![1.0]]],
+            b: vec![vec![0.3], vec![2.0]],
+        }
+    }
+
+    fn solved() -> Outcome {
+        Outcome {
+            status: Some(Status::Solved),
+            u: vec![vec![0.5], vec![1.0]],
+            x: vec![vec![0.3], vec![0.8]],
+            y: vec![vec![0.7], vec![0.0]],
+            y_lower: vec![vec![0.0], vec![0.0]],
+            y_upper: vec![vec![0.0], vec![0.4]],
+            objective: 10.0,
+            iterations: 3,
+        }
+    }
+
+    fn check(ours: &Outcome, reference: &Outcome) -> Comparison {
+        compare(
+            &problem(false),
+            &instance(),
+            Activity::Some,
+            ours,
+            Some(reference),
+            &Bars::default(),
+        )
+    }
+
+    fn disagreement(ours: &Outcome, reference: &Outcome) -> String {
+        check(ours, reference).disagreement.unwrap_or_default()
+    }
+
+    #[test]
+    fn an_equal_outcome_agrees_exactly() {
+        let c = check(&solved(), &solved());
+        assert!(c.disagreement.is_none(), "{c:?}");
+        assert!(!c.inconclusive);
+        assert_eq!(
+            (c.ours, c.reference, c.iterations),
+            (Status::Solved, Status::Solved, 3)
+        );
+        let errors = [
+            c.objective_error,
+            c.solution_error,
+            c.multiplier_error,
+            c.complementarity_error,
+            c.violation,
+        ];
+        assert_eq!(errors, [0.0; 5]);
+    }
+
+    #[test]
+    fn errors_within_the_bars_agree_and_beyond_them_do_not() {
+        let bars = Bars::default();
+        // objective relative to max(1, |f_ref|) = 10
+        let mut ours = solved();
+        ours.objective = 10.0 + 0.5 * bars.objective * 10.0;
+        assert!(check(&ours, &solved()).disagreement.is_none());
+        ours.objective = 10.0 + 2.0 * bars.objective * 10.0;
+        assert!(disagreement(&ours, &solved()).starts_with("objective differs"));
+        // a small objective is measured against 1, not against itself
+        let (mut small, mut small_ref) = (solved(), solved());
+        small_ref.objective = 1e-3;
+        small.objective = 1e-3 + 0.5 * bars.objective;
+        assert!(check(&small, &small_ref).disagreement.is_none());
+        // the solution relative to max(1, ||(u, x)_ref||) = 1
+        let mut ours = solved();
+        ours.u[0][0] += 0.5 * bars.solution;
+        assert!(check(&ours, &solved()).disagreement.is_none());
+        ours.x[1][0] -= 2.0 * bars.solution;
+        let c = check(&ours, &solved());
+        assert!((c.solution_error - 2.0 * bars.solution).abs() < 1e-12);
+        assert!(c.disagreement.unwrap().starts_with("solution differs"));
+    }
+
+    #[test]
+    fn every_row_and_bound_multiplier_is_compared() {
+        let bars = Bars::default();
+        // a multiplier on a row the reference leaves inactive
+        let mut ours = solved();
+        ours.y[1][0] = 10.0 * bars.multiplier;
+        let c = check(&ours, &solved());
+        assert!(c.multiplier_error > bars.multiplier, "{c:?}");
+        assert!(c.disagreement.is_some());
+        // a bound multiplier off, relative to max(1, ||y_ref||) = 1
+        for side in [0, 1] {
+            let mut ours = solved();
+            let y = if side == 0 {
+                &mut ours.y_lower
+            } else {
+                &mut ours.y_upper
+            };
+            y[1][0] += 2.0 * bars.multiplier;
+            let c = check(&ours, &solved());
+            assert!(
+                (c.multiplier_error - 2.0 * bars.multiplier).abs() < 1e-12,
+                "side {side}"
+            );
+            assert!(c.disagreement.is_some(), "side {side}");
+        }
+        // a bound multiplier the reference does not have at all
+        let mut ours = solved();
+        ours.y_upper.pop();
+        assert_eq!(check(&ours, &solved()).multiplier_error, f64::INFINITY);
+        // large multipliers set the scale
+        let (mut big, mut big_ref) = (solved(), solved());
+        big_ref.y[0][0] = 1e6;
+        big.y[0][0] = 1e6 + 0.5 * bars.multiplier * 1e6;
+        assert!(check(&big, &big_ref).disagreement.is_none());
+    }
+
+    #[test]
+    fn a_negative_multiplier_is_wrong_even_when_the_reference_has_it() {
+        let (mut ours, mut reference) = (solved(), solved());
+        ours.y_lower[0][0] = -1e-3;
+        reference.y_lower[0][0] = -1e-3;
+        assert!(disagreement(&ours, &reference).starts_with("a multiplier is negative"));
+        ours.y_lower[0][0] = -0.5 * Bars::default().multiplier;
+        reference.y_lower[0][0] = ours.y_lower[0][0];
+        assert!(check(&ours, &reference).disagreement.is_none());
+    }
+
+    #[test]
+    fn complementarity_and_feasibility_are_checked_on_our_solution() {
+        // a multiplier on a row with slack: both 0.5 (the reference agrees, yet it is wrong)
+        let (mut ours, mut reference) = (solved(), solved());
+        ours.y[1][0] = 0.5;
+        reference.y[1][0] = 0.5;
+        let c = check(&ours, &reference);
+        assert!(c.complementarity_error > 0.1, "{c:?}");
+        assert!(c.disagreement.unwrap().starts_with("complementarity"));
+        // the same on a bound: u_0 = 0.5 is 0.5 inside its upper bound
+        let (mut ours, mut reference) = (solved(), solved());
+        ours.y_upper[0][0] = 0.5;
+        reference.y_upper[0][0] = 0.5;
+        assert!(disagreement(&ours, &reference).starts_with("complementarity"));
+        // a row violated: x_1 = 0.31 > b_1 = 0.3 (the reference the same)
+        let (mut ours, mut reference) = (solved(), solved());
+        ours.x[0][0] = 0.31;
+        reference.x[0][0] = 0.31;
+        let c = check(&ours, &reference);
+        assert!((c.violation - 0.01 / 1.61).abs() < 1e-12, "{c:?}");
+        assert!(c
+            .disagreement
+            .unwrap()
+            .starts_with("a row or bound is violated"));
+        // a bound violated: u_1 = 1.01 > 1 and u_0 = -1.01 < -1
+        for (j, u) in [(1, 1.01), (0, -1.01)] {
+            let (mut ours, mut reference) = (solved(), solved());
+            ours.u[j][0] = u;
+            reference.u[j][0] = u;
+            assert!(disagreement(&ours, &reference).starts_with("a row or bound is violated"));
+        }
+    }
+
+    #[test]
+    fn soft_rows_are_exempt_from_the_row_checks_but_not_the_bounds() {
+        let (mut ours, mut reference) = (solved(), solved());
+        ours.x[0][0] = 0.5;
+        reference.x[0][0] = 0.5;
+        ours.y[1][0] = 0.5;
+        reference.y[1][0] = 0.5;
+        let soft = problem(true);
+        let bars = Bars::for_family(&soft);
+        assert_eq!(bars.multiplier, 1e-2);
+        let c = compare(
+            &soft,
+            &instance(),
+            Activity::Some,
+            &ours,
+            Some(&reference),
+            &bars,
+        );
+        assert!(c.disagreement.is_none(), "{c:?}");
+        ours.u[1][0] = 1.5;
+        reference.u[1][0] = 1.5;
+        let c = compare(
+            &soft,
+            &instance(),
+            Activity::Some,
+            &ours,
+            Some(&reference),
+            &bars,
+        );
+        assert!(c
+            .disagreement
+            .unwrap()
+            .starts_with("a row or bound is violated"));
+        assert_eq!(
+            Bars::for_family(&problem(false)).multiplier,
+            Bars::default().multiplier
+        );
+    }
+
+    #[test]
+    fn statuses_must_match_and_the_reference_must_settle() {
+        let with = |status| Outcome {
+            status: Some(status),
+            ..solved()
+        };
+        for (ours, reference, agrees, inconclusive) in [
+            (Status::Infeasible, Status::Infeasible, true, false),
+            (Status::MaxIterations, Status::Solved, false, false),
+            (Status::MaxIterations, Status::Infeasible, false, false),
+            (Status::Solved, Status::Infeasible, false, false),
+            (Status::Infeasible, Status::Solved, false, false),
+            (Status::MaxIterations, Status::MaxIterations, false, true),
+            (Status::Solved, Status::Other, false, true),
+        ] {
+            let c = check(&with(ours), &with(reference));
+            assert_eq!(
+                c.disagreement.is_none(),
+                agrees,
+                "{ours:?} vs {reference:?}"
+            );
+            assert_eq!(c.inconclusive, inconclusive, "{ours:?} vs {reference:?}");
+            assert_eq!((c.ours, c.reference), (ours, reference));
+        }
+        let none = compare(
+            &problem(false),
+            &instance(),
+            Activity::Some,
+            &solved(),
+            None,
+            &Bars::default(),
+        );
+        assert_eq!(none.disagreement.as_deref(), Some("no reference solution"));
+        let no_status = Outcome {
+            status: None,
+            ..solved()
+        };
+        assert_eq!(check(&no_status, &solved()).ours, Status::Other);
+    }
+
+    #[test]
+    fn non_finite_instances_expect_invalid_input_whatever_the_reference() {
+        let (p, inst, bars) = (problem(false), instance(), Bars::default());
+        let invalid = Outcome {
+            status: Some(Status::InvalidInput),
+            ..Outcome::default()
+        };
+        let c = compare(&p, &inst, Activity::NonFinite, &invalid, None, &bars);
+        assert!(c.disagreement.is_none());
+        assert_eq!(c.reference, Status::InvalidInput);
+        let c = compare(
+            &p,
+            &inst,
+            Activity::NonFinite,
+            &solved(),
+            Some(&solved()),
+            &bars,
+        );
+        assert!(c.disagreement.unwrap().contains("expected InvalidInput"));
+    }
+
+    #[test]
+    fn a_non_finite_value_in_a_solved_solution_is_wrong() {
+        for which in 0..3 {
+            let mut ours = solved();
+            match which {
+                0 => ours.objective = f64::NAN,
+                1 => ours.u[1][0] = f64::NAN,
+                _ => ours.x[0][0] = f64::INFINITY,
+            }
+            let d = disagreement(&ours, &solved());
+            assert!(d.starts_with("non-finite value"), "case {which}: {d}");
+        }
+    }
 }

@@ -116,12 +116,39 @@ pub fn random_instance(p: &Problem, seed: u64, activity: Activity) -> Instance {
     draw(p, seed, activity, Knobs::default())
 }
 
+/// [`random_instance`] around given dynamics (Phi, Gamma; jittered per
+/// stage when the family is time-varying): the references, the rows and
+/// their placement are drawn for these dynamics, so that the rows cut the
+/// optimum where `activity` says.
+pub fn instance_with_dynamics(
+    p: &Problem,
+    seed: u64,
+    activity: Activity,
+    phi: Matrix,
+    gamma: Matrix,
+) -> Instance {
+    draw_around(p, seed, activity, Knobs::default(), Some((phi, gamma)))
+}
+
 /// [`random_instance`] with its placement set by `knobs`.
 pub(crate) fn draw(p: &Problem, seed: u64, activity: Activity, knobs: Knobs) -> Instance {
+    draw_around(p, seed, activity, knobs, None)
+}
+
+fn draw_around(
+    p: &Problem,
+    seed: u64,
+    activity: Activity,
+    knobs: Knobs,
+    dynamics: Option<(Matrix, Matrix)>,
+) -> Instance {
     let mut rng = Rng::new(seed);
     let (n, nx, nu, nc) = (p.horizon, p.states, p.inputs, p.state_rows);
     let mechanical = nx == 2 * nu;
-    let (phi0, gamma0) = random_dynamics(p, &mut rng);
+    let (phi0, gamma0) = match dynamics {
+        Some(given) => given,
+        None => random_dynamics(p, &mut rng),
+    };
     let mut inst = Instance::default();
     for k in 0..p.num_dynamics() {
         if k == 0 {

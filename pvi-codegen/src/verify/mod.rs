@@ -23,7 +23,9 @@ pub use crate::problem::{Matrix, Problem};
 pub use clarabel::algebra::CscMatrix;
 pub use compare::{compare, Bars, Comparison};
 pub use coverage::{exercised, Coverage, Exercised};
-pub use instances::{activity_for, feasible_activity, random_instance, Activity};
+pub use instances::{
+    activity_for, feasible_activity, instance_with_dynamics, random_instance, Activity,
+};
 pub use linalg::{expm, random_spd, zero_order_hold};
 pub use params_json::{has_non_finite, parse_params};
 pub use reference::{
@@ -73,7 +75,12 @@ pub struct Outcome {
     pub status: Option<Status>,
     pub u: Vec<Vec<f64>>,
     pub x: Vec<Vec<f64>>,
+    /// Multipliers of the state rows, `y[j - 1]` for stage j.
     pub y: Vec<Vec<f64>>,
+    /// Multipliers of u_lo <= u_j and u_j <= u_hi, `[j]` for stage j
+    /// (empty when the family has no input bounds).
+    pub y_lower: Vec<Vec<f64>>,
+    pub y_upper: Vec<Vec<f64>>,
     pub objective: f64,
     pub iterations: u32,
 }
@@ -152,6 +159,8 @@ macro_rules! adapt_solver {
                     u: sol.u.iter().map(|v| v.to_vec()).collect(),
                     x: sol.x.iter().map(|v| v.to_vec()).collect(),
                     y: sol.y.iter().map(|v| v.to_vec()).collect(),
+                    y_lower: if m::INPUT_LOWER.is_some() { sol.y_lower.iter().map(|v| v.to_vec()).collect() } else { ::std::vec::Vec::new() },
+                    y_upper: if m::INPUT_UPPER.is_some() { sol.y_upper.iter().map(|v| v.to_vec()).collect() } else { ::std::vec::Vec::new() },
                     objective: sol.objective,
                     iterations: sol.info.iterations,
                 }, elapsed)

@@ -196,6 +196,7 @@ pub fn prepare_clarabel(
         solver,
         constant,
         dims: (n, nx, nu, nc, ne),
+        bounds: p.input_bounds.is_some(),
         index: (0..n).map(|j| (p.u_index(j), p.x_index(j + 1))).collect(),
     })
 }
@@ -205,6 +206,7 @@ pub struct ReferenceQp {
     solver: DefaultSolver<f64>,
     constant: f64,
     dims: (usize, usize, usize, usize, usize),
+    bounds: bool,
     index: Vec<(usize, usize)>,
 }
 
@@ -214,6 +216,16 @@ impl ReferenceQp {
         let (n, nx, nu, nc, ne) = self.dims;
         self.solver.solve();
         let sol = &self.solver.solution;
+        // the bound rows follow the state rows: u_j <= u_hi, then -u_j <= -u_lo
+        let bound_multipliers = |which: usize| -> Vec<Vec<f64>> {
+            if !self.bounds {
+                return Vec::new();
+            }
+            let at = ne + n * nc + which * n * nu;
+            (0..n)
+                .map(|j| sol.z[at + j * nu..at + (j + 1) * nu].to_vec())
+                .collect()
+        };
         let status = match sol.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => Status::Solved,
             SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
@@ -237,6 +249,8 @@ impl ReferenceQp {
             y: (0..n)
                 .map(|j| sol.z[ne + j * nc..ne + (j + 1) * nc].to_vec())
                 .collect(),
+            y_upper: bound_multipliers(0),
+            y_lower: bound_multipliers(1),
             objective: sol.obj_val + self.constant,
             iterations: sol.iterations,
         }

@@ -10,6 +10,10 @@ pub struct Report {
     pub worst_objective: f64,
     pub worst_solution: f64,
     pub worst_multiplier: f64,
+    /// Of our solutions alone: the largest min(multiplier, slack) and the
+    /// largest violation of a row or bound, relative.
+    pub worst_complementarity: f64,
+    pub worst_violation: f64,
     pub max_iterations_solved: u32,
     /// iterations -> count, over instances solved by both.
     pub iteration_histogram: std::collections::BTreeMap<u32, usize>,
@@ -60,6 +64,8 @@ impl Report {
             self.worst_objective = self.worst_objective.max(c.objective_error);
             self.worst_solution = self.worst_solution.max(c.solution_error);
             self.worst_multiplier = self.worst_multiplier.max(c.multiplier_error);
+            self.worst_complementarity = self.worst_complementarity.max(c.complementarity_error);
+            self.worst_violation = self.worst_violation.max(c.violation);
             self.max_iterations_solved = self.max_iterations_solved.max(c.iterations);
             *self.iteration_histogram.entry(c.iterations).or_default() += 1;
         }
@@ -89,8 +95,13 @@ impl std::fmt::Display for Report {
         )?;
         writeln!(
             f,
-            "worst relative differences: objective {:.2e}, solution {:.2e}, multipliers {:.2e}",
-            self.worst_objective, self.worst_solution, self.worst_multiplier
+            "worst relative differences: objective {:.2e}, solution {:.2e}, multipliers {:.2e}; \
+             our complementarity {:.2e}, our violation {:.2e}",
+            self.worst_objective,
+            self.worst_solution,
+            self.worst_multiplier,
+            self.worst_complementarity,
+            self.worst_violation
         )?;
         let statuses: Vec<String> = self
             .statuses
@@ -196,7 +207,7 @@ pub fn run_instances(
                     report.default_solution_error.max(solution_distance(&d, r));
             }
         }
-        let c = compare(activity, &ours, reference.as_ref(), bars);
+        let c = compare(p, &inst, activity, &ours, reference.as_ref(), bars);
         report.add(i, &c);
         report
             .coverage

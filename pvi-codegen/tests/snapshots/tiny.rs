@@ -196,6 +196,11 @@ pub mod tiny {
         pub x: [[f64; NX]; N],
         /// Multipliers (>= 0) of A_j x_j <= b_j, in the original row scaling.
         pub y: [[f64; NC]; N],
+        /// Multipliers (>= 0) of u_lo <= u_j: `y_lower[j]`, j = 0..N-1
+        /// (zero when the spec has no input bounds).
+        pub y_lower: [[f64; NU]; N],
+        /// Multipliers (>= 0) of u_j <= u_hi (zero without input bounds).
+        pub y_upper: [[f64; NU]; N],
         /// The cost at (u, x), constants included (and the slack penalty when soft).
         pub objective: f64,
         pub info: Info,
@@ -442,6 +447,8 @@ pub mod tiny {
                     u: [[0.0; NU]; N],
                     x: [[0.0; NX]; N],
                     y: [[0.0; NC]; N],
+                    y_lower: [[0.0; NU]; N],
+                    y_upper: [[0.0; NU]; N],
                     objective: 0.0,
                     info: Info {
                         status: Status::InvalidInput,
@@ -467,6 +474,8 @@ pub mod tiny {
                 self.solution.u = [[0.0; NU]; N];
                 self.solution.x = [[0.0; NX]; N];
                 self.solution.y = [[0.0; NC]; N];
+                self.solution.y_lower = [[0.0; NU]; N];
+                self.solution.y_upper = [[0.0; NU]; N];
                 self.solution.objective = f64::INFINITY;
                 self.solution.info = Info {
                     status: Status::InvalidInput,
@@ -1501,6 +1510,12 @@ pub mod tiny {
                 let k = if NA == N { j } else { 0 };
                 for i in 0..NC {
                     sol.y[j][i] = self.lam[j * NC + i] * self.row_scale[k][i];
+                }
+            }
+            for j in 0..N {
+                for i in 0..NU {
+                    sol.y_upper[j][i] = self.lam[N * NC + j * NU + i];
+                    sol.y_lower[j][i] = self.lam[N * NC + N * NU + j * NU + i];
                 }
             }
             sol.objective = r.objective;

@@ -60,6 +60,8 @@ pub(crate) fn solve_method(
                 self.solution.u = [[0.0; NU]; N];
                 self.solution.x = [[0.0; NX]; N];
                 self.solution.y = [[0.0; NC]; N];
+                self.solution.y_lower = [[0.0; NU]; N];
+                self.solution.y_upper = [[0.0; NU]; N];
                 self.solution.objective = f64::INFINITY;
                 self.solution.info = Info { status: Status::InvalidInput, iterations: 0, primal_residual: f64::INFINITY, dual_residual: f64::INFINITY, gap: f64::INFINITY };
                 return &self.solution;

@@ -211,6 +211,19 @@ pub(crate) fn step_methods(p: &Problem) -> TokenStream {
     } else {
         quote!()
     };
+    // the bound rows follow the state rows in lam: u_j <= u_hi, then -u_j <= -u_lo
+    let bounds_out = if p.input_bounds.is_some() {
+        quote! {
+            for j in 0..N {
+                for i in 0..NU {
+                    sol.y_upper[j][i] = self.lam[N * NC + j * NU + i];
+                    sol.y_lower[j][i] = self.lam[N * NC + N * NU + j * NU + i];
+                }
+            }
+        }
+    } else {
+        quote!()
+    };
     let slack_out = SoftRowTokens::of(p).extract;
     quote! {
         /// Farkas certificate from the multipliers: lam >= 0 with
@@ -298,6 +311,7 @@ pub(crate) fn step_methods(p: &Problem) -> TokenStream {
                 sol.x[j].copy_from_slice(&self.z[u0 + NU..u0 + NU + NX]);
             }
             #y_out
+            #bounds_out
             #slack_out
             sol.objective = r.objective;
             sol.info = Info { status, iterations, primal_residual: r.primal, dual_residual: r.dual, gap: r.gap };

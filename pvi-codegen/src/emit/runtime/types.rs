@@ -47,6 +47,11 @@ pub(crate) fn result_types(p: &Problem) -> TokenStream {
             pub x: [[f64; NX]; N],
             /// Multipliers (>= 0) of A_j x_j <= b_j, in the original row scaling.
             pub y: [[f64; NC]; N],
+            /// Multipliers (>= 0) of u_lo <= u_j: `y_lower[j]`, j = 0..N-1
+            /// (zero when the spec has no input bounds).
+            pub y_lower: [[f64; NU]; N],
+            /// Multipliers (>= 0) of u_j <= u_hi (zero without input bounds).
+            pub y_upper: [[f64; NU]; N],
             #slack_field
             /// The cost at (u, x), constants included (and the slack penalty when soft).
             pub objective: f64,
@@ -141,6 +146,8 @@ pub(crate) fn solver_new(p: &Problem, paths: Paths) -> TokenStream {
                         u: [[0.0; NU]; N],
                         x: [[0.0; NX]; N],
                         y: [[0.0; NC]; N],
+                        y_lower: [[0.0; NU]; N],
+                        y_upper: [[0.0; NU]; N],
                         #slack_zero
                         objective: 0.0,
                         info: Info { status: Status::InvalidInput, iterations: 0, primal_residual: 0.0, dual_residual: 0.0, gap: 0.0 },
