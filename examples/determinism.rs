@@ -11,21 +11,18 @@
 use pvi_codegen::verify;
 
 mod common;
+use pvi_stats::{percentile as quantile, Histogram};
 use std::collections::BTreeMap;
 use std::time::Instant;
 
 pvi_codegen::adapt_solver!(PandaPvi, pvi_generated::panda_pvi);
-
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
-}
 
 fn main() {
     let count = common::count_argument("SOLVES", 100_000);
     let problem = common::panda_problem();
     let mut adapter = PandaPvi::new();
     let mut times = Vec::with_capacity(count);
-    let mut histogram = BTreeMap::new();
+    let mut histogram = Histogram::new();
     let (mut inactive, mut active) = (Vec::new(), Vec::new());
     // [no row active, some row active] x [references on the dynamics, off them]
     let mut by_case: [[Vec<f64>; 2]; 2] = Default::default();
@@ -48,7 +45,7 @@ fn main() {
             active.push(us);
         }
         by_case[usize::from(info.iterations > 0)][usize::from(!on_dynamics(p))].push(us);
-        *histogram.entry(info.iterations).or_insert(0usize) += 1;
+        histogram.add(info.iterations);
         *statuses
             .entry(format!("{:?}", info.status))
             .or_insert(0usize) += 1;
@@ -65,6 +62,12 @@ fn main() {
         max / median
     );
     println!("statuses: {statuses:?}");
+    // every instance is feasible: a time of anything but a solve is no figure
+    assert_eq!(
+        statuses.keys().collect::<Vec<_>>(),
+        ["Solved"],
+        "{statuses:?}"
+    );
     for (name, v) in [
         ("no row active at the unconstrained optimum", &mut inactive),
         ("some row active", &mut active),
@@ -91,7 +94,7 @@ fn main() {
             }
         }
     }
-    println!("iterations (count): {histogram:?}");
+    println!("iterations (count): {histogram}");
     // The ten slowest solves and the ten with the most iterations, re-timed
     // 200 times each: their median is the solve's own cost, the first figure
     // includes whatever interrupted it.

@@ -31,7 +31,9 @@ fn main() {
         }
         times.push(elapsed);
     }
-    times.sort_by(f64::total_cmp);
-    let at = |p: f64| times[((times.len() - 1) as f64 * p) as usize];
-    println!("model tick (locked Panda, {} states): median {:.2} us, p99 {:.2} us, max {:.2} us, singular {failures}", times.len(), at(0.5), at(0.99), times[times.len() - 1]);
+    let t = pvi_stats::Summary::of(&times);
+    println!(
+        "model tick (locked Panda, {} states): median {:.2} us, p99 {:.2} us, max {:.2} us, singular {failures}",
+        t.count, t.median, t.p99, t.max
+    );
 }

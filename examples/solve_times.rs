@@ -6,16 +6,12 @@
 //! `cargo run --release --example solve_times [INSTANCES]`
 
 use pvi_codegen::verify;
+use pvi_stats::Summary;
 
 mod common;
 use std::time::Instant;
 
 pvi_codegen::adapt_solver!(PandaPvi, pvi_generated::panda_pvi);
-
-fn percentile(v: &mut [f64], q: f64) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[((v.len() - 1) as f64 * q).round() as usize]
-}
 
 fn main() {
     let count = common::count_argument("INSTANCES", 1000);
@@ -54,14 +50,17 @@ fn main() {
             clarabel_error = clarabel_error.max(verify::solution_distance(&c, &exact));
         }
     }
-    let (m_ours, p_ours) = (percentile(&mut ours, 0.5), percentile(&mut ours, 0.99));
-    let (m_ref, p_ref) = (
-        percentile(&mut reference, 0.5),
-        percentile(&mut reference, 0.99),
+    let (o, r, it) = (
+        Summary::of(&ours),
+        Summary::of(&reference),
+        Summary::of(&iterations),
     );
-    let max_ours = ours.iter().copied().fold(0.0, f64::max);
+    let (m_ours, m_ref, p_ref) = (o.median, r.median, r.p99);
     println!("panda_pvi, {count} instances (0 / some / all stages active)");
-    println!("generated: median {m_ours:.1} us, p99 {p_ours:.1} us, max {max_ours:.1} us, iterations median {} max {}", percentile(&mut iterations, 0.5), iterations.iter().copied().fold(0.0, f64::max));
+    println!(
+        "generated: median {m_ours:.1} us, p99 {:.1} us, max {:.1} us, iterations median {} max {}",
+        o.p99, o.max, it.median, it.max
+    );
     println!("  solution within {our_error:.1e} of Clarabel at 1e-11");
     println!(
         "clarabel at its default settings (setup + solve): median {m_ref:.1} us, p99 {p_ref:.1} us"

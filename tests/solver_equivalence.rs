@@ -170,8 +170,8 @@ fn panda_solves_end_in_the_active_set_finish() {
     pvi_codegen::adapt_solver!(PandaFinish, pvi_generated::panda_pvi);
     let (_, report) = family_report("panda_pvi.toml", &mut PandaFinish::new(), 1000);
     assert!(report.all_agree(), "{report}");
-    let solved: usize = report.iteration_histogram.values().sum();
-    let in_one: usize = report.iteration_histogram.range(..=1).map(|(_, c)| c).sum();
+    let h = &report.iteration_histogram;
+    let (solved, in_one) = (h.total(), h.count(0) + h.count(1));
     assert!(
         in_one as f64 >= 0.95 * solved as f64,
         "{in_one} of {solved} in at most one step\n{report}"
@@ -190,8 +190,8 @@ fn bounded_rows_solves_end_in_the_full_path_finish() {
     pvi_codegen::adapt_solver!(BoundedFinish, pvi_generated::test_specs::bounded_rows);
     let (_, report) = family_report("tests/bounded_rows.toml", &mut BoundedFinish::new(), 1);
     assert!(report.all_agree(), "{report}");
-    let in_finish = report.iteration_histogram.get(&1).copied().unwrap_or(0);
-    let constrained: usize = report.iteration_histogram.range(1..).map(|(_, c)| c).sum();
+    let h = &report.iteration_histogram;
+    let (in_finish, constrained) = (h.count(1), h.total() - h.count(0));
     assert!(
         100 * in_finish >= 35 * constrained,
         "{in_finish} of {constrained} constrained solves in the finish\n{report}"

@@ -506,7 +506,7 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
     /// The previous plan at the elapsed stage, else the nominal impedance (F_mod = 0).
     fn fallback(&self, t: f64, f_ext: &SVector<f64, D>) -> SVector<f64, D> {
         let stage = ((t - self.plan_time) / self.settings.prediction_step).floor();
-        if self.plan_len > 0 && stage >= 0.0 && (stage as usize) < self.plan_len {
+        if stage >= 0.0 && (stage as usize) < self.plan_len {
             clip(
                 self.plan[stage as usize] - f_ext - self.damping_offset(t),
                 self.settings.f_mod_limit,

@@ -31,16 +31,16 @@ pub struct Stats {
 }
 
 impl Stats {
-    pub fn of(values: &mut [f64]) -> Stats {
+    /// Median, p99 and max of `values` (zeros when empty).
+    pub fn of(values: &[f64]) -> Stats {
         if values.is_empty() {
             return Stats::default();
         }
-        values.sort_by(f64::total_cmp);
-        let at = |q: f64| values[((values.len() - 1) as f64 * q).round() as usize];
+        let s = pvi_stats::Summary::of(values);
         Stats {
-            median: at(0.5),
-            p99: at(0.99),
-            max: values[values.len() - 1],
+            median: s.median,
+            p99: s.p99,
+            max: s.max,
         }
     }
 }
@@ -117,10 +117,10 @@ pub fn compute(id: &str, run: &RunResult, dt: f64, radius: Option<f64>) -> Metri
         .map(|s| norm3(&s.position, &s.nominal))
         .sum::<f64>()
         / samples.len().max(1) as f64;
-    let mut solve: Vec<f64> = samples.iter().map(|s| s.solve_us).collect();
-    let mut tick: Vec<f64> = samples.iter().map(|s| s.tick_us).collect();
-    let mut solve_best: Vec<f64> = samples.iter().map(|s| s.solve_us_best).collect();
-    let mut tick_best: Vec<f64> = samples.iter().map(|s| s.tick_us_best).collect();
+    let solve: Vec<f64> = samples.iter().map(|s| s.solve_us).collect();
+    let tick: Vec<f64> = samples.iter().map(|s| s.tick_us).collect();
+    let solve_best: Vec<f64> = samples.iter().map(|s| s.solve_us_best).collect();
+    let tick_best: Vec<f64> = samples.iter().map(|s| s.tick_us_best).collect();
     Metrics {
         id: id.to_owned(),
         d_min,
@@ -131,10 +131,10 @@ pub fn compute(id: &str, run: &RunResult, dt: f64, radius: Option<f64>) -> Metri
         mae_position,
         min_h: samples.iter().map(|s| s.h).fold(f64::INFINITY, f64::min),
         violations,
-        solve_us: Stats::of(&mut solve),
-        tick_us: Stats::of(&mut tick),
-        solve_us_best: Stats::of(&mut solve_best),
-        tick_us_best: Stats::of(&mut tick_best),
+        solve_us: Stats::of(&solve),
+        tick_us: Stats::of(&tick),
+        solve_us_best: Stats::of(&solve_best),
+        tick_us_best: Stats::of(&tick_best),
         timing_runs: run.timing_runs,
         pace: run.pace.name(),
         iterations_max: samples.iter().map(|s| s.iterations).max().unwrap_or(0),

@@ -3,10 +3,9 @@
 //! non-finite instances) and in the solver (iterations), so that a pass
 //! says what it tested.
 
-use super::report::median;
 use super::{Activity, Instance, Outcome, Status};
 use crate::problem::Problem;
-use std::collections::BTreeMap;
+use pvi_stats::{median, Histogram};
 
 /// A row or bound is active at the optimum when its slack is at most this
 /// fraction of the row's scale (1 + |b| for a row, 1 + |bound| for a bound).
@@ -73,7 +72,7 @@ pub struct Coverage {
     pub non_finite: usize,
     /// Our iterations on every instance the reference solved.
     pub iterations: Vec<u32>,
-    pub histogram: BTreeMap<u32, usize>,
+    pub histogram: Histogram,
     /// The family has state rows (hard or soft), input bounds.
     has_rows: bool,
     has_bounds: bool,
@@ -113,7 +112,7 @@ impl Coverage {
                 self.active_row_stages += e.row_stages;
                 self.with_bounds += usize::from(e.bound);
                 self.iterations.push(iterations);
-                *self.histogram.entry(iterations).or_default() += 1;
+                self.histogram.add(iterations);
             }
             Some(Status::Infeasible) => self.infeasible += 1,
             _ => {}
@@ -171,15 +170,10 @@ impl std::fmt::Display for Coverage {
             Self::percent(self.infeasible, self.instances),
             Self::percent(self.non_finite, self.instances),
         )?;
-        let hist: Vec<String> = self
-            .histogram
-            .iter()
-            .map(|(k, v)| format!("{k}: {v}"))
-            .collect();
         write!(
             f,
             "coverage: iterations on feasible instances: {}",
-            hist.join(", ")
+            self.histogram
         )
     }
 }

@@ -3,9 +3,9 @@
 
 use super::linalg::*;
 use super::reference::reference_solve;
-use super::rng::Rng;
 use super::Instance;
 use crate::problem::{Matrix, Problem};
+use pvi_stats::Rng;
 
 /// Which constraint rows an instance makes active at the reference optimum.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

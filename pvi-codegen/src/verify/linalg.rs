@@ -1,8 +1,8 @@
 //! Dense helpers for the instance generator: products, the matrix
 //! exponential and zero-order hold, random SPD matrices, inverses.
 
-use super::rng::Rng;
 use crate::problem::Matrix;
+use pvi_stats::Rng;
 
 pub(crate) fn zeros(r: usize, c: usize) -> Matrix {
     vec![vec![0.0; c]; r]

@@ -14,7 +14,6 @@ mod linalg;
 mod params_json;
 mod reference;
 mod report;
-mod rng;
 mod targets;
 #[doc(hidden)]
 pub mod timing;
@@ -28,14 +27,12 @@ pub use instances::{
 };
 pub use linalg::{expm, random_spd, zero_order_hold};
 pub use params_json::{has_non_finite, parse_params};
+pub use pvi_stats::{Histogram, Rng, Summary};
 pub use reference::{
     prepare_clarabel, prepare_reference, qp_data, reference_solve, ClarabelSettings, QpData,
     ReferenceQp,
 };
-pub use report::{
-    harness_main, median, run, run_instances, solution_distance, targeted, Report, Verdict,
-};
-pub use rng::Rng;
+pub use report::{harness_main, run, run_instances, solution_distance, targeted, Report, Verdict};
 pub use targets::{can_be_infeasible, target_for, targeted_instance, Target};
 
 /// One parameter set of a QP family, in the layout of the generated `Params`.

@@ -157,6 +157,9 @@ pub enum ClarabelSettings {
     /// Clarabel's defaults: what a user who switches from Clarabel had, the
     /// settings speed ratios are quoted against.
     Default,
+    /// Tolerances 1e-12: the reference each timed solver's accuracy is
+    /// measured against in the bench (the reference itself included).
+    Check,
 }
 
 /// The QP in Clarabel's form with the given settings.
@@ -189,6 +192,14 @@ pub fn prepare_clarabel(
             .max_iter(200)
             .build(),
         ClarabelSettings::Default => DefaultSettingsBuilder::default().verbose(false).build(),
+        ClarabelSettings::Check => DefaultSettingsBuilder::default()
+            .verbose(false)
+            .tol_gap_abs(1e-12)
+            .tol_gap_rel(1e-12)
+            .tol_feas(1e-12)
+            .tol_ktratio(1e-10)
+            .max_iter(400)
+            .build(),
     }
     .expect("valid settings");
     let solver = DefaultSolver::new(&pm, &q, &am, &rhs, &cones, settings).ok()?;

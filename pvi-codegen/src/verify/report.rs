@@ -1,6 +1,7 @@
 //! Runs of many instances and their report; the harness binary's entry.
 
 use super::*;
+use pvi_stats::median;
 
 /// Aggregate of a run over many instances.
 #[derive(Clone, Debug, Default)]
@@ -16,7 +17,7 @@ pub struct Report {
     pub worst_violation: f64,
     pub max_iterations_solved: u32,
     /// iterations -> count, over instances solved by both.
-    pub iteration_histogram: std::collections::BTreeMap<u32, usize>,
+    pub iteration_histogram: pvi_stats::Histogram,
     /// (our status, reference status) -> count.
     pub statuses: std::collections::BTreeMap<String, usize>,
     /// (instance index, reason) of the first disagreements (at most 20).
@@ -67,7 +68,7 @@ impl Report {
             self.worst_complementarity = self.worst_complementarity.max(c.complementarity_error);
             self.worst_violation = self.worst_violation.max(c.violation);
             self.max_iterations_solved = self.max_iterations_solved.max(c.iterations);
-            *self.iteration_histogram.entry(c.iterations).or_default() += 1;
+            self.iteration_histogram.add(c.iterations);
         }
     }
 
@@ -113,16 +114,10 @@ impl std::fmt::Display for Report {
         if let Some(weak) = self.coverage.weakness() {
             writeln!(f, "warning: {weak}")?;
         }
-        let hist: Vec<String> = self
-            .iteration_histogram
-            .iter()
-            .map(|(k, v)| format!("{k}: {v}"))
-            .collect();
         writeln!(
             f,
             "iterations (solved): max {}; histogram {}",
-            self.max_iterations_solved,
-            hist.join(", ")
+            self.max_iterations_solved, self.iteration_histogram
         )?;
         let (ours, reference) = (median(&self.ours_us), median(&self.reference_us));
         let default = median(&self.default_us);
@@ -226,16 +221,6 @@ pub fn solution_distance(a: &Outcome, r: &Outcome) -> f64 {
         .zip(&r)
         .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
         / scale
-}
-
-/// The median of `v` (NaN when empty).
-pub fn median(v: &[f64]) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    let mut v = v.to_vec();
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
 }
 
 /// How a verify run ended.

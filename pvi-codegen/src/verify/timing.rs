@@ -1,6 +1,7 @@
 //! The timing harness behind `pvi-codegen scaling`: not a stable API.
 
 use super::*;
+use pvi_stats::{median, Summary};
 
 /// How long the timing run solves before it measures: the first solves of
 /// a process run slower (caches, branch predictors, the core's clock), and
@@ -71,9 +72,7 @@ pub fn timing_main(
         // `feasible_activity` cycles none, some, all
         let class = |c: usize| -> Vec<f64> { t.iter().skip(c).step_by(3).copied().collect() };
         let [none, some, all] = [0, 1, 2].map(|c| median(&class(c)));
-        let mut sorted = t.clone();
-        sorted.sort_by(f64::total_cmp);
-        let p99 = sorted[((sorted.len() - 1) as f64 * 0.99) as usize];
+        let p99 = Summary::of(t).p99;
         println!(
             "{:.2} {:.2} {} {none:.2} {some:.2} {all:.2}",
             median(t),
