@@ -16,6 +16,7 @@ use nalgebra::SVector;
 /// A spherical keep-out region.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Obstacle<const D: usize> {
+    /// Centre at t = 0.
     pub centre: SVector<f64, D>,
     /// Constant velocity (zero for a fixed obstacle).
     pub velocity: SVector<f64, D>,
@@ -24,6 +25,7 @@ pub struct Obstacle<const D: usize> {
 }
 
 impl<const D: usize> Obstacle<D> {
+    /// An obstacle at rest.
     pub fn fixed(centre: SVector<f64, D>, radius: f64) -> Self {
         Obstacle {
             centre,
@@ -58,7 +60,9 @@ impl<const D: usize> Obstacle<D> {
 
 /// One barrier row: a (2D entries) and the per-stage right-hand side.
 pub struct BarrierRow<const D: usize> {
+    /// The normal n (length D_s, or D_s + margin when planning).
     pub normal: SVector<f64, D>,
+    /// The barrier's decay rate gamma (eq. 28).
     pub gamma: f64,
 }
 

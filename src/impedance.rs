@@ -16,7 +16,9 @@ use nalgebra::{SMatrix, SVector};
 /// Cartesian stiffness and damping per axis (D = 2 sqrt(K) by default).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gains<const D: usize> {
+    /// K, per axis (N/m).
     pub stiffness: SVector<f64, D>,
+    /// D, per axis (N s/m).
     pub damping: SVector<f64, D>,
 }
 

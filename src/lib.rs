@@ -8,6 +8,8 @@
 //! - [`panda`]: parameters, kinematics, dynamics and operational space.
 //! - [`sim`]: the plant simulator.
 
+#![warn(missing_docs)]
+
 pub mod cli;
 pub mod panda;
 pub mod sim;

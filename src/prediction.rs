@@ -23,6 +23,7 @@ pub enum Predictor {
 }
 
 impl Predictor {
+    /// The scenario's spelling (`"zero"`, `"constant"`, `"linear"`), or `None`.
     pub fn parse(s: &str) -> Option<Self> {
         match s {
             "zero" => Some(Predictor::Zero),
@@ -39,6 +40,7 @@ pub const HISTORY: usize = 10;
 /// The last HISTORY force samples (a ring buffer, no allocation).
 #[derive(Clone, Debug)]
 pub struct ForcePredictor<const D: usize> {
+    /// Which prediction.
     pub kind: Predictor,
     times: [f64; HISTORY],
     forces: [SVector<f64, D>; HISTORY],
@@ -55,6 +57,7 @@ pub struct ForcePredictor<const D: usize> {
 }
 
 impl<const D: usize> ForcePredictor<D> {
+    /// A predictor without binning (every sample recorded).
     pub fn new(kind: Predictor) -> Self {
         Self::with_bin(kind, 0.0)
     }

@@ -6,9 +6,13 @@
 /// How a solve ended (the generated module's `Status`, mapped).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum QpStatus {
+    /// The generated solver solved it.
     Solved,
+    /// The iteration bound was hit.
     MaxIterations,
+    /// The problem was proved infeasible.
     Infeasible,
+    /// A parameter was not finite.
     InvalidInput,
     /// The hard problem was infeasible or stalled; its soft-row twin was
     /// solved (see [`SoftFallback`]).
@@ -16,6 +20,7 @@ pub enum QpStatus {
 }
 
 impl QpStatus {
+    /// The status as metrics.json and log.csv spell it.
     pub fn name(self) -> &'static str {
         match self {
             QpStatus::Solved => "solved",
@@ -34,8 +39,11 @@ impl QpStatus {
 pub trait MpcQp {
     /// Horizon N, states NX, inputs NU, state rows NC.
     fn dims(&self) -> (usize, usize, usize, usize);
+    /// Entry (r, c) of Phi (every stage).
     fn set_phi(&mut self, r: usize, c: usize, v: f64);
+    /// Entry (r, c) of Gamma (every stage).
     fn set_gamma(&mut self, r: usize, c: usize, v: f64);
+    /// Entry i of x_0.
     fn set_x0(&mut self, i: usize, v: f64);
     /// xr_j, j = 1..=N.
     fn set_x_ref(&mut self, j: usize, i: usize, v: f64);
@@ -45,6 +53,7 @@ pub trait MpcQp {
     fn set_row(&mut self, row: usize, k: usize, v: f64);
     /// b_j of row `row`, j = 1..=N.
     fn set_rhs(&mut self, j: usize, row: usize, v: f64);
+    /// Solves; the status and the Newton steps taken.
     fn solve(&mut self) -> (QpStatus, u32);
     /// Planned u_j of the last solve.
     fn input(&self, j: usize, i: usize) -> f64;
@@ -67,6 +76,7 @@ macro_rules! impl_mpc_qp {
             params: ::std::boxed::Box<$($m)::+::Params>,
         }
         impl $name {
+            /// The solver and zeroed parameters.
             pub fn new() -> Self {
                 $name {
                     solver: ::std::boxed::Box::new($($m)::+::Solver::new()),
@@ -126,7 +136,9 @@ macro_rules! impl_mpc_qp {
 /// feasible for any parameters, so a finite input always gives a plan; its
 /// exact penalty makes it the hard solution whenever that exists.
 pub struct SoftFallback<H: MpcQp, S: MpcQp> {
+    /// The hard-row solver, tried first.
     pub hard: H,
+    /// The soft-row solver, tried when the hard one does not solve.
     pub soft: S,
     soft_in_use: bool,
 }

@@ -24,16 +24,22 @@ use nalgebra::{Matrix3, Rotation3, SVector, Vector3, Vector6};
 /// Rotational impedance (N m / rad and N m s / rad).
 #[derive(Clone, Copy, Debug)]
 pub struct RotationalGains {
+    /// N m / rad.
     pub stiffness: f64,
+    /// N m s / rad.
     pub damping: f64,
 }
 
 /// One tick of the Panda controller.
 #[derive(Clone, Copy, Debug)]
 pub struct PandaTick {
+    /// Commanded joint torques (N m).
     pub tau: SVector<f64, 6>,
+    /// The Cartesian controller's record of the tick.
     pub record: Record<3>,
+    /// Flange position (m).
     pub position: Vector3<f64>,
+    /// Flange velocity (m/s).
     pub velocity: Vector3<f64>,
     /// Commanded translational force F_t.
     pub force: Vector3<f64>,
@@ -41,9 +47,13 @@ pub struct PandaTick {
 
 /// The PVI (or 1-step) controller for the locked Panda.
 pub struct PandaController<S: MpcQp> {
+    /// The arm's model (joint 7 locked).
     pub model: Panda<6>,
+    /// The Cartesian MPC.
     pub mpc: CartesianMpc<S, 3, 6, 9>,
+    /// Rotational impedance gains.
     pub rotational: RotationalGains,
+    /// The orientation the rotational impedance holds.
     pub orientation: Matrix3<f64>,
     /// Ticks whose operational-space model was unavailable (near a singularity).
     pub model_faults: u64,
@@ -70,6 +80,7 @@ pub const DISTURBANCE_TIME_CONSTANT: f64 = 1.0;
 pub const OBSERVER_GAIN: f64 = 50.0;
 
 impl<S: MpcQp> PandaController<S> {
+    /// The controller around `mpc`, holding the flange's orientation at `q0`'s.
     pub fn new(
         model: Panda<6>,
         mpc: CartesianMpc<S, 3, 6, 9>,

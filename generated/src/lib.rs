@@ -5,7 +5,34 @@
 //! - [`panda_one_step`]: the 1-step baseline (N = 1).
 //! - [`di2d`]: the 2-D double integrator of the paper's section V.
 //! - [`panda_pvi_soft`]: the PVI QP with soft barrier rows (the controller's fallback when the hard one is infeasible).
+//!
+//! Every module has the same shape (docs/solver-contract.md in the repository):
+//! fill `Params`, call `Solver::solve`, read `Solution` and its `Info`.
+//!
+//! ```
+//! use pvi_generated::di2d::{Params, Solver, Status, N};
+//!
+//! // a unit mass per axis, 0.1 s steps: state (x, y, vx, vy), input a force
+//! let (dt, mut p) = (0.1, Params::default());
+//! for i in 0..2 {
+//!     p.phi[i][i] = 1.0;
+//!     p.phi[i][2 + i] = dt;
+//!     p.phi[2 + i][2 + i] = 1.0;
+//!     p.gamma[i][i] = 0.5 * dt * dt;
+//!     p.gamma[2 + i][i] = dt;
+//! }
+//! p.x0 = [0.0, 0.0, 1.0, 0.0]; // moving along x at 1 m/s
+//! p.a[0] = [1.0, 0.0, 0.0, 0.0]; // and a wall: x <= 0.2 at every stage
+//! p.b = [[0.2]; N];
+//! let mut solver = Solver::new(); // a fixed-size workspace: no allocation from here on
+//! let solution = solver.solve(&p);
+//! assert_eq!(solution.info.status, Status::Solved, "{:?}", solution.info);
+//! assert!(solution.x.iter().all(|x| x[0] <= 0.2 + 1e-9), "the wall holds");
+//! assert!(solution.y.iter().any(|y| y[0] > 0.0), "and binds somewhere");
+//! assert!(solution.u[0][0] < 0.0, "so the first force brakes");
+//! ```
 #![no_std]
+#![warn(missing_docs)]
 
 include!(concat!(env!("OUT_DIR"), "/panda_pvi.rs"));
 include!(concat!(env!("OUT_DIR"), "/panda_one_step.rs"));

@@ -26,6 +26,7 @@
 //! // src/lib.rs:  include!(concat!(env!("OUT_DIR"), "/panda_pvi.rs"));
 //! ```
 
+#![warn(missing_docs)]
 // Dense linear algebra on small matrices reads best with explicit indices.
 #![allow(clippy::needless_range_loop)]
 

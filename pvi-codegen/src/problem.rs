@@ -39,6 +39,7 @@ pub struct Problem {
     pub input_bounds: Option<InputBounds>,
     /// The state rows made soft with slacks and an exact penalty.
     pub soft_rows: Option<SoftRows>,
+    /// Iteration bound, tolerance, refinement, regularisation, ordering and code mode.
     pub settings: Settings,
 }
 
@@ -60,9 +61,12 @@ pub struct SoftRows {
     pub quadratic: f64,
 }
 
+/// Constant input bounds u_lo <= u_j <= u_hi, the same at every stage.
 #[derive(Clone, Debug, PartialEq)]
 pub struct InputBounds {
+    /// u_lo, NU entries.
     pub lower: Vec<f64>,
+    /// u_hi, NU entries (each above its u_lo).
     pub upper: Vec<f64>,
 }
 
@@ -130,7 +134,7 @@ impl Default for Settings {
 /// How the factorisation, the solves and the KKT products are written out.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CodeChoice {
-    /// The plan's choice ([`crate::plan`]).
+    /// The plan's choice (the `plan` module).
     Auto,
     /// Every operation on its own line, indices as literals.
     Unrolled,
@@ -139,6 +143,7 @@ pub enum CodeChoice {
 }
 
 impl CodeChoice {
+    /// The spec's spelling (`"auto"`, `"unrolled"`, `"looped"`), or `None`.
     pub fn parse(s: &str) -> Option<Self> {
         match s {
             "auto" => Some(Self::Auto),
@@ -168,6 +173,7 @@ pub enum OrderingChoice {
 }
 
 impl OrderingChoice {
+    /// The spec's spelling (`"auto"`, `"min_degree"`, `"stagewise"`, `"schur"`, `"range_space"`), or `None`.
     pub fn parse(s: &str) -> Option<Self> {
         match s {
             "auto" => Some(Self::Auto),
@@ -193,7 +199,7 @@ impl Problem {
             0
         }
     }
-    /// Index of sigma_j[i] (j = 1..N) in z: after x_N.
+    /// Index of `sigma_j[i]` (j = 1..N) in z: after x_N.
     pub fn slack_index(&self, j: usize, i: usize) -> usize {
         self.horizon * (self.inputs + self.states) + (j - 1) * self.state_rows + i
     }

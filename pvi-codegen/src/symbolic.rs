@@ -95,10 +95,15 @@ pub struct Symbolic {
 /// Every candidate order's cost, for `check` to report.
 #[derive(Clone, Debug)]
 pub struct Candidate {
+    /// The elimination order this analysis is of.
     pub strategy: Strategy,
+    /// Non-zeros of the factor L.
     pub nnz_l: usize,
+    /// Floating-point operations of one factorisation.
     pub flops_factor: u64,
+    /// Of those, the ones on entries known at generation time (done once per solve).
     pub flops_static: u64,
+    /// Of those, the ones repeated at every Newton step.
     pub flops_dynamic: u64,
     /// Estimated flops of one solve: setup plus ITERATIONS_ESTIMATE iterations
     /// (factorisation part and two solves each).

@@ -35,12 +35,12 @@ fn macro_expansion_equals_the_generated_file() {
 fn inline_form_lowers_to_the_same_problem() {
     let inline = pvi_codegen::front::expand(
         quote!(PandaPvi<horizon = 10, states = 6, inputs = 3> {
-            state_weight = diag(1, 1, 1, 1, 1, 1),
-            input_weight = diag(0.1, 0.1, 0.1),
-            state_rows = 1,
-            state_matrix = "shared",
-            max_iterations = 30,
-            tolerance = 1e-9,
+            cost.state = diag(1, 1, 1, 1, 1, 1),
+            cost.input = diag(0.1, 0.1, 0.1),
+            constraints.state_rows = 1,
+            constraints.state_matrix = "shared",
+            solver.max_iterations = 30,
+            solver.tolerance = 1e-9,
         }),
         ".",
     )
@@ -61,9 +61,9 @@ fn bad_input_is_a_compile_error_not_a_panic() {
         quote!(123),
         quote!(Foo),
         quote!(Foo { x = }),
-        quote!(Foo<horizon = 0, states = 1, inputs = 1> { state_weight = diag(1), input_weight = diag(1) }),
-        quote!(Foo<horizon = 2, states = 1, inputs = 1> { state_weight = diag(x), input_weight = diag(1) }),
-        quote!(Foo<horizon = 2, states = 1, inputs = 1> { state_weight = diag(-1), input_weight = [[1]] }),
+        quote!(Foo<horizon = 0, states = 1, inputs = 1> { cost.state = diag(1), cost.input = diag(1) }),
+        quote!(Foo<horizon = 2, states = 1, inputs = 1> { cost.state = diag(x), cost.input = diag(1) }),
+        quote!(Foo<horizon = 2, states = 1, inputs = 1> { cost.state = diag(-1), cost.input = [[1]] }),
         quote!("no/such/file.toml"),
     ];
     for input in inputs {
@@ -76,11 +76,11 @@ fn bad_input_is_a_compile_error_not_a_panic() {
 fn inline_code_mode_reaches_the_generator() {
     let looped = pvi_codegen::front::expand(
         quote!(Tiny<horizon = 6, states = 2, inputs = 1> {
-            state_weight = diag(1, 1),
-            input_weight = diag(0.1),
-            state_rows = 1,
-            ordering = "stagewise",
-            code = "looped",
+            cost.state = diag(1, 1),
+            cost.input = diag(0.1),
+            constraints.state_rows = 1,
+            solver.ordering = "stagewise",
+            solver.code = "looped",
         }),
         ".",
     )
@@ -88,13 +88,60 @@ fn inline_code_mode_reaches_the_generator() {
     assert!(looped.contains("for rep in 0"), "{looped}");
     let bad = pvi_codegen::front::expand(
         quote!(Tiny<horizon = 6, states = 2, inputs = 1> {
-            state_weight = diag(1, 1),
-            input_weight = diag(0.1),
-            code = "rolled",
+            cost.state = diag(1, 1),
+            cost.input = diag(0.1),
+            solver.code = "rolled",
         }),
         ".",
     )
     .to_string();
     assert!(bad.contains("compile_error"), "{bad}");
-    assert!(bad.contains("`code`") && bad.contains("rolled"), "{bad}");
+    assert!(
+        bad.contains("`solver.code`") && bad.contains("rolled"),
+        "{bad}"
+    );
+}
+
+#[test]
+fn inline_keys_are_the_spec_files_key_paths_and_old_names_get_a_hint() {
+    let expand = |body: TokenStream| {
+        pvi_codegen::front::expand(
+            quote!(Tiny<horizon = 2, states = 1, inputs = 1> { #body }),
+            ".",
+        )
+        .to_string()
+    };
+    let good = expand(quote!(
+        cost.state = diag(1),
+        cost.input = diag(1),
+        dynamics.affine = true
+    ));
+    assert!(!good.contains("compile_error"), "{good}");
+    assert!(good.contains("pub mod tiny"), "{good}");
+    for (old, new) in [
+        (quote!(state_weight = diag(1)), "cost.state"),
+        (quote!(input_weight = diag(1)), "cost.input"),
+        (quote!(terminal_weight = diag(1)), "cost.terminal"),
+        (quote!(state_rows = 1), "constraints.state_rows"),
+        (quote!(tolerance = 1e-8), "solver.tolerance"),
+        (quote!(affine = true), "dynamics.affine"),
+    ] {
+        let out = expand(quote!(cost.state = diag(1), cost.input = diag(1), #old));
+        assert!(out.contains(&format!("is spelled `{new}`")), "{old}: {out}");
+    }
+    let unknown = expand(quote!(
+        cost.state = diag(1),
+        cost.input = diag(1),
+        cost.stiffness = 1
+    ));
+    assert!(
+        unknown.contains("unknown key `cost.stiffness`"),
+        "{unknown}"
+    );
+    // a spec problem names the key path written
+    let wrong = expand(quote!(cost.state = diag(1, 2), cost.input = diag(1)));
+    assert!(
+        wrong.contains("`cost.state`: expected 1 numbers, found 2"),
+        "{wrong}"
+    );
 }

@@ -3,15 +3,40 @@
 //! ```ignore
 //! pvi_macros::pvi_solver!("specs/my_robot.toml");          // path relative to CARGO_MANIFEST_DIR
 //! pvi_macros::pvi_solver!(MyRobot<horizon = 10, states = 6, inputs = 3> {
-//!     state_weight = diag(1, 1, 1, 1, 1, 1),
-//!     input_weight = diag(0.1, 0.1, 0.1),
-//!     state_rows = 1,
+//!     cost.state = diag(1, 1, 1, 1, 1, 1),
+//!     cost.input = diag(0.1, 0.1, 0.1),
+//!     constraints.state_rows = 1,
 //! });
 //! ```
 //!
 //! Both expand to `pub mod <name> { ... }`, the module the build-time
-//! generator writes for the same spec (its tokens, without rendering them). Everything but parsing
-//! lives in `pvi_codegen::front`.
+//! generator writes for the same spec (its tokens, without rendering them).
+//! Inline keys are the spec file's key paths (`cost.state` is `[cost]
+//! state`). Everything but parsing lives in `pvi_codegen::front`.
+//!
+//! A double integrator held to |u| <= 1, solved once:
+//!
+//! ```
+//! pvi_macros::pvi_solver!(Tiny<horizon = 5, states = 2, inputs = 1> {
+//!     cost.state = diag(1, 0.1),
+//!     cost.input = diag(0.01),
+//!     constraints.input_lower = [-1],
+//!     constraints.input_upper = [1],
+//! });
+//!
+//! let mut params = tiny::Params::default(); // references x_ref, u_ref stay 0
+//! params.phi = [[1.0, 0.1], [0.0, 1.0]];    // position and velocity, 0.1 s steps
+//! params.gamma = [[0.005], [0.1]];
+//! params.x0 = [1.0, 0.0];                   // 1 m away, at rest
+//! let mut solver = tiny::Solver::new();
+//! let solution = solver.solve(&params);
+//! assert_eq!(solution.info.status, tiny::Status::Solved);
+//! // it pushes back as hard as it may: the lower bound binds, with a multiplier
+//! assert!((solution.u[0][0] + 1.0).abs() < 1e-9);
+//! assert!(solution.y_lower[0][0] > 0.0 && solution.y_upper[0][0] == 0.0);
+//! ```
+
+#![warn(missing_docs)]
 
 use proc_macro::TokenStream;
 

@@ -15,6 +15,7 @@ use clap::{Parser, Subcommand};
     after_help = "Exit codes: 0 success, 1 the job ran and failed, 2 usage error."
 )]
 pub struct Cli {
+    /// What to run.
     #[command(subcommand)]
     pub command: Command,
 }

@@ -29,7 +29,7 @@ struct Request {
 /// `pvi panda`'s arguments.
 #[derive(clap::Args, Debug)]
 pub struct PandaArgs {
-    /// Joint angles q1,...,q7 [rad].
+    /// Joint angles q1,...,q7 (rad).
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true, required = true, value_parser = finite)]
     pub q: Vec<f64>,
     /// Joint velocities [rad/s] (default 0).

@@ -92,11 +92,13 @@ impl<const D: usize> Trajectory<D> {
 /// Settings of one controller.
 #[derive(Clone, Copy, Debug)]
 pub struct Settings<const D: usize> {
+    /// Cartesian stiffness K and damping D.
     pub gains: Gains<D>,
     /// Class-K gain gamma of the barrier.
     pub gamma: f64,
     /// Prediction step Ts (0.1 s for PVI, the control period for the 1-step baseline).
     pub prediction_step: f64,
+    /// How the external force is predicted over the horizon.
     pub predictor: Predictor,
     /// Bound on |F_mod| (N): a last safety net on the solver's output.
     pub f_mod_limit: f64,
@@ -147,12 +149,15 @@ impl Faults {
         (Faults::TORQUE_CLIPPED, "torque_clipped"),
     ];
 
+    /// Any flag set.
     pub fn any(self) -> bool {
         self.0 != 0
     }
+    /// Every flag of `f` set.
     pub fn contains(self, f: Faults) -> bool {
         self.0 & f.0 == f.0
     }
+    /// Sets the flags of `f`.
     pub fn insert(&mut self, f: Faults) {
         self.0 |= f.0;
     }
@@ -171,11 +176,15 @@ impl std::ops::BitOrAssign for Faults {
 /// What one control period did.
 #[derive(Clone, Copy, Debug)]
 pub struct Record<const D: usize> {
+    /// F_mod, the force added to the impedance law (N).
     pub f_mod: SVector<f64, D>,
     /// Smallest h over the obstacles at the current position.
     pub h: f64,
+    /// How the solve ended.
     pub status: QpStatus,
+    /// Newton steps of the solve.
     pub iterations: u32,
+    /// The solve's wall time (us).
     pub solve_us: f64,
     /// The fallback (previous plan or nominal) was used.
     pub fallback: bool,
@@ -186,11 +195,15 @@ pub struct Record<const D: usize> {
 /// The Cartesian part of the controller for D axes (NX = 2D states, K = 3D
 /// for the augmented exponential), driving any generated solver `S`.
 pub struct CartesianMpc<S: MpcQp, const D: usize, const NX: usize, const K: usize> {
+    /// The generated solver.
     pub qp: S,
+    /// Gains, horizon step, predictor, limits.
     pub settings: Settings<D>,
+    /// The reference p_d(t).
     pub reference: Trajectory<D>,
     obstacles: [Obstacle<D>; MAX_OBSTACLES],
     num_obstacles: usize,
+    /// The external force's predictor (fed by `step`).
     pub predictor: ForcePredictor<D>,
     plan: [SVector<f64, D>; 64],
     plan_len: usize,
@@ -286,6 +299,7 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
         Ok(mpc)
     }
 
+    /// The obstacles, one QP row each.
     pub fn obstacles(&self) -> &[Obstacle<D>] {
         &self.obstacles[..self.num_obstacles]
     }

@@ -236,8 +236,8 @@ fn assert_loaded_as_defined(m: &CartesianMpc<RecordingQp, 2, 4, 6>, s: &Measurem
         v_d[0] - s.pdot[0],
         v_d[1] - s.pdot[1],
     ];
-    for i in 0..4 {
-        assert!(close(qp.x0[i], x0[i]), "x0[{i}] {} != {}", qp.x0[i], x0[i]);
+    for (i, (loaded, defined)) in qp.x0.iter().zip(&x0).enumerate() {
+        assert!(close(*loaded, *defined), "x0[{i}] {loaded} != {defined}");
     }
     // ur_j = F_hat(t + j Ts) + the damping offset, xr_{j+1} = Phi xr_j + Gamma ur_j (force units).
     let mut xr = nalgebra::Vector4::from(x0);

@@ -16,6 +16,7 @@ use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
 /// The Panda with N active joints.
 #[derive(Clone, Debug)]
 pub struct Panda<const N: usize> {
+    /// The parameters the model was built from.
     pub params: PandaParams,
     /// Angle of joint 7 when it is locked (N = 6).
     pub locked_angle: f64,
@@ -30,14 +31,17 @@ pub struct ModelState<const N: usize> {
     pub link_positions: [Vector3<f64>; 7],
     /// Flange (panda_link8) position and rotation.
     pub position: Vector3<f64>,
+    /// Orientation of the flange in the base frame.
     pub rotation: Matrix3<f64>,
     /// Geometric Jacobian at the flange, linear rows first.
     pub jacobian: SMatrix<f64, 6, N>,
     /// Its time derivative at (q, qd).
     pub jacobian_dot: SMatrix<f64, 6, N>,
+    /// M(q).
     pub mass_matrix: SMatrix<f64, N, N>,
     /// C(q, qd) with dM/dt - 2C skew-symmetric.
     pub coriolis_matrix: SMatrix<f64, N, N>,
+    /// g(q), the gravity torques.
     pub gravity: SVector<f64, N>,
     /// Flange velocity [v; w].
     pub flange_velocity: Vector6<f64>,

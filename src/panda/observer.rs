@@ -30,6 +30,7 @@ pub struct MomentumObserver {
 }
 
 impl MomentumObserver {
+    /// An observer with the given gain (1/s): larger is faster and noisier.
     pub fn new(gain: f64) -> Self {
         MomentumObserver {
             gain,

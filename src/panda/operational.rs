@@ -21,7 +21,12 @@ pub enum SingularityError {
     /// The mass matrix was not positive definite (numerically).
     MassMatrix,
     /// J's smallest singular value is below the threshold.
-    Singular { sigma_min: f64, condition: f64 },
+    Singular {
+        /// The bound on J's smallest singular value.
+        sigma_min: f64,
+        /// The bound on J's condition number.
+        condition: f64,
+    },
 }
 
 impl fmt::Display for SingularityError {
@@ -68,9 +73,13 @@ pub fn lambda_inv_translational<const N: usize>(
 /// The translational model of the MPC and the full 6 x 6 quantities.
 #[derive(Clone, Copy, Debug)]
 pub struct OperationalSpace {
+    /// Lambda_inv = J_v M^-1 J_v' (3 x 3).
     pub lambda_inv: Matrix3<f64>,
+    /// Xi = [J M^-1 C J^-1 - Jdot J^-1]_tt, the translational block of M_xi^-1 C_xi.
     pub xi: Matrix3<f64>,
+    /// M_xi = J^-T M J^-1, the 6 x 6 operational-space inertia (paper (8)).
     pub m_xi: Matrix6<f64>,
+    /// C_xi = J^-T (C - M J^-1 Jdot) J^-1, its Coriolis matrix (paper (9)).
     pub c_xi: Matrix6<f64>,
     /// 1 / ||J^-1||_F: a lower bound on J's smallest singular value (>= sigma_min / sqrt 6).
     pub sigma_min: f64,

@@ -12,12 +12,19 @@ pub const PANDA_TOML: &str = include_str!("../../data/panda.toml");
 /// q = 0 (`Trans(xyz) * Rot(rpy)`, then `Rot(z, q)`), and its limits.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Joint {
+    /// The joint's name in the URDF.
     pub name: String,
+    /// Joint origin in the parent frame (m).
     pub origin: Vector3<f64>,
+    /// Joint frame rotation in the parent frame.
     pub rotation: Matrix3<f64>,
+    /// Lower position limit (rad).
     pub lower: f64,
+    /// Upper position limit (rad).
     pub upper: f64,
+    /// Velocity limit (rad/s).
     pub velocity: f64,
+    /// Torque (effort) limit (N m).
     pub effort: f64,
 }
 
@@ -25,20 +32,26 @@ pub struct Joint {
 /// mass, both in the link frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LinkInertia {
+    /// Link mass (kg).
     pub mass: f64,
+    /// Centre of mass in the link frame (m).
     pub com: Vector3<f64>,
+    /// Inertia about the centre of mass, in the link frame (kg m^2).
     pub inertia: Matrix3<f64>,
 }
 
 /// Everything the model needs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PandaParams {
+    /// The seven joints, base to flange.
     pub joints: [Joint; 7],
     /// Links 1..7 (index 0 is link 1).
     pub links: [LinkInertia; 7],
     /// Flange (panda_link8) in the link-7 frame.
     pub flange_origin: Vector3<f64>,
+    /// The flange frame's rotation in the last link's frame.
     pub flange_rotation: Matrix3<f64>,
+    /// Gravity in the base frame (m/s^2).
     pub gravity: Vector3<f64>,
     /// The angle joint 7 is locked at in the 6-joint model.
     pub locked_angle: f64,

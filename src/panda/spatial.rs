@@ -4,7 +4,7 @@
 
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
-/// [a]x: a x b = skew(a) b.
+/// `[a]x`: a x b = skew(a) b.
 pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
 }

@@ -6,13 +6,18 @@ use std::fmt::Write;
 
 /// One curve of a chart.
 pub struct Series {
+    /// Legend entry.
     pub label: String,
+    /// SVG colour.
     pub color: &'static str,
+    /// Drawn dashed.
     pub dashed: bool,
+    /// (x, y) points.
     pub points: Vec<(f64, f64)>,
 }
 
 impl Series {
+    /// A solid series.
     pub fn new(label: &str, color: &'static str, points: Vec<(f64, f64)>) -> Self {
         Series {
             label: label.to_owned(),
@@ -21,6 +26,7 @@ impl Series {
             points,
         }
     }
+    /// The same series, dashed.
     pub fn dashed(mut self) -> Self {
         self.dashed = true;
         self
@@ -29,14 +35,19 @@ impl Series {
 
 /// One panel: axes, labels and curves.
 pub struct Panel {
+    /// Title above the plot.
     pub title: String,
+    /// Label of the x axis.
     pub x_label: String,
+    /// Label of the y axis.
     pub y_label: String,
+    /// The series drawn.
     pub series: Vec<Series>,
     /// Horizontal reference lines (value, label).
     pub levels: Vec<(f64, String)>,
 }
 
+/// Colours for series in order.
 pub const COLORS: [&str; 6] = [
     "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#555555",
 ];

@@ -45,6 +45,7 @@ pub enum Friction {
 }
 
 impl Friction {
+    /// Every model, in the order of the docs.
     pub const ALL: [Friction; 3] = [Friction::None, Friction::Smooth, Friction::Sticking];
 
     /// `none`, `smooth` or `sticking`.
@@ -52,6 +53,7 @@ impl Friction {
         Self::ALL.into_iter().find(|f| f.name() == name)
     }
 
+    /// The scenario's spelling.
     pub fn name(self) -> &'static str {
         match self {
             Self::None => "none",

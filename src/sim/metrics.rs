@@ -23,10 +23,14 @@ pub const T_DUR_THRESHOLD: f64 = 0.5;
 /// |p - p_nominal| above this counts towards deviation_s (m).
 pub const DEVIATION_THRESHOLD: f64 = 0.002;
 
+/// Median, p99 and max of a per-tick quantity.
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct Stats {
+    /// The 0.5-quantile.
     pub median: f64,
+    /// The 0.99-quantile.
     pub p99: f64,
+    /// The largest value.
     pub max: f64,
 }
 
@@ -45,37 +49,59 @@ impl Stats {
     }
 }
 
+/// The metrics of one scenario run (metrics.json).
 #[derive(Clone, Debug, Serialize)]
 pub struct Metrics {
+    /// The scenario's id.
     pub id: String,
+    /// Smallest distance to an obstacle's centre (m).
     pub d_min: f64,
+    /// |p - p_d| at the end (m).
     pub final_error: f64,
+    /// Time F_mod exceeds `t_dur_threshold` (s).
     pub t_dur: f64,
+    /// The threshold behind `t_dur` (N).
     pub t_dur_threshold: f64,
+    /// Time the controlled run deviates from the nominal one by more than 1 cm (s).
     pub deviation_s: f64,
+    /// Mean |p - p_nominal| over the run (m), eq. (75).
     pub mae_position: f64,
+    /// Smallest h = |p - p_obs|^2 - D_s^2.
     pub min_h: f64,
+    /// Samples inside D_s by more than the 1 mm allowance.
     pub violations: usize,
+    /// Solve times (us) of one run.
     pub solve_us: Stats,
+    /// Tick times (us) of one run.
     pub tick_us: Stats,
     /// Per control period the smallest time over `timing_runs` identical
     /// runs, then the statistics: the cost of the code with the operating
     /// system's interruptions filtered out (`tick_us` itself after one run).
     pub solve_us_best: Stats,
+    /// (see `solve_us_best`)
     pub tick_us_best: Stats,
+    /// Controlled runs behind the best-of times.
     pub timing_runs: usize,
     /// How the controlled runs spaced their ticks (`sim::pace`).
     pub pace: &'static str,
+    /// Most Newton steps of a tick's solve.
     pub iterations_max: u32,
+    /// Ticks whose QP was not Solved.
     pub non_solved: u64,
+    /// Ticks planned by the soft-row QP.
     pub soft_solved: u64,
+    /// Ticks with any fault flag.
     pub faults: usize,
+    /// Ticks per fault flag.
     pub fault_ticks: BTreeMap<&'static str, usize>,
+    /// Largest commanded joint torque (N m).
     pub tau_max: f64,
     /// Largest |tau_i| / effort_i of any joint at any tick (at most 1 when
     /// every joint stays within its own effort limit).
     pub effort_ratio_max: f64,
+    /// Ticks with a non-finite command.
     pub non_finite_outputs: usize,
+    /// Control periods simulated.
     pub samples: usize,
 }
 

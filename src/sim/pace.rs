@@ -23,8 +23,10 @@ pub enum Pace {
 }
 
 impl Pace {
+    /// Every pace, in the order of the docs.
     pub const ALL: [Pace; 3] = [Pace::Free, Pace::Sleep, Pace::Spin];
 
+    /// The command line's spelling.
     pub fn name(self) -> &'static str {
         match self {
             Pace::Free => "free",
@@ -33,6 +35,7 @@ impl Pace {
         }
     }
 
+    /// From the command line's spelling, or `None`.
     pub fn parse(name: &str) -> Option<Pace> {
         Pace::ALL.into_iter().find(|p| p.name() == name)
     }
@@ -46,6 +49,7 @@ pub struct Clock {
 }
 
 impl Clock {
+    /// A clock for ticks of `period` seconds at `pace`.
     pub fn start(pace: Pace, period: f64) -> Clock {
         Clock {
             pace,

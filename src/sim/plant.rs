@@ -49,16 +49,22 @@ impl Default for PlantLimits {
 /// A simulated arm with N active joints.
 #[derive(Clone, Debug)]
 pub struct Plant<const N: usize> {
+    /// The arm's model.
     pub model: Panda<N>,
+    /// Joint angles (rad).
     pub q: SVector<f64, N>,
+    /// Joint velocities (rad/s).
     pub qd: SVector<f64, N>,
+    /// Simulated time (s).
     pub time: f64,
+    /// Torque and joint limits the plant enforces.
     pub limits: PlantLimits,
     /// Joint friction of the real arm (Gaz et al. 2019), unknown to the controller.
     pub friction: Friction,
 }
 
 impl<const N: usize> Plant<N> {
+    /// At rest at `q`, time 0.
     pub fn new(model: Panda<N>, q: SVector<f64, N>) -> Self {
         Plant {
             model,

@@ -16,26 +16,40 @@ use std::time::Instant;
 /// One control period of a run (positions padded to 3-D for the 2-D case).
 #[derive(Clone, Debug, Default)]
 pub struct Sample {
+    /// Time (s).
     pub t: f64,
+    /// Flange (or mass) position (m).
     pub position: [f64; 3],
+    /// Velocity (m/s).
     pub velocity: [f64; 3],
+    /// Reference p_d(t) (m).
     pub reference: [f64; 3],
     /// The same time's position in the nominal run (filled by [`run`]).
     pub nominal: [f64; 3],
+    /// Commanded Cartesian force F_t (N).
     pub force: [f64; 3],
+    /// F_mod (N).
     pub f_mod: [f64; 3],
+    /// The true external force (N).
     pub f_ext: [f64; 3],
+    /// Smallest h over the obstacles.
     pub h: f64,
+    /// Smallest distance to an obstacle's centre (m).
     pub distance: f64,
+    /// The solve's status name.
     pub status: &'static str,
+    /// Newton steps of the solve.
     pub iterations: u32,
+    /// Solve time (us).
     pub solve_us: f64,
+    /// Whole tick time (us).
     pub tick_us: f64,
     /// The smallest `solve_us` of this control period over the timing runs
     /// of [`run_timed`] (`solve_us` itself after one run).
     pub solve_us_best: f64,
     /// The same for `tick_us`.
     pub tick_us_best: f64,
+    /// What went wrong this tick.
     pub faults: Faults,
     /// Largest commanded joint torque magnitude (N m; 0 for the double integrator).
     pub tau_max: f64,
@@ -48,7 +62,9 @@ pub struct Sample {
 
 /// The controlled and nominal runs of a scenario.
 pub struct RunResult {
+    /// One sample per control period.
     pub samples: Vec<Sample>,
+    /// Ticks whose QP was not Solved.
     pub non_solved: u64,
     /// Ticks planned by the soft-row QP.
     pub soft_solved: u64,

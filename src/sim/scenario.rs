@@ -19,7 +19,9 @@ pub enum Robot {
 /// Which generated solver drives the controller.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ControllerKind {
+    /// The PVI controller (N = 10).
     Pvi,
+    /// The 1-step baseline (N = 1).
     OneStep,
 }
 
@@ -31,13 +33,18 @@ pub struct Push {
     /// "ramp_hold": linear from 0 to amplitude over `ramp`, held, and back to 0
     /// over the last `release` seconds (0: let go at once).
     pub profile: String,
+    /// Peak force (N).
     pub amplitude: f64,
     /// Unit direction of the force.
     pub direction: Vec<f64>,
+    /// When the push starts (s).
     pub start: f64,
+    /// How long it lasts (s).
     pub duration: f64,
+    /// "ramp_hold": the ramp's length (s).
     #[serde(default)]
     pub ramp: f64,
+    /// "ramp_hold": the release's length (s).
     #[serde(default)]
     pub release: f64,
 }
@@ -68,11 +75,15 @@ impl Push {
     }
 }
 
+/// An obstacle as the scenario file gives it.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObstacleSpec {
+    /// Centre at t = 0 (m).
     pub centre: Vec<f64>,
+    /// Safety distance D_s (m).
     pub radius: f64,
+    /// Constant velocity (m/s); at rest when absent.
     #[serde(default)]
     pub velocity: Option<Vec<f64>>,
     /// The obstacle jumps (perception re-detects it elsewhere) at this time.
@@ -84,7 +95,9 @@ pub struct ObstacleSpec {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Jump {
+    /// When it jumps (s).
     pub time: f64,
+    /// Where its centre goes (m).
     pub centre: Vec<f64>,
 }
 
@@ -106,6 +119,7 @@ pub struct FaultSpec {
     pub stale_force_ticks: u32,
 }
 
+/// The reference trajectory as the scenario file gives it.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ReferenceSpec {
@@ -151,23 +165,39 @@ struct File {
 /// One scenario, checked.
 #[derive(Clone, Debug)]
 pub struct Scenario {
+    /// The scenario's name (its file's stem).
     pub id: String,
+    /// What it shows.
     pub description: String,
+    /// Which plant: the Panda or the double integrator.
     pub robot: Robot,
+    /// PVI or the 1-step baseline.
     pub controller: ControllerKind,
+    /// Simulated time (s).
     pub duration: f64,
+    /// Control period (s).
     pub control_period: f64,
+    /// Prediction step Ts (s).
     pub prediction_step: f64,
+    /// Barrier decay rate gamma.
     pub gamma: f64,
+    /// Force predictor.
     pub predictor: Predictor,
+    /// Translational stiffness (N/m).
     pub stiffness: f64,
+    /// Translational damping (N s/m).
     pub damping: f64,
+    /// Rotational stiffness (N m / rad).
     pub rotational_stiffness: f64,
+    /// Standard deviation of the force sensor's noise (N).
     pub force_noise: f64,
+    /// Seed of the noise.
     pub seed: u64,
+    /// Which inertial parameters the plant uses.
     pub inertials: InertialSet,
     /// The plant's joint friction (`sim::friction`).
     pub plant_friction: Friction,
+    /// Bound on |F_mod| (N).
     pub f_mod_limit: f64,
     /// Margin added to D_s in the controller's rows (m, default 0.002).
     pub planning_margin: f64,
@@ -175,9 +205,13 @@ pub struct Scenario {
     pub absolute_damping: bool,
     /// The QP weighs changes of Cartesian acceleration, not force.
     pub acceleration_metric: bool,
+    /// The reference trajectory.
     pub reference: ReferenceSpec,
+    /// The obstacles.
     pub obstacles: Vec<ObstacleSpec>,
+    /// The operator's push, if any.
     pub push: Option<Push>,
+    /// Sensor faults.
     pub faults: FaultSpec,
     /// The paper's reported values, for the summary table.
     pub paper: toml::Table,

@@ -7,6 +7,18 @@ use std::path::{Path, PathBuf};
 /// Generate the solver for one spec into `OUT_DIR/<name>.rs` (from `build.rs`).
 ///
 /// **Arguments**: `spec`, a spec path relative to the crate's manifest directory.
+///
+/// ```
+/// # let out = std::env::temp_dir().join(format!("pvi-doc-compile-{}", std::process::id()));
+/// # std::fs::create_dir_all(&out).unwrap();
+/// # std::env::set_var("OUT_DIR", &out); // cargo sets it for a build script
+/// // build.rs
+/// let summary = pvi_codegen::compile("tests/specs/six_dof.toml")?;
+/// assert_eq!((summary.name.as_str(), summary.states, summary.inputs), ("six_dof", 12, 6));
+/// assert!(out.join("six_dof.rs").exists());
+/// // src/lib.rs: pvi_macros::include_solver!("six_dof");
+/// # Ok::<(), pvi_codegen::Error>(())
+/// ```
 pub fn compile(spec: impl AsRef<Path>) -> Result<Summary, Error> {
     Builder::new().compile(spec)
 }
@@ -20,6 +32,25 @@ pub fn compile_all<P: AsRef<Path>>(specs: &[P]) -> Result<Vec<Summary>, Error> {
 }
 
 /// Options of the `build.rs` front end.
+///
+/// ```
+/// let out = std::env::temp_dir().join(format!("pvi-doc-builder-{}", std::process::id()));
+/// std::fs::create_dir_all(&out).unwrap();
+/// let summaries = pvi_codegen::Builder::new()
+///     .out_dir(&out)
+///     .emit_rerun_if_changed(false)
+///     .compile_all(&["tests/specs/six_dof.toml", "tests/specs/long_varying.toml"])?;
+/// assert_eq!(summaries.len(), 2);
+/// for s in &summaries {
+///     assert!(out.join(format!("{}.rs", s.name)).exists());
+/// }
+/// // a bad spec is an error naming its key and line, not a panic
+/// let bad = out.join("bad.toml");
+/// std::fs::write(&bad, "name = \"bad\"\nhorizon = 0\nstates = 1\ninputs = 1\n[cost]\nstate = [1]\ninput = [1]\n").unwrap();
+/// let e = pvi_codegen::Builder::new().out_dir(&out).compile(&bad).unwrap_err();
+/// assert!(e.to_string().contains("line 2: `horizon`: must be at least 1"), "{e}");
+/// # Ok::<(), pvi_codegen::Error>(())
+/// ```
 #[derive(Clone, Debug)]
 pub struct Builder {
     out_dir: Option<PathBuf>,

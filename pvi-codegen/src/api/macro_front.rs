@@ -7,13 +7,16 @@
 //! ```text
 //! pvi_solver!("specs/panda_pvi.toml")                       // relative to CARGO_MANIFEST_DIR
 //! pvi_solver!(PandaPvi<horizon = 10, states = 6, inputs = 3> {
-//!     state_weight = diag(1, 1, 1, 1, 1, 1),
-//!     input_weight = diag(0.1, 0.1, 0.1),
-//!     state_rows = 1,
+//!     cost.state = diag(1, 1, 1, 1, 1, 1),
+//!     cost.input = diag(0.1, 0.1, 0.1),
+//!     constraints.state_rows = 1,
 //! })
 //! ```
 //!
-//! The inline form is written out as spec text, one key per line, so every
+//! Inline keys are the spec file's key paths (`cost.state` is `[cost] state`),
+//! one spelling for both forms; the names of the first inline form
+//! (`state_weight`, ...) are refused with the path to write instead. The
+//! inline form is written out as spec text, one key per line, so every
 //! diagnostic of the check pass maps back to the span of its key.
 //!
 //! *Semver exempt*: an implementation detail of `pvi-macros`.
@@ -21,6 +24,7 @@
 use crate::Problem;
 use proc_macro2::{Span, TokenStream};
 use quote::quote;
+use syn::ext::IdentExt;
 use syn::parse::{Parse, ParseStream};
 use syn::punctuated::Punctuated;
 use syn::{Expr, Ident, LitStr, Token};
@@ -68,18 +72,45 @@ fn expand_file(lit: &LitStr, manifest_dir: &str) -> syn::Result<TokenStream> {
     })
 }
 
-/// `key = value` in the inline form.
+/// `key = value` or `section.key = value` in the inline form.
 struct Entry {
+    section: Option<Ident>,
     key: Ident,
     value: Expr,
 }
 
+impl Entry {
+    /// The key path as the spec file's diagnostics spell it (`cost.state`).
+    fn path(&self) -> String {
+        match &self.section {
+            Some(s) => format!("{s}.{}", self.key),
+            None => self.key.to_string(),
+        }
+    }
+
+    /// The span of the whole key path.
+    fn span(&self) -> Span {
+        let first = self.section.as_ref().unwrap_or(&self.key).span();
+        first.join(self.key.span()).unwrap_or(first)
+    }
+}
+
 impl Parse for Entry {
     fn parse(input: ParseStream) -> syn::Result<Self> {
-        let key: Ident = input.parse()?;
+        let first = Ident::parse_any(input)?;
+        let (section, key) = if input.peek(Token![.]) {
+            input.parse::<Token![.]>()?;
+            (Some(first), Ident::parse_any(input)?)
+        } else {
+            (None, first)
+        };
         input.parse::<Token![=]>()?;
         let value: Expr = input.parse()?;
-        Ok(Entry { key, value })
+        Ok(Entry {
+            section,
+            key,
+            value,
+        })
     }
 }
 
@@ -101,6 +132,7 @@ impl Parse for Inline {
                 input.parse::<Token![=]>()?;
                 let lit: syn::Lit = input.parse()?;
                 header.push(Entry {
+                    section: None,
                     key,
                     value: Expr::Lit(syn::ExprLit { attrs: vec![], lit }),
                 });
@@ -119,29 +151,53 @@ impl Parse for Inline {
     }
 }
 
-/// Inline key -> (TOML section, TOML key).
-const KEYS: &[(&str, &str, &str)] = &[
-    ("horizon", "", "horizon"),
-    ("states", "", "states"),
-    ("inputs", "", "inputs"),
-    ("state_weight", "cost", "state"),
-    ("input_weight", "cost", "input"),
-    ("terminal_weight", "cost", "terminal"),
-    ("time_varying", "dynamics", "time_varying"),
-    ("affine", "dynamics", "affine"),
-    ("state_rows", "constraints", "state_rows"),
-    ("state_matrix", "constraints", "state_matrix"),
-    ("input_lower", "constraints", "input_lower"),
-    ("input_upper", "constraints", "input_upper"),
-    ("soft_penalty", "constraints", "soft_penalty"),
-    ("soft_quadratic", "constraints", "soft_quadratic"),
-    ("max_iterations", "solver", "max_iterations"),
-    ("tolerance", "solver", "tolerance"),
-    ("refinement_steps", "solver", "refinement_steps"),
-    ("regularisation", "solver", "regularisation"),
-    ("ordering", "solver", "ordering"),
-    ("code", "solver", "code"),
+/// The spec's keys: (TOML section, TOML key); "" is the top level.
+const KEYS: &[(&str, &str)] = &[
+    ("", "horizon"),
+    ("", "states"),
+    ("", "inputs"),
+    ("cost", "state"),
+    ("cost", "input"),
+    ("cost", "terminal"),
+    ("dynamics", "time_varying"),
+    ("dynamics", "affine"),
+    ("constraints", "state_rows"),
+    ("constraints", "state_matrix"),
+    ("constraints", "input_lower"),
+    ("constraints", "input_upper"),
+    ("constraints", "soft_penalty"),
+    ("constraints", "soft_quadratic"),
+    ("solver", "max_iterations"),
+    ("solver", "tolerance"),
+    ("solver", "refinement_steps"),
+    ("solver", "regularisation"),
+    ("solver", "ordering"),
+    ("solver", "code"),
 ];
+
+/// The key path of a name the first inline form used, for the hint.
+fn renamed(old: &str) -> Option<String> {
+    let new = match old {
+        "state_weight" => "cost.state",
+        "input_weight" => "cost.input",
+        "terminal_weight" => "cost.terminal",
+        _ => {
+            return KEYS
+                .iter()
+                .find(|(s, k)| !s.is_empty() && *k == old)
+                .map(|(s, k)| format!("{s}.{k}"))
+        }
+    };
+    Some(new.to_owned())
+}
+
+fn key_path(section: &str, key: &str) -> String {
+    if section.is_empty() {
+        key.to_owned()
+    } else {
+        format!("{section}.{key}")
+    }
+}
 
 /// CamelCase to snake_case (`PandaPvi` -> `panda_pvi`); snake_case is kept.
 fn snake(name: &str) -> String {
@@ -226,9 +282,9 @@ impl Inline {
             None => errors = Some(e),
         };
         for entry in self.header.iter().chain(&self.body) {
-            let key = entry.key.to_string();
-            match KEYS.iter().find(|(k, _, _)| *k == key) {
-                Some((_, section, toml_key)) => {
+            let path = entry.path();
+            match KEYS.iter().find(|(s, k)| key_path(s, k) == path) {
+                Some((section, toml_key)) => {
                     let slot = sections
                         .iter_mut()
                         .find(|(s, _)| s == section)
@@ -236,11 +292,17 @@ impl Inline {
                     slot.1.push((entry, toml_key));
                 }
                 None => {
-                    let known: Vec<&str> = KEYS.iter().map(|k| k.0).collect();
-                    push_err(syn::Error::new(
-                        entry.key.span(),
-                        format!("unknown key `{key}`; expected one of {}", known.join(", ")),
-                    ));
+                    let message = match renamed(&path) {
+                        Some(new) => {
+                            format!("`{path}` is spelled `{new}`, the spec file's key path")
+                        }
+                        None => {
+                            let known: Vec<String> =
+                                KEYS.iter().map(|(s, k)| key_path(s, k)).collect();
+                            format!("unknown key `{path}`; expected one of {}", known.join(", "))
+                        }
+                    };
+                    push_err(syn::Error::new(entry.span(), message));
                 }
             }
         }
@@ -259,7 +321,7 @@ impl Inline {
                 match toml_value(&entry.value) {
                     Ok(v) => {
                         text.push_str(&format!("{toml_key} = {v}\n"));
-                        lines.push(entry.key.span());
+                        lines.push(entry.span());
                     }
                     Err(e) => push_err(e),
                 }
@@ -276,13 +338,8 @@ impl Inline {
                     .and_then(|l| lines.get(l - 1))
                     .copied()
                     .unwrap_or_else(Span::call_site);
-                let inline_key = KEYS
-                    .iter()
-                    .find(|(_, s, k)| {
-                        d.key == *k && s.is_empty() || d.key.starts_with(&format!("{s}.{k}"))
-                    })
-                    .map_or(d.key.clone(), |k| k.0.to_owned());
-                let e = syn::Error::new(span, format!("`{inline_key}`: {}", d.message));
+                // the diagnostic's key is the inline key path itself
+                let e = syn::Error::new(span, format!("`{}`: {}", d.key, d.message));
                 match &mut all {
                     Some(a) => a.combine(e),
                     None => all = Some(e),

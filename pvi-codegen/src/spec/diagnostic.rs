@@ -11,6 +11,7 @@ pub struct Diagnostic {
     pub line: Option<usize>,
     /// Byte range in the source, for front ends that point at it.
     pub span: Option<std::ops::Range<usize>>,
+    /// What is wrong, and what would be right.
     pub message: String,
 }
 
@@ -19,6 +20,7 @@ pub struct Diagnostic {
 pub struct SpecErrors {
     /// Where the spec came from (a path, or `<inline>`), used as the message prefix.
     pub origin: String,
+    /// Every problem found, in the order of the file.
     pub diagnostics: Vec<Diagnostic>,
 }
 

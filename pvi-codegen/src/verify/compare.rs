@@ -49,15 +49,21 @@ impl Bars {
 /// The result of comparing one instance.
 #[derive(Clone, Debug)]
 pub struct Comparison {
+    /// Our status.
     pub ours: Status,
+    /// The reference's status (`InvalidInput` for a non-finite instance).
     pub reference: Status,
+    /// |f - f_ref| / max(1, |f_ref|).
     pub objective_error: f64,
+    /// ||(u, x) - (u, x)_ref||_inf / max(1, ||(u, x)_ref||_inf).
     pub solution_error: f64,
+    /// The largest multiplier difference over rows and bounds, relative to max(1, ||y_ref||_inf).
     pub multiplier_error: f64,
     /// The largest min(multiplier, slack) over the rows and bounds, relative.
     pub complementarity_error: f64,
     /// The largest violation of a row or bound by our solution, relative.
     pub violation: f64,
+    /// Our iterations.
     pub iterations: u32,
     /// Why the instance disagrees, if it does.
     pub disagreement: Option<String>,

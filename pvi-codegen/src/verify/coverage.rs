@@ -58,20 +58,25 @@ pub fn exercised(p: &Problem, inst: &Instance, reference: &Outcome) -> Exercised
 /// The coverage of a run.
 #[derive(Clone, Debug, Default)]
 pub struct Coverage {
+    /// Instances counted.
     pub instances: usize,
     /// Instances whose reference solved.
     pub feasible: usize,
     /// Of those, instances with some active row, and all their active stages.
     pub with_rows: usize,
+    /// Stages with an active row, summed over the feasible instances.
     pub active_row_stages: usize,
     /// Stages of the feasible instances, for the share of active stages.
     pub feasible_stages: usize,
     /// Of those, instances with some active input bound.
     pub with_bounds: usize,
+    /// Instances the reference proved infeasible.
     pub infeasible: usize,
+    /// Instances with a non-finite parameter.
     pub non_finite: usize,
     /// Our iterations on every instance the reference solved.
     pub iterations: Vec<u32>,
+    /// Our iterations on the feasible instances.
     pub histogram: Histogram,
     /// The family has state rows (hard or soft), input bounds.
     has_rows: bool,
@@ -79,6 +84,7 @@ pub struct Coverage {
 }
 
 impl Coverage {
+    /// An empty tally for `p`'s family.
     pub fn new(p: &Problem) -> Coverage {
         Coverage {
             has_rows: p.state_rows > 0,

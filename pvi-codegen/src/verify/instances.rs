@@ -30,6 +30,7 @@ pub fn feasible_activity(index: usize) -> Activity {
     [Activity::None, Activity::Some, Activity::All][index % 3]
 }
 
+/// The activity instance `index` of `p`'s family gets: [`feasible_activity`]'s cycle, with infeasible and non-finite instances mixed in where the family allows them.
 pub fn activity_for(p: &Problem, index: usize) -> Activity {
     let infeasible_possible = p.input_bounds.is_some() && p.state_rows > 0;
     match index % 10 {

@@ -44,6 +44,7 @@ pub struct Instance {
     pub gamma: Vec<Matrix>,
     /// c_j, j = 0..N-1 (empty unless affine).
     pub c: Vec<Vec<f64>>,
+    /// x_0.
     pub x0: Vec<f64>,
     /// `x_ref[j - 1]` is xr_j.
     pub x_ref: Vec<Vec<f64>>,
@@ -58,9 +59,13 @@ pub struct Instance {
 /// How a solve ended, in terms common to every generated module and Clarabel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Status {
+    /// The optimum, within the tolerance.
     Solved,
+    /// The iteration bound was hit.
     MaxIterations,
+    /// Primal infeasibility was proved.
     Infeasible,
+    /// A parameter was not finite.
     InvalidInput,
     /// A reference outcome the generated solver has no name for.
     Other,
@@ -69,21 +74,28 @@ pub enum Status {
 /// A solution in the contract's layout.
 #[derive(Clone, Debug, Default)]
 pub struct Outcome {
+    /// How the solve ended (`None`: not run).
     pub status: Option<Status>,
+    /// `u[j]` is u_j, j = 0..N-1.
     pub u: Vec<Vec<f64>>,
+    /// `x[j - 1]` is x_j, j = 1..N.
     pub x: Vec<Vec<f64>>,
     /// Multipliers of the state rows, `y[j - 1]` for stage j.
     pub y: Vec<Vec<f64>>,
     /// Multipliers of u_lo <= u_j and u_j <= u_hi, `[j]` for stage j
     /// (empty when the family has no input bounds).
     pub y_lower: Vec<Vec<f64>>,
+    /// (see `y_lower`)
     pub y_upper: Vec<Vec<f64>>,
+    /// The cost at (u, x), constants included.
     pub objective: f64,
+    /// Newton steps (interior-point iterations) taken.
     pub iterations: u32,
 }
 
 /// A generated solver behind a common, allocating interface (for tests and tools).
 pub trait GeneratedSolver {
+    /// The outcome of one instance.
     fn solve_instance(&mut self, inst: &Instance) -> Outcome {
         self.solve_timed(inst).0
     }

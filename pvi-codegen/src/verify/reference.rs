@@ -14,11 +14,17 @@ use clarabel::solver::{
 /// Built from the problem's definition, independently of the generator, for
 /// Clarabel here and for other reference solvers in the benches.
 pub struct QpData {
+    /// P, upper triangular.
     pub p: CscMatrix<f64>,
+    /// q.
     pub q: Vec<f64>,
+    /// A: the equality rows, then the inequality rows.
     pub a: CscMatrix<f64>,
+    /// b, in A's row order.
     pub b: Vec<f64>,
+    /// How many of the first rows are equalities (the dynamics).
     pub equalities: usize,
+    /// The cost's constant term (the references' own cost).
     pub constant: f64,
 }
 

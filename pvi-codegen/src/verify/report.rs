@@ -6,15 +6,22 @@ use pvi_stats::median;
 /// Aggregate of a run over many instances.
 #[derive(Clone, Debug, Default)]
 pub struct Report {
+    /// Instances run.
     pub instances: usize,
+    /// Instances that agree with the reference.
     pub agreed: usize,
+    /// The largest relative objective difference among solved instances.
     pub worst_objective: f64,
+    /// The largest relative solution difference among solved instances.
     pub worst_solution: f64,
+    /// The largest relative multiplier difference among solved instances.
     pub worst_multiplier: f64,
     /// Of our solutions alone: the largest min(multiplier, slack) and the
     /// largest violation of a row or bound, relative.
     pub worst_complementarity: f64,
+    /// (see `worst_complementarity`)
     pub worst_violation: f64,
+    /// Most iterations of a solve that agreed.
     pub max_iterations_solved: u32,
     /// iterations -> count, over instances solved by both.
     pub iteration_histogram: pvi_stats::Histogram,
@@ -36,12 +43,14 @@ pub struct Report {
     /// Clarabel setup + solve time at its default settings (us), and the
     /// largest relative distance of its solutions from the reference's.
     pub default_us: Vec<f64>,
+    /// How far Clarabel at its default settings came from the reference (relative solution distance, worst case).
     pub default_solution_error: f64,
     /// What the instances exercised.
     pub coverage: Coverage,
 }
 
 impl Report {
+    /// Counts one instance's comparison.
     pub fn add(&mut self, index: usize, c: &Comparison) {
         self.instances += 1;
         *self
@@ -72,6 +81,7 @@ impl Report {
         }
     }
 
+    /// Every instance agreed: no wrong answer, no stall, no unsettled reference.
     pub fn all_agree(&self) -> bool {
         self.agreed == self.instances
     }

@@ -68,7 +68,7 @@ fn hits(p: &Problem, target: Target, inst: &Instance, reference: &Outcome) -> bo
 }
 
 /// A seeded instance of `p`'s family that hits `target` at the reference
-/// optimum when one of [`ATTEMPTS`] draws does, with its activity class and
+/// optimum when one of `ATTEMPTS` (8) draws does, with its activity class and
 /// the reference's outcome (None for a non-finite instance, which has none).
 /// A target whose every draw the reference leaves unsettled (neither
 /// solved nor proved infeasible, as a long horizon with every stage cut can

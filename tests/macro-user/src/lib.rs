@@ -5,7 +5,7 @@
 pvi_macros::pvi_solver!("specs/user_robot.toml");
 
 pvi_macros::pvi_solver!(InlineRobot<horizon = 10, states = 6, inputs = 3> {
-    state_weight = diag(1, 1, 1, 1, 1, 1),
-    input_weight = diag(0.1, 0.1, 0.1),
-    state_rows = 1,
+    cost.state = diag(1, 1, 1, 1, 1, 1),
+    cost.input = diag(0.1, 0.1, 0.1),
+    constraints.state_rows = 1,
 });

@@ -27,6 +27,7 @@ pub(crate) fn result_types(p: &Problem) -> TokenStream {
         /// Solve statistics.
         #[derive(Clone, Copy, Debug)]
         pub struct Info {
+            /// How the solve ended.
             pub status: Status,
             /// Newton steps taken.
             pub iterations: u32,
@@ -55,6 +56,7 @@ pub(crate) fn result_types(p: &Problem) -> TokenStream {
             #slack_field
             /// The cost at (u, x), constants included (and the slack penalty when soft).
             pub objective: f64,
+            /// How the solve went: status, iterations, residuals.
             pub info: Info,
         }
 
