@@ -143,15 +143,24 @@ pub struct SoftFallback<H: MpcQp, S: MpcQp> {
     soft_in_use: bool,
 }
 
+/// The hard and the soft solver of a [`SoftFallback`] differ in shape.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("hard solver has (N, NX, NU, NC) = {hard:?}, soft solver {soft:?}")]
+pub struct ShapeMismatch {
+    /// The hard solver's (N, NX, NU, NC).
+    pub hard: (usize, usize, usize, usize),
+    /// The soft solver's.
+    pub soft: (usize, usize, usize, usize),
+}
+
 impl<H: MpcQp, S: MpcQp> SoftFallback<H, S> {
     /// Fails when the two solvers' dimensions differ.
-    pub fn new(hard: H, soft: S) -> Result<Self, String> {
+    pub fn new(hard: H, soft: S) -> Result<Self, ShapeMismatch> {
         if hard.dims() != soft.dims() {
-            return Err(format!(
-                "hard solver has (N, NX, NU, NC) = {:?}, soft solver {:?}",
-                hard.dims(),
-                soft.dims()
-            ));
+            return Err(ShapeMismatch {
+                hard: hard.dims(),
+                soft: soft.dims(),
+            });
         }
         Ok(SoftFallback {
             hard,

@@ -79,9 +79,9 @@ fn run_one(
     timing_runs: usize,
     pace: Pace,
 ) -> Result<(Metrics, Option<serde_json::Value>), String> {
-    let r = run_timed(s, timing_runs, pace)?;
+    let r = run_timed(s, timing_runs, pace).map_err(|e| e.to_string())?;
     let extra = (s.id == "force-pred").then(|| prediction_errors(s, &r, 10));
-    let m = report::write(dir, s, &r, extra.clone())?;
+    let m = report::write(dir, s, &r, extra.clone()).map_err(|e| e.to_string())?;
     Ok((m, extra))
 }
 
@@ -224,7 +224,11 @@ pub fn run(args: SimulateArgs) -> Result<String, String> {
         let progress = std::io::stderr().is_terminal();
         for (k, (id, _)) in BUILT_IN.iter().enumerate() {
             let start = std::time::Instant::now();
-            let s = with_plant(Scenario::load(id)?, plant, friction);
+            let s = with_plant(
+                Scenario::load(id).map_err(|e| e.to_string())?,
+                plant,
+                friction,
+            );
             let (m, _) = run_one(&s, &dir.join(id), timing_runs, pace)?;
             if progress {
                 eprintln!(
@@ -249,7 +253,11 @@ pub fn run(args: SimulateArgs) -> Result<String, String> {
         return Ok(text);
     }
     let name = scenario.ok_or("simulate needs a SCENARIO (a built-in id or a file) or --all")?;
-    let s = with_plant(Scenario::load(&name)?, plant, friction);
+    let s = with_plant(
+        Scenario::load(&name).map_err(|e| e.to_string())?,
+        plant,
+        friction,
+    );
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&s.id));
     let (m, extra) = run_one(&s, &dir, timing_runs, pace)?;
     let mut text = print_metrics(&m);

@@ -30,6 +30,65 @@ use crate::qp::{MpcQp, QpStatus};
 use nalgebra::{SMatrix, SVector};
 use std::time::Instant;
 
+/// Why a trajectory or a controller could not be built.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// A trajectory needs 1 to [`MAX_WAYPOINTS`] waypoints.
+    #[error("a trajectory needs 1 to {MAX_WAYPOINTS} waypoints, found {found}")]
+    WaypointCount {
+        /// How many were given.
+        found: usize,
+    },
+    /// Waypoint times must increase.
+    #[error(
+        "waypoint times must increase: waypoint {index} at {time} s is not after the one before"
+    )]
+    WaypointOrder {
+        /// The waypoint out of order (0-based).
+        index: usize,
+        /// Its time (s).
+        time: f64,
+    },
+    /// The solver's states and inputs do not fit the controller.
+    #[error(
+        "solver has NX = {nx}, NU = {nu}; this controller needs NX = {needed_nx}, NU = {needed_nu}"
+    )]
+    SolverShape {
+        /// The solver's NX.
+        nx: usize,
+        /// The solver's NU.
+        nu: usize,
+        /// The controller's 2D.
+        needed_nx: usize,
+        /// The controller's D.
+        needed_nu: usize,
+    },
+    /// More obstacles than the solver has rows (or than [`MAX_OBSTACLES`]).
+    #[error("{obstacles} obstacles but the solver has {rows} rows per stage (the controller takes at most {MAX_OBSTACLES})")]
+    TooManyObstacles {
+        /// Obstacles given.
+        obstacles: usize,
+        /// The solver's NC.
+        rows: usize,
+    },
+    /// The horizon does not fit the plan buffer.
+    #[error("horizon {horizon} is longer than the controller's plan buffer (64)")]
+    HorizonTooLong {
+        /// The solver's N.
+        horizon: usize,
+    },
+    /// gamma and the prediction step must be positive.
+    #[error(
+        "gamma and the prediction step must be positive, found gamma = {gamma}, step = {step} s"
+    )]
+    Settings {
+        /// The barrier's gamma.
+        gamma: f64,
+        /// The prediction step Ts (s).
+        step: f64,
+    },
+}
+
 /// Most obstacles a controller handles (one QP row each).
 pub const MAX_OBSTACLES: usize = 4;
 /// Most waypoints of a reference trajectory.
@@ -45,12 +104,11 @@ pub struct Trajectory<const D: usize> {
 
 impl<const D: usize> Trajectory<D> {
     /// From (time, point) pairs in increasing time (at most MAX_WAYPOINTS).
-    pub fn new(waypoints: &[(f64, SVector<f64, D>)]) -> Result<Self, String> {
+    pub fn new(waypoints: &[(f64, SVector<f64, D>)]) -> Result<Self, ConfigError> {
         if waypoints.is_empty() || waypoints.len() > MAX_WAYPOINTS {
-            return Err(format!(
-                "a trajectory needs 1 to {MAX_WAYPOINTS} waypoints, found {}",
-                waypoints.len()
-            ));
+            return Err(ConfigError::WaypointCount {
+                found: waypoints.len(),
+            });
         }
         let mut t = Trajectory {
             times: [0.0; MAX_WAYPOINTS],
@@ -59,7 +117,10 @@ impl<const D: usize> Trajectory<D> {
         };
         for (i, (time, p)) in waypoints.iter().enumerate() {
             if i > 0 && *time <= t.times[i - 1] {
-                return Err("waypoint times must increase".into());
+                return Err(ConfigError::WaypointOrder {
+                    index: i,
+                    time: *time,
+                });
             }
             t.times[i] = *time;
             t.points[i] = *p;
@@ -253,30 +314,34 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
         settings: Settings<D>,
         reference: Trajectory<D>,
         obstacles: &[Obstacle<D>],
-    ) -> Result<Self, String> {
+    ) -> Result<Self, ConfigError> {
         assert!(
             NX == 2 * D && K == 3 * D,
             "type parameters: NX = 2D, K = 3D"
         );
         let (n, nx, nu, nc) = qp.dims();
         if nx != NX || nu != D {
-            return Err(format!(
-                "solver has NX = {nx}, NU = {nu}; this controller needs NX = {NX}, NU = {D}"
-            ));
+            return Err(ConfigError::SolverShape {
+                nx,
+                nu,
+                needed_nx: NX,
+                needed_nu: D,
+            });
         }
         if obstacles.len() > nc.min(MAX_OBSTACLES) {
-            return Err(format!(
-                "{} obstacles but the solver has {nc} rows per stage",
-                obstacles.len()
-            ));
+            return Err(ConfigError::TooManyObstacles {
+                obstacles: obstacles.len(),
+                rows: nc,
+            });
         }
         if n > 64 {
-            return Err(format!(
-                "horizon {n} is longer than the controller's plan buffer (64)"
-            ));
+            return Err(ConfigError::HorizonTooLong { horizon: n });
         }
         if !(settings.gamma > 0.0 && settings.prediction_step > 0.0) {
-            return Err("gamma and the prediction step must be positive".into());
+            return Err(ConfigError::Settings {
+                gamma: settings.gamma,
+                step: settings.prediction_step,
+            });
         }
         let mut mpc = CartesianMpc {
             qp,

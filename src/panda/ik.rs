@@ -4,6 +4,22 @@
 use super::model::Panda;
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3, Vector6};
 
+/// Why the inverse kinematics gave up.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum IkError {
+    /// J J' + damping was not positive definite (a non-finite pose).
+    #[error("IK: singular")]
+    Singular,
+    /// The pose was not reached within the joint limits.
+    #[error("IK did not reach [{:.4}, {:.4}, {:.4}] (error {error:.2e})", target[0], target[1], target[2])]
+    NotReached {
+        /// The flange position asked for (m).
+        target: [f64; 3],
+        /// Position error plus orientation error (m + rad) where it stopped.
+        error: f64,
+    },
+}
+
 /// Joint angles of the locked arm with the flange at `position` and
 /// `rotation`, starting from `q0`. Err if it does not converge within limits.
 pub fn solve_locked(
@@ -11,7 +27,7 @@ pub fn solve_locked(
     position: &Vector3<f64>,
     rotation: &Matrix3<f64>,
     q0: &SVector<f64, 6>,
-) -> Result<SVector<f64, 6>, String> {
+) -> Result<SVector<f64, 6>, IkError> {
     let mut q = *q0;
     for _ in 0..500 {
         let s = model.evaluate(&q, &SVector::zeros());
@@ -25,7 +41,7 @@ pub fn solve_locked(
         let damping = 1e-4;
         let jjt: SMatrix<f64, 6, 6> =
             j * j.transpose() + SMatrix::<f64, 6, 6>::identity() * damping;
-        let step = j.transpose() * jjt.cholesky().ok_or("IK: singular")?.solve(&e);
+        let step = j.transpose() * jjt.cholesky().ok_or(IkError::Singular)?.solve(&e);
         q += step;
         for i in 0..6 {
             let joint = &model.params.joints[i];
@@ -38,6 +54,9 @@ pub fn solve_locked(
     if err < 1e-6 {
         Ok(q)
     } else {
-        Err(format!("IK did not reach {position:?} (error {err:.2e})"))
+        Err(IkError::NotReached {
+            target: [position.x, position.y, position.z],
+            error: err,
+        })
     }
 }

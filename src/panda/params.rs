@@ -144,29 +144,56 @@ fn link(e: &LinkEntry) -> LinkInertia {
     }
 }
 
+/// Why a parameter file was refused.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ParamsError {
+    /// Not TOML, or not the format of `data/panda.toml`.
+    #[error("panda parameters: {0}")]
+    Syntax(String),
+    /// The Panda has seven joints.
+    #[error("panda parameters: expected 7 joints, found {found}")]
+    JointCount {
+        /// How many the file has.
+        found: usize,
+    },
+    /// Joints come in order, each about its own +z.
+    #[error("panda parameters: joint {name} must be index {index} about +z")]
+    Joint {
+        /// The joint's name.
+        name: String,
+        /// The index it must have.
+        index: usize,
+    },
+    /// Every link needs its inertials.
+    #[error("panda parameters: link {index} missing")]
+    MissingLink {
+        /// The missing link's index (1-7).
+        index: usize,
+    },
+}
+
 impl PandaParams {
     /// The embedded parameters with the given inertial set.
-    pub fn load(set: InertialSet) -> Result<PandaParams, String> {
+    pub fn load(set: InertialSet) -> Result<PandaParams, ParamsError> {
         Self::parse(PANDA_TOML, set)
     }
 
     /// Parameters from a file's text in the format of `data/panda.toml`.
-    pub fn parse(text: &str, set: InertialSet) -> Result<PandaParams, String> {
-        let file: File = toml::from_str(text).map_err(|e| format!("panda parameters: {e}"))?;
+    pub fn parse(text: &str, set: InertialSet) -> Result<PandaParams, ParamsError> {
+        let file: File =
+            toml::from_str(text).map_err(|e| ParamsError::Syntax(e.message().to_owned()))?;
         if file.joints.len() != 7 {
-            return Err(format!(
-                "panda parameters: expected 7 joints, found {}",
-                file.joints.len()
-            ));
+            return Err(ParamsError::JointCount {
+                found: file.joints.len(),
+            });
         }
         let mut joints = Vec::with_capacity(7);
         for (i, j) in file.joints.iter().enumerate() {
             if j.index != i + 1 || j.axis != [0.0, 0.0, 1.0] {
-                return Err(format!(
-                    "panda parameters: joint {} must be index {} about +z",
-                    j.name,
-                    i + 1
-                ));
+                return Err(ParamsError::Joint {
+                    name: j.name.clone(),
+                    index: i + 1,
+                });
             }
             joints.push(Joint {
                 name: j.name.clone(),
@@ -187,12 +214,16 @@ impl PandaParams {
             let e = entries
                 .iter()
                 .find(|l| l.index == i)
-                .ok_or_else(|| format!("panda parameters: link {i} missing"))?;
+                .ok_or(ParamsError::MissingLink { index: i })?;
             links.push(link(e));
         }
         Ok(PandaParams {
-            joints: joints.try_into().map_err(|_| "seven joints")?,
-            links: links.try_into().map_err(|_| "seven links")?,
+            joints: joints
+                .try_into()
+                .map_err(|j: Vec<Joint>| ParamsError::JointCount { found: j.len() })?,
+            links: links
+                .try_into()
+                .map_err(|l: Vec<LinkInertia>| ParamsError::MissingLink { index: l.len() + 1 })?,
             flange_origin: Vector3::from(file.flange.xyz),
             flange_rotation: rpy_matrix(file.flange.rpy),
             gravity: Vector3::from(file.meta.gravity),

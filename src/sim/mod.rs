@@ -2,6 +2,7 @@
 //! scenarios, their metrics, logs and figures, and the timing of the
 //! controller in them (repeated runs, and pacing on the control period).
 
+pub mod error;
 pub mod figures;
 pub mod friction;
 pub mod metrics;
@@ -11,6 +12,7 @@ pub mod report;
 pub mod run;
 pub mod scenario;
 
+pub use error::SimError;
 pub use pace::Pace;
 pub use plant::{Plant, PlantLimits, StepReport};
 pub use run::{run, run_timed, RunResult, Sample};

@@ -1,5 +1,6 @@
 //! Writing a run: log.csv, metrics.json and the figures.
 
+use super::error::SimError;
 use super::figures::{chart, path, Panel, Series, COLORS};
 use super::metrics::{compute, Metrics};
 use super::run::{RunResult, Sample};
@@ -187,15 +188,20 @@ pub fn write(
     s: &Scenario,
     r: &RunResult,
     extra: Option<serde_json::Value>,
-) -> Result<Metrics, String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+) -> Result<Metrics, SimError> {
+    std::fs::create_dir_all(dir).map_err(|source| SimError::Write {
+        path: dir.to_owned(),
+        source,
+    })?;
     let put = |name: &str, text: &str| {
-        std::fs::write(dir.join(name), text)
-            .map_err(|e| format!("{}: {e}", dir.join(name).display()))
+        std::fs::write(dir.join(name), text).map_err(|source| SimError::Write {
+            path: dir.join(name),
+            source,
+        })
     };
     put("log.csv", &csv(&r.samples))?;
     let m = metrics(s, r);
-    let mut json = serde_json::to_value(&m).map_err(|e| e.to_string())?;
+    let mut json = serde_json::to_value(&m)?;
     if let Some(obj) = json.as_object_mut() {
         // the plant the run was simulated with (the controller's model has no friction)
         obj.insert("plant_friction".into(), s.plant_friction.name().into());
@@ -203,10 +209,7 @@ pub fn write(
             obj.extend(e.clone());
         }
     }
-    put(
-        "metrics.json",
-        &serde_json::to_string_pretty(&json).map_err(|e| e.to_string())?,
-    )?;
+    put("metrics.json", &serde_json::to_string_pretty(&json)?)?;
     for (name, svg) in figures(s, r) {
         put(&name, &svg)?;
     }

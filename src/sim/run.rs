@@ -1,6 +1,7 @@
 //! Running a scenario: the controlled run and the nominal, unperturbed run
 //! (no barrier) side by side, sampled every control period.
 
+use super::error::SimError;
 use super::scenario::{ControllerKind, Robot, Scenario};
 use crate::barrier::Obstacle;
 use crate::controller::{CartesianMpc, Faults, Settings, Trajectory};
@@ -97,14 +98,17 @@ fn obstacles<const D: usize>(s: &Scenario) -> Vec<Obstacle<D>> {
         .collect()
 }
 
-fn trajectory<const D: usize>(s: &Scenario) -> Result<Trajectory<D>, String> {
+fn trajectory<const D: usize>(s: &Scenario) -> Result<Trajectory<D>, SimError> {
     let points: Vec<(f64, SVector<f64, D>)> = s
         .reference
         .waypoints
         .iter()
         .map(|w| (w[0], vec_of(&w[1..])))
         .collect();
-    Trajectory::new(&points).map_err(|e| format!("{}: reference: {e}", s.id))
+    Trajectory::new(&points).map_err(|source| SimError::Reference {
+        scenario: s.id.clone(),
+        source,
+    })
 }
 
 fn settings<const D: usize>(s: &Scenario) -> Settings<D> {
@@ -174,7 +178,7 @@ fn simulate_panda<S: MpcQp + Default>(
     s: &Scenario,
     with_obstacles: bool,
     pace: Pace,
-) -> Result<RunResult, String> {
+) -> Result<RunResult, SimError> {
     let reference = trajectory::<3>(s)?;
     let obstacles = if with_obstacles {
         obstacles::<3>(s)
@@ -183,7 +187,10 @@ fn simulate_panda<S: MpcQp + Default>(
     };
     let mpc =
         CartesianMpc::<S, 3, 6, 9>::new(S::default(), settings::<3>(s), reference, &obstacles)
-            .map_err(|e| format!("{}: {e}", s.id))?;
+            .map_err(|source| SimError::Controller {
+                scenario: s.id.clone(),
+                source,
+            })?;
     let controller_model = Panda::locked();
     // Start: the flange at the first waypoint, pointing down as in Franka's ready pose.
     let ready = SVector::<f64, 6>::from([
@@ -196,8 +203,12 @@ fn simulate_panda<S: MpcQp + Default>(
     ]);
     let (_, orientation) = controller_model.flange_pose(&ready);
     let (p0, _) = reference.at(0.0);
-    let q0 = ik::solve_locked(&controller_model, &p0, &orientation, &ready)
-        .map_err(|e| format!("{}: start pose: {e}", s.id))?;
+    let q0 = ik::solve_locked(&controller_model, &p0, &orientation, &ready).map_err(|source| {
+        SimError::StartPose {
+            scenario: s.id.clone(),
+            source,
+        }
+    })?;
     let plant_params = PandaParams::load(s.inertials)?;
     let efforts: Vec<f64> = plant_params
         .joints
@@ -281,7 +292,10 @@ fn simulate_panda<S: MpcQp + Default>(
         let wrench = Vector6::new(f_true.x, f_true.y, f_true.z, 0.0, 0.0, 0.0);
         let report = plant.step(&tick.tau, &wrench, s.control_period);
         if report.numerical_failure {
-            return Err(format!("{}: the plant diverged at t = {t:.3} s", s.id));
+            return Err(SimError::Diverged {
+                scenario: s.id.clone(),
+                t,
+            });
         }
     }
     Ok(RunResult {
@@ -295,7 +309,7 @@ fn simulate_panda<S: MpcQp + Default>(
 
 /// The double integrator: unit mass, Lambda_inv = I, Xi = 0, plant stepped
 /// exactly by the same zero-order hold as the controller's model.
-fn simulate_di2d(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunResult, String> {
+fn simulate_di2d(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunResult, SimError> {
     let reference = trajectory::<2>(s)?;
     let obstacles = if with_obstacles {
         obstacles::<2>(s)
@@ -305,10 +319,16 @@ fn simulate_di2d(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunRe
     let set = settings::<2>(s);
     let mut mpc =
         CartesianMpc::<Di2dQp, 2, 4, 6>::new(Di2dQp::default(), set, reference, &obstacles)
-            .map_err(|e| format!("{}: {e}", s.id))?;
+            .map_err(|source| SimError::Controller {
+                scenario: s.id.clone(),
+                source,
+            })?;
     let (a, b) = continuous_model::<2, 4>(&Matrix2::identity(), &Matrix2::zeros(), &set.gains);
-    let (phi, gamma) =
-        discretise::<4, 2, 6>(&a, &b, s.control_period).ok_or("di2d: discretisation failed")?;
+    let (phi, gamma) = discretise::<4, 2, 6>(&a, &b, s.control_period).ok_or_else(|| {
+        SimError::Discretisation {
+            scenario: s.id.clone(),
+        }
+    })?;
     // Start at rest on the first waypoint: dp = 0, dpd = v_d(0).
     let (_, v0) = reference.at(1e-9);
     let mut x = SVector::<f64, 4>::new(0.0, 0.0, v0[0], v0[1]);
@@ -371,7 +391,7 @@ fn simulate_di2d(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunRe
     })
 }
 
-fn simulate(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunResult, String> {
+fn simulate(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunResult, SimError> {
     match (s.robot, s.controller) {
         (Robot::DoubleIntegrator, _) => simulate_di2d(s, with_obstacles, pace),
         (Robot::Panda, ControllerKind::Pvi) => {
@@ -384,7 +404,7 @@ fn simulate(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunResult,
 }
 
 /// Runs the scenario and its nominal (no-barrier) twin.
-pub fn run(s: &Scenario) -> Result<RunResult, String> {
+pub fn run(s: &Scenario) -> Result<RunResult, SimError> {
     run_timed(s, 1, Pace::Free)
 }
 
@@ -397,7 +417,7 @@ pub fn run(s: &Scenario) -> Result<RunResult, String> {
 /// every run; what the code itself costs in its worst control period
 /// shows in every run, so it survives the minimum. The controlled runs
 /// are paced by `pace`, the nominal one is not (its times are not reported).
-pub fn run_timed(s: &Scenario, timing_runs: usize, pace: Pace) -> Result<RunResult, String> {
+pub fn run_timed(s: &Scenario, timing_runs: usize, pace: Pace) -> Result<RunResult, SimError> {
     let nominal = simulate(s, false, Pace::Free)?;
     let mut result = simulate(s, true, pace)?;
     for (a, b) in result.samples.iter_mut().zip(&nominal.samples) {
@@ -407,10 +427,11 @@ pub fn run_timed(s: &Scenario, timing_runs: usize, pace: Pace) -> Result<RunResu
         let repeat = simulate(s, true, pace)?;
         for (a, b) in result.samples.iter_mut().zip(&repeat.samples) {
             if !same_motion(a, b) {
-                return Err(format!(
-                    "{}: timing run {run} left the first run's path at t = {:.3} s (the simulation should be deterministic)",
-                    s.id, a.t
-                ));
+                return Err(SimError::NotDeterministic {
+                    scenario: s.id.clone(),
+                    run,
+                    t: a.t,
+                });
             }
             a.solve_us_best = a.solve_us_best.min(b.solve_us);
             a.tick_us_best = a.tick_us_best.min(b.tick_us);

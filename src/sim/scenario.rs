@@ -251,27 +251,64 @@ pub const BUILT_IN: [(&str, &str); 9] = [
     ("assembly", include_str!("../../scenarios/assembly.toml")),
 ];
 
+/// Why a scenario could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// Neither a built-in id nor a readable file.
+    #[error("{name}: not a built-in scenario ({known}) and not readable: {source}")]
+    NotFound {
+        /// The name asked for.
+        name: String,
+        /// The built-in ids, comma-separated.
+        known: String,
+        /// Why the file could not be read.
+        source: std::io::Error,
+    },
+    /// Not TOML, or an unknown or mistyped key (the message has its line).
+    #[error("{origin}: {message}")]
+    Syntax {
+        /// The scenario's id or path.
+        origin: String,
+        /// The TOML parser's message on one line.
+        message: String,
+    },
+    /// A value outside what the simulator accepts; the message starts with its key.
+    #[error("{origin}: {message}")]
+    Invalid {
+        /// The scenario's id or path.
+        origin: String,
+        /// `key: what is wrong`.
+        message: String,
+    },
+}
+
 impl Scenario {
     /// A built-in id or a path to a scenario file.
-    pub fn load(name: &str) -> Result<Scenario, String> {
+    pub fn load(name: &str) -> Result<Scenario, ScenarioError> {
         if let Some((_, text)) = BUILT_IN.iter().find(|(id, _)| *id == name) {
             return Scenario::parse(text, name);
         }
-        let text = std::fs::read_to_string(name).map_err(|e| {
+        let text = std::fs::read_to_string(name).map_err(|source| {
             let ids: Vec<&str> = BUILT_IN.iter().map(|(id, _)| *id).collect();
-            format!(
-                "{name}: not a built-in scenario ({}) and not readable: {e}",
-                ids.join(", ")
-            )
+            ScenarioError::NotFound {
+                name: name.to_owned(),
+                known: ids.join(", "),
+                source,
+            }
         })?;
         Scenario::parse(&text, name)
     }
 
     /// Parses and checks a scenario's text; `origin` names it in messages.
-    pub fn parse(text: &str, origin: &str) -> Result<Scenario, String> {
-        let f: File = toml::from_str(text)
-            .map_err(|e| format!("{origin}: {}", e.to_string().replace('\n', " ").trim()))?;
-        let err = |m: String| format!("{origin}: {m}");
+    pub fn parse(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
+        let f: File = toml::from_str(text).map_err(|e| ScenarioError::Syntax {
+            origin: origin.to_owned(),
+            message: e.to_string().replace('\n', " ").trim().to_owned(),
+        })?;
+        let err = |message: String| ScenarioError::Invalid {
+            origin: origin.to_owned(),
+            message,
+        };
         let robot = choice(
             "robot",
             Some(&f.robot),
@@ -465,9 +502,9 @@ fn check_faults(faults: &FaultSpec) -> Result<(), String> {
 
 #[cfg(test)]
 mod tests {
-    use super::{Friction, Scenario, BUILT_IN};
+    use super::{Friction, Scenario, ScenarioError, BUILT_IN};
 
-    fn with_friction(value: &str) -> Result<Scenario, String> {
+    fn with_friction(value: &str) -> Result<Scenario, ScenarioError> {
         let (_, text) = BUILT_IN
             .iter()
             .find(|(id, _)| *id == "free-gamma-5")
@@ -496,6 +533,8 @@ mod tests {
         }
         for bad in ["\"sticky\"", "1"] {
             let e = with_friction(bad).unwrap_err();
+            assert!(matches!(e, ScenarioError::Invalid { .. }), "{e:?}");
+            let e = e.to_string();
             assert!(e.starts_with("s.toml: plant_friction: expected"), "{e}");
             assert!(!e.contains('\n'), "{e}");
         }
