@@ -107,15 +107,8 @@ fn agrees_with_pinocchio_to_1e_9() {
 }
 
 fn sample_state(seed: u64) -> (SVector<f64, 7>, SVector<f64, 7>) {
-    let mut x = seed
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
-    let mut next = || {
-        x = x
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (x >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = pvi_stats::Rng::new(seed);
+    let mut next = || rng.uniform();
     let p = PandaParams::load(pvi::panda::InertialSet::Primary).unwrap();
     let q = SVector::<f64, 7>::from_fn(|i, _| {
         let j = &p.joints[i];

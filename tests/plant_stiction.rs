@@ -9,29 +9,18 @@ use nalgebra::SVector;
 use pvi::panda::Panda;
 use pvi::sim::friction::{coulomb_levels, coulomb_step};
 
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
-    }
-}
-
 #[test]
 fn coulomb_step_meets_its_optimality_conditions_on_the_panda() {
     let model = Panda::<6>::locked();
-    let mut rng = Rng(7);
+    let mut rng = pvi_stats::Rng::new(7);
     let dt = 1e-3;
     let (mut held, mut sliding) = (0usize, 0usize);
     for case in 0..400 {
-        let q = SVector::<f64, 6>::from_fn(|_, _| 1.2 * rng.uniform());
+        let q = SVector::<f64, 6>::from_fn(|_, _| 1.2 * rng.range(-1.0, 1.0));
         let m = model.evaluate(&q, &SVector::zeros()).mass_matrix;
         // from a few 1e-5 rad/s (held) to 1 rad/s (sliding)
         let scale = [1e-5, 1e-4, 1e-3, 1e-2, 1.0][case % 5];
-        let v_free = SVector::<f64, 6>::from_fn(|_, _| scale * rng.uniform());
+        let v_free = SVector::<f64, 6>::from_fn(|_, _| scale * rng.range(-1.0, 1.0));
         let v = coulomb_step(&m, &v_free, dt);
         let tau = -(m * (v - v_free)) / dt;
         for i in 0..6 {

@@ -6,27 +6,7 @@
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::process::Command;
 
-/// SplitMix64: small, seeded, good enough to pick mutations.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-    fn chance(&mut self, percent: u64) -> bool {
-        self.next() % 100 < percent
-    }
-    fn pick<'a, T>(&mut self, items: &'a [T]) -> &'a T {
-        &items[self.below(items.len())]
-    }
-}
+use pvi_stats::Rng;
 
 /// Parse, check and (when valid) generate; true when a solver came out.
 /// A panic anywhere fails the test with the input that caused it.
@@ -142,12 +122,12 @@ fn mutate(text: &str, rng: &mut Rng) -> String {
 
 #[test]
 fn arbitrary_bytes_and_mutated_specs_never_panic() {
-    let mut rng = Rng(0x5bec);
+    let mut rng = Rng::new(0x5bec);
     let mut generated = 0;
     let cases_bytes = 2000;
     for _ in 0..cases_bytes {
         let len = rng.below(300);
-        let bytes: Vec<u8> = (0..len).map(|_| rng.next() as u8).collect();
+        let bytes: Vec<u8> = (0..len).map(|_| rng.next_u64() as u8).collect();
         must_not_panic(&String::from_utf8_lossy(&bytes));
     }
     let cases_mutated = 1500;
@@ -166,7 +146,7 @@ fn arbitrary_bytes_and_mutated_specs_never_panic() {
 }
 
 fn random_matrix_spd(rng: &mut Rng, n: usize) -> String {
-    if rng.chance(50) {
+    if rng.chance(0.5) {
         let diag: Vec<String> = (0..n)
             .map(|_| format!("{}", 0.1 + rng.below(100) as f64 / 10.0))
             .collect();
@@ -215,18 +195,18 @@ fn random_valid_spec(rng: &mut Rng, k: usize) -> String {
         random_matrix_spd(rng, nx),
         random_matrix_spd(rng, nu)
     );
-    if rng.chance(30) {
+    if rng.chance(0.3) {
         s += &format!("terminal = {}\n", random_matrix_spd(rng, nx));
     }
     s += &format!(
         "\n[dynamics]\ntime_varying = {}\naffine = {}\n\n[constraints]\nstate_rows = {nc}\n",
-        rng.chance(30),
-        rng.chance(30)
+        rng.chance(0.3),
+        rng.chance(0.3)
     );
-    if nc > 0 && rng.chance(40) {
+    if nc > 0 && rng.chance(0.4) {
         s += "state_matrix = \"per_stage\"\n";
     }
-    if rng.chance(50) {
+    if rng.chance(0.5) {
         let lo: Vec<String> = (0..nu)
             .map(|_| format!("-{}", 10 + rng.below(40)))
             .collect();
@@ -237,7 +217,7 @@ fn random_valid_spec(rng: &mut Rng, k: usize) -> String {
             hi.join(", ")
         );
     }
-    if nc > 0 && rng.chance(30) {
+    if nc > 0 && rng.chance(0.3) {
         s += &format!(
             "soft_penalty = {}\nsoft_quadratic = {}\n",
             100 * (1 + rng.below(100)),
@@ -254,7 +234,7 @@ fn random_valid_spec(rng: &mut Rng, k: usize) -> String {
 fn random_valid_specs_generate_compile_and_agree_with_clarabel() {
     const SPECS: usize = 8;
     const INSTANCES: &str = "30";
-    let mut rng = Rng(0xface);
+    let mut rng = Rng::new(0xface);
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("spec-fuzz");
     std::fs::create_dir_all(&dir).unwrap();
     let mut modules = Vec::new();

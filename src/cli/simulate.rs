@@ -33,22 +33,11 @@ pub fn prediction_errors(s: &Scenario, r: &RunResult, horizon: usize) -> serde_j
         );
         let mut sums = vec![0.0; horizon];
         let mut counts = vec![0usize; horizon];
-        let mut noise = 0x5eed_u64 ^ s.seed;
+        let mut noise = pvi_stats::Rng::new(0x5eed_u64 ^ s.seed);
         for (k, sample) in r.samples.iter().enumerate() {
             // Re-create the measurement: truth plus the same kind of noise.
-            let mut gauss = || {
-                noise = noise
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                let u1 = ((noise >> 11) as f64 / (1u64 << 53) as f64).max(1e-300);
-                noise = noise
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                let u2 = (noise >> 11) as f64 / (1u64 << 53) as f64;
-                (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-            };
             let f = Vector3::from(sample.f_ext)
-                + Vector3::new(gauss(), gauss(), gauss()) * s.force_noise;
+                + Vector3::new(noise.normal(), noise.normal(), noise.normal()) * s.force_noise;
             predictor.push(sample.t, f);
             if k % 10 != 0 {
                 continue;

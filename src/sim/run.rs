@@ -128,23 +128,6 @@ fn settings<const D: usize>(s: &Scenario) -> Settings<D> {
     }
 }
 
-/// Gaussian noise from a seeded generator (SplitMix64 and Box-Muller).
-struct Noise(u64);
-
-impl Noise {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let (u1, u2) = (self.uniform().max(1e-300), self.uniform());
-        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-    }
-}
-
 /// The external force at t: the operator's push.
 fn push_force<const D: usize>(s: &Scenario, t: f64) -> SVector<f64, D> {
     match &s.push {
@@ -226,7 +209,7 @@ fn simulate_panda<S: MpcQp + Default>(
         damping: 2.0 * s.rotational_stiffness.sqrt(),
     };
     let mut controller = PandaController::new(controller_model, mpc, rotational, orientation);
-    let mut noise = Noise(s.seed);
+    let mut noise = pvi_stats::Rng::new(s.seed);
     let steps = (s.duration / s.control_period).round() as usize;
     let mut samples = Vec::with_capacity(steps);
     let faults = &s.faults;
