@@ -261,7 +261,7 @@ mod tests {
         crate::parse_spec(
             &format!(
                 "name = \"t\"\nhorizon = 2\nstates = 1\ninputs = 1\n[cost]\nstate = [1]\ninput = [1]\n\
-                 [constraints]\nstate_rows = 1\ninput_lower = [-1]\ninput_upper = [1]\n{soft}"
+                 [constraints]\nstate_rows = 1\ninput_lower = [-2]\ninput_upper = [3]\n{soft}"
             ),
             "t.toml",
         )
@@ -269,7 +269,7 @@ mod tests {
     }
 
     /// Row 1 binds at stage 1 (slack 0) and not at stage 2 (slack 1.2);
-    /// u_1 sits on its upper bound.
+    /// u_1 sits on its upper bound (3).
     fn instance() -> Instance {
         Instance {
             phi: vec![vec![vec![1.0]]],
@@ -286,7 +286,7 @@ mod tests {
     fn solved() -> Outcome {
         Outcome {
             status: Some(Status::Solved),
-            u: vec![vec![0.5], vec![1.0]],
+            u: vec![vec![0.5], vec![3.0]],
             x: vec![vec![0.3], vec![0.8]],
             y: vec![vec![0.7], vec![0.0]],
             y_lower: vec![vec![0.0], vec![0.0]],
@@ -344,11 +344,11 @@ mod tests {
         small_ref.objective = 1e-3;
         small.objective = 1e-3 + 0.5 * bars.objective;
         assert!(check(&small, &small_ref).disagreement.is_none());
-        // the solution relative to max(1, ||(u, x)_ref||) = 1
+        // the solution relative to max(1, ||(u, x)_ref||) = 3
         let mut ours = solved();
-        ours.u[0][0] += 0.5 * bars.solution;
+        ours.u[0][0] += 0.5 * bars.solution * 3.0;
         assert!(check(&ours, &solved()).disagreement.is_none());
-        ours.x[1][0] -= 2.0 * bars.solution;
+        ours.x[1][0] -= 2.0 * bars.solution * 3.0;
         let c = check(&ours, &solved());
         assert!((c.solution_error - 2.0 * bars.solution).abs() < 1e-12);
         assert!(c.disagreement.unwrap().starts_with("solution differs"));
@@ -425,8 +425,8 @@ mod tests {
             .disagreement
             .unwrap()
             .starts_with("a row or bound is violated"));
-        // a bound violated: u_1 = 1.01 > 1 and u_0 = -1.01 < -1
-        for (j, u) in [(1, 1.01), (0, -1.01)] {
+        // a bound violated: u_1 = 3.01 > 3 and u_0 = -2.01 < -2
+        for (j, u) in [(1, 3.01), (0, -2.01)] {
             let (mut ours, mut reference) = (solved(), solved());
             ours.u[j][0] = u;
             reference.u[j][0] = u;
@@ -453,8 +453,8 @@ mod tests {
             &bars,
         );
         assert!(c.disagreement.is_none(), "{c:?}");
-        ours.u[1][0] = 1.5;
-        reference.u[1][0] = 1.5;
+        ours.u[1][0] = 3.5;
+        reference.u[1][0] = 3.5;
         let c = compare(
             &soft,
             &instance(),
@@ -546,5 +546,47 @@ mod tests {
             let d = disagreement(&ours, &solved());
             assert!(d.starts_with("non-finite value"), "case {which}: {d}");
         }
+    }
+
+    #[test]
+    fn each_measure_is_relative_to_its_own_scale() {
+        let bars = Bars::default();
+        // a bound's violation against 1 + |u_hi| = 4: 2e-5 over is 5e-6 relative
+        let (mut ours, mut reference) = (solved(), solved());
+        ours.u[1][0] = 3.0 + 2e-5;
+        reference.u[1][0] = ours.u[1][0];
+        let c = check(&ours, &reference);
+        assert!((c.violation - 5e-6).abs() < 1e-12, "{c:?}");
+        assert!(c.disagreement.is_none(), "{c:?}");
+        // multipliers against max(1, ||y_ref||) = 1000: 0.05 on an inactive row is 5e-5
+        let (mut ours, mut reference) = (solved(), solved());
+        reference.y[0][0] = 1000.0;
+        ours.y[0][0] = 1000.0;
+        ours.y[1][0] = 0.05;
+        reference.y[1][0] = 0.05;
+        let c = check(&ours, &reference);
+        assert!((c.complementarity_error - 5e-5).abs() < 1e-12, "{c:?}");
+        assert!(c.disagreement.is_none(), "{c:?}");
+        // a row's slack against 1 + |b| + |a x|: b = 100, slack 1e-3 is about 5e-6
+        let mut inst = instance();
+        inst.b[1][0] = 100.0;
+        let (mut ours, mut reference) = (solved(), solved());
+        ours.x[1][0] = 100.0 - 1e-3;
+        reference.x[1][0] = ours.x[1][0];
+        ours.y[1][0] = 0.5;
+        reference.y[1][0] = 0.5;
+        let c = compare(
+            &problem(false),
+            &inst,
+            Activity::Some,
+            &ours,
+            Some(&reference),
+            &bars,
+        );
+        assert!(
+            (c.complementarity_error - 1e-3 / (201.0 - 1e-3)).abs() < 1e-12,
+            "{c:?}"
+        );
+        assert!(c.disagreement.is_none(), "{c:?}");
     }
 }
