@@ -64,6 +64,11 @@ pub mod front {
     pub use crate::api::macro_front::{expand, module_tokens};
 }
 
+/// The command line's arguments (feature `cli`); not a stable API.
+#[cfg(feature = "cli")]
+#[doc(hidden)]
+pub use api::command_line;
+
 /// The marker of a layout comment in emitted tokens; not a stable API.
 #[doc(hidden)]
 pub use render::COMMENT_MARKER;

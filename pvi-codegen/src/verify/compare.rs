@@ -589,4 +589,57 @@ mod tests {
         );
         assert!(c.disagreement.is_none(), "{c:?}");
     }
+
+    #[test]
+    fn an_error_exactly_at_its_bar_agrees() {
+        // against zeros every relative error is its absolute value, exactly
+        let bars = Bars::default();
+        let zero = Outcome {
+            status: Some(Status::Solved),
+            u: vec![vec![0.0], vec![0.0]],
+            x: vec![vec![0.0], vec![0.0]],
+            y: vec![vec![0.0], vec![0.0]],
+            y_lower: vec![vec![0.0], vec![0.0]],
+            y_upper: vec![vec![0.0], vec![0.0]],
+            objective: 0.0,
+            iterations: 1,
+        };
+        let at_bar = |change: &dyn Fn(&mut Outcome)| {
+            let mut ours = zero.clone();
+            change(&mut ours);
+            check(&ours, &zero)
+        };
+        let c = at_bar(&|o| o.objective = bars.objective);
+        assert!(
+            c.objective_error == bars.objective && c.disagreement.is_none(),
+            "{c:?}"
+        );
+        let c = at_bar(&|o| o.x[0][0] = bars.solution);
+        assert!(
+            c.solution_error == bars.solution && c.disagreement.is_none(),
+            "{c:?}"
+        );
+        // a multiplier on row 2 (slack 2.0): the multiplier error and the
+        // complementarity error are both exactly the bar
+        let c = at_bar(&|o| o.y[1][0] = bars.multiplier);
+        assert!(c.multiplier_error == bars.multiplier, "{c:?}");
+        assert!(
+            c.complementarity_error == bars.multiplier && c.disagreement.is_none(),
+            "{c:?}"
+        );
+        let (mut ours, mut reference) = (zero.clone(), zero.clone());
+        ours.y[1][0] = -bars.multiplier;
+        reference.y[1][0] = -bars.multiplier;
+        assert!(check(&ours, &reference).disagreement.is_none());
+        // and a negative multiplier is measured against the multipliers' scale
+        let (mut ours, mut reference) = (solved(), solved());
+        reference.y[0][0] = 1000.0;
+        ours.y[0][0] = 1000.0;
+        ours.y_lower[0][0] = -0.05;
+        reference.y_lower[0][0] = -0.05;
+        assert!(check(&ours, &reference).disagreement.is_none());
+        ours.y_lower[0][0] = -0.2;
+        reference.y_lower[0][0] = -0.2;
+        assert!(disagreement(&ours, &reference).starts_with("a multiplier is negative"));
+    }
 }

@@ -9,8 +9,8 @@ mod scaling;
 mod terminal;
 mod verify;
 
-use clap::{Parser, Subcommand};
-use std::path::PathBuf;
+use clap::Parser;
+use pvi_codegen::command_line::{Cli, Command};
 use std::process::ExitCode;
 pub(crate) use terminal::print_out;
 use terminal::usage;
@@ -19,40 +19,6 @@ use terminal::usage;
 pub(crate) const FAILED: u8 = 1;
 /// The tool could not run.
 pub(crate) const COULD_NOT_RUN: u8 = 3;
-
-/// Spec file in, Rust source for a specialised interior-point QP solver out.
-#[derive(Parser)]
-#[command(
-    name = "pvi-codegen",
-    version,
-    about,
-    after_help = "Exit codes: 0 success, 1 the job ran and failed (a spec refused; verify: a disagreement or a weak run), 2 usage error, 3 the tool could not run (verify's harness)."
-)]
-struct Cli {
-    #[command(subcommand)]
-    command: Command,
-}
-
-#[derive(Subcommand)]
-enum Command {
-    /// Write the generated module for SPEC to FILE (`-o -`: standard output).
-    Generate {
-        /// The spec file (TOML).
-        spec: PathBuf,
-        /// Where to write the module; `-` for standard output.
-        #[arg(short, long, value_name = "FILE")]
-        output: PathBuf,
-    },
-    /// Print what the generator would build for SPEC, and why.
-    Check {
-        /// The spec file (TOML).
-        spec: PathBuf,
-    },
-    /// Build SPEC's solver and check it against Clarabel on seeded instances.
-    Verify(verify::VerifyArgs),
-    /// Time the Panda family at several horizons (generation, compile, solve).
-    Scaling(scaling::ScalingArgs),
-}
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {

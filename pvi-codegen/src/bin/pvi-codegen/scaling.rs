@@ -1,29 +1,12 @@
 //! `pvi-codegen scaling`: the Panda family at several horizons, timed in
 //! one harness binary, interleaved.
 
+use pvi_codegen::command_line::ScalingArgs;
 use pvi_codegen::harness::{self, Mode};
 use std::process::{Command, ExitCode};
 use std::time::Instant;
 
-/// The Panda QP family at several horizons: generation time, generated lines,
-/// compile time and solve time, as a table.
-/// `pvi-codegen scaling`'s arguments.
-#[derive(clap::Args)]
-pub(crate) struct ScalingArgs {
-    /// The horizons, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "5,10,20,40")]
-    horizons: Vec<usize>,
-    /// Instances timed at each horizon.
-    #[arg(long, default_value_t = 900, value_parser = clap::value_parser!(u64).range(1..))]
-    instances: u64,
-    /// The elimination order.
-    #[arg(long, default_value = "auto", value_parser = ["auto", "min_degree", "stagewise", "schur", "range_space"])]
-    ordering: String,
-    /// The code mode.
-    #[arg(long, default_value = "auto", value_parser = ["auto", "unrolled", "looped"])]
-    code: String,
-}
-
+/// Runs `pvi-codegen scaling`.
 pub(crate) fn scaling(args: ScalingArgs) -> Result<ExitCode, String> {
     let ScalingArgs {
         horizons,

@@ -1,36 +1,9 @@
 //! `pvi-codegen verify`: the generated solver against Clarabel, in a harness crate.
 
 use crate::{print_out, FAILED};
+use pvi_codegen::command_line::VerifyArgs;
 use pvi_codegen::harness::{self, Mode};
 use std::process::{Command, ExitCode};
-
-/// `pvi-codegen verify`'s arguments.
-#[derive(clap::Args)]
-pub(crate) struct VerifyArgs {
-    /// The spec file (TOML).
-    spec: String,
-    /// Seeded instances to solve.
-    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u64).range(1..))]
-    instances: u64,
-    /// The first instance's seed.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
-    /// A JSON list of parameter sets in the layout of `Params`, instead of seeded instances.
-    #[arg(long, value_name = "FILE")]
-    params: Option<String>,
-    /// Also write the report to REPORT.
-    #[arg(long, value_name = "REPORT")]
-    out: Option<String>,
-    /// Accept a run whose instances exercised no row or bound the spec has.
-    #[arg(long)]
-    allow_weak: bool,
-    /// Test only: perturb one emitted constant (Q[0][0] by 1 %).
-    #[arg(long, hide = true)]
-    perturb_constant: bool,
-    /// Test only: plant a fault in the emitted solver.
-    #[arg(long, hide = true, value_parser = ["kernel-sign", "multiplier-scale", "dropped-refinement"])]
-    mutate: Option<String>,
-}
 
 /// Generates the solver for SPEC, builds it in a harness crate and checks it
 /// against Clarabel on random or user instances (`pvi_codegen::verify`).
