@@ -35,6 +35,9 @@ fn verify_passes_catches_a_perturbed_constant_and_rejects_bad_params() {
     assert!(ok, "{report}\n{err}");
     assert!(report.contains("instances agreed: 200 / 200"), "{report}");
     assert!(report.contains("median time per instance"), "{report}");
+    // standard error is a pipe here, not a terminal: no progress lines
+    assert!(!err.contains("building the generated solver"), "{err}");
+    assert!(!err.contains(" / 200 instances"), "{err}");
 
     let (ok, report, _) = verify(&[
         "tests/specs/tiny.toml",

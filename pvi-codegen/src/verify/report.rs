@@ -2,6 +2,7 @@
 
 use super::*;
 use pvi_stats::median;
+use std::io::IsTerminal as _;
 
 /// Aggregate of a run over many instances.
 #[derive(Clone, Debug, Default)]
@@ -292,7 +293,8 @@ pub fn harness_main(solver: &mut dyn GeneratedSolver, args: &[String]) -> Result
         instances.into_iter(),
         &Bars::for_family(&p),
         &mut |done, r| {
-            if done % step == 0 || done == total {
+            // the harness's standard error is the command's: a terminal, or a log
+            if (done % step == 0 || done == total) && std::io::stderr().is_terminal() {
                 eprintln!(
                     "  {done} / {total} instances, {} disagreeing",
                     r.instances - r.agreed

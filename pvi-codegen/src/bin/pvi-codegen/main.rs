@@ -12,8 +12,8 @@ mod verify;
 use clap::Parser;
 use pvi_codegen::command_line::{Cli, Command};
 use std::process::ExitCode;
-pub(crate) use terminal::print_out;
 use terminal::usage;
+pub(crate) use terminal::{print_out, progress};
 
 /// The job ran and failed.
 pub(crate) const FAILED: u8 = 1;

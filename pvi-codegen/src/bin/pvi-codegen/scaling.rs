@@ -41,6 +41,7 @@ pub(crate) fn scaling(args: ScalingArgs) -> Result<ExitCode, String> {
             base = Some(());
         }
         // each horizon's own crate, for its compile time
+        crate::progress(&format!("scaling: N = {n}: compiling {name}"));
         let built = harness::build(&name, &generated.source, Mode::Timing)?;
         rows.push((n, name, spec, generated, gen_ms, built.build_seconds));
     }
@@ -49,7 +50,11 @@ pub(crate) fn scaling(args: ScalingArgs) -> Result<ExitCode, String> {
         .iter()
         .map(|(_, name, _, g, _, _)| (name.as_str(), g.source.as_str()))
         .collect();
+    crate::progress("scaling: compiling the timing harness (every horizon in one binary)");
     let timing = harness::build_many("panda_scaling-timing", &modules, Mode::Timing)?;
+    crate::progress(&format!(
+        "scaling: timing {count} instances per horizon, interleaved"
+    ));
     let out = Command::new(&timing.binary)
         .arg(count.to_string())
         .args(rows.iter().map(|(_, _, spec, _, _, _)| spec))

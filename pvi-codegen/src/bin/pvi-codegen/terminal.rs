@@ -4,7 +4,7 @@
 //! quietly when the reader goes away.
 
 use clap::error::ErrorKind;
-use std::io::Write as _;
+use std::io::{IsTerminal as _, Write as _};
 use std::process::ExitCode;
 
 /// The usage error's exit code.
@@ -29,6 +29,15 @@ pub(crate) fn usage(e: &clap::Error) -> ExitCode {
             eprintln!("{first} (see --help)");
             ExitCode::from(USAGE)
         }
+    }
+}
+
+/// A progress line on standard error, only when a person watches it (a
+/// terminal): a log or a pipe gets the results alone.
+#[allow(dead_code)] // `pvi` prints its own progress
+pub(crate) fn progress(line: &str) {
+    if std::io::stderr().is_terminal() {
+        eprintln!("{line}");
     }
 }
 

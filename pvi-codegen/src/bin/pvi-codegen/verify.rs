@@ -1,6 +1,6 @@
 //! `pvi-codegen verify`: the generated solver against Clarabel, in a harness crate.
 
-use crate::{print_out, FAILED};
+use crate::{print_out, progress, FAILED};
 use pvi_codegen::command_line::VerifyArgs;
 use pvi_codegen::harness::{self, Mode};
 use std::process::{Command, ExitCode};
@@ -28,11 +28,11 @@ pub(crate) fn verify(args: VerifyArgs) -> Result<ExitCode, String> {
     }
     problem.settings.mutation = mutation;
     let generated = pvi_codegen::generate(&problem);
-    eprintln!(
+    progress(&format!(
         "verify {}: building the generated solver (release, cached in {})",
         problem.name,
         harness::harness_dir().display()
-    );
+    ));
     let built = match harness::build(&problem.name, &generated.source, Mode::Verify) {
         Ok(built) => built,
         Err(e) => {
@@ -51,13 +51,13 @@ pub(crate) fn verify(args: VerifyArgs) -> Result<ExitCode, String> {
     if allow_weak {
         cmd.arg("--allow-weak");
     }
-    eprintln!(
+    progress(&format!(
         "verify {}: {} instances against Clarabel",
         problem.name,
         params
             .as_ref()
             .map_or(count.to_string(), |p| format!("the instances of {p}"))
-    );
+    ));
     let output = cmd
         .stderr(std::process::Stdio::inherit())
         .output()
