@@ -232,25 +232,9 @@ fn draw_around(
             .collect();
         inst.x_ref.push(r);
     }
-    // Constraint rows: Panda-like barrier rows [n, n / gamma] with |n| = D_s, or Gaussian rows.
-    for _ in 0..p.num_constraint_matrices() {
-        let rows: Matrix = (0..nc)
-            .map(|_| {
-                if mechanical {
-                    let dir: Vec<f64> = (0..nu).map(|_| rng.normal()).collect();
-                    let len = dotv(&dir, &dir).sqrt();
-                    let gamma = rng.range(1.0, 5.0);
-                    let ds = 0.05;
-                    let mut row: Vec<f64> = dir.iter().map(|v| ds * v / len).collect();
-                    row.extend(dir.iter().map(|v| ds * v / len / gamma));
-                    row
-                } else {
-                    (0..nx).map(|_| rng.normal()).collect()
-                }
-            })
-            .collect();
-        inst.a.push(rows);
-    }
+    inst.a = (0..p.num_constraint_matrices())
+        .map(|_| draw_rows(p, &mut rng, mechanical))
+        .collect();
     inst.b = vec![vec![0.0; nc]; n];
     if nc == 0 {
         if activity == Activity::NonFinite {
@@ -289,6 +273,27 @@ fn draw_around(
         _ => {}
     }
     inst
+}
+
+/// One stage's constraint rows: Panda-like barrier rows [n, n / gamma] with
+/// |n| = D_s for mechanical families, Gaussian rows otherwise.
+fn draw_rows(p: &Problem, rng: &mut Rng, mechanical: bool) -> Matrix {
+    let (nx, nu, nc) = (p.states, p.inputs, p.state_rows);
+    (0..nc)
+        .map(|_| {
+            if mechanical {
+                let dir: Vec<f64> = (0..nu).map(|_| rng.normal()).collect();
+                let len = dotv(&dir, &dir).sqrt();
+                let gamma = rng.range(1.0, 5.0);
+                let ds = 0.05;
+                let mut row: Vec<f64> = dir.iter().map(|v| ds * v / len).collect();
+                row.extend(dir.iter().map(|v| ds * v / len / gamma));
+                row
+            } else {
+                (0..nx).map(|_| rng.normal()).collect()
+            }
+        })
+        .collect()
 }
 
 /// b_1 below the smallest value a_1' x_1 takes over the input box; without
