@@ -146,6 +146,23 @@ fn weights_are_diagonals_or_full_symmetric_positive_definite_matrices() {
     let p = accepted(&state("[[2, 0.5], [0.50000000000001, 1]]"));
     assert_eq!(p.state_weight[0], vec![2.0, 0.5]);
     assert_eq!(p.state_weight[1][1], 1.0);
+    // the symmetry tolerance is 1e-12 (1 + the larger entry): absolute near 0, relative when large
+    assert_eq!(
+        accepted(&state("[[1, 0.001], [0.0010000000005, 1]]")).state_weight[0][1],
+        0.001
+    );
+    refused(
+        &state("[[1, 0.001], [0.001000000002, 1]]"),
+        "line 6: `cost.state`: not symmetric",
+    );
+    assert_eq!(
+        accepted(&state("[[1e4, 1000], [1000.0000000001, 1e4]]")).state_weight[0][0],
+        1e4
+    );
+    refused(
+        &state("[[1e4, 1000], [1000.00000001, 1e4]]"),
+        "line 6: `cost.state`: not symmetric",
+    );
     let p = accepted(&state("[1e-12, 3]"));
     assert_eq!(p.state_weight, vec![vec![1e-12, 0.0], vec![0.0, 3.0]]);
     // integers are numbers; the input weight is checked alike
