@@ -163,6 +163,16 @@ fn weights_are_diagonals_or_full_symmetric_positive_definite_matrices() {
         &state("[[1e4, 1000], [1000.00000001, 1e4]]"),
         "line 6: `cost.state`: not symmetric",
     );
+    // 3 x 3, where the factor's off-diagonal updates matter: L L' with L
+    // all ones below the diagonal is accepted, the same with equal last rows refused
+    let three = |m: &str| {
+        with("states = 2", "states = 3").replace("state = [1, 2]", &format!("state = {m}"))
+    };
+    accepted(&three("[[1, 1, 1], [1, 2, 2], [1, 2, 3]]"));
+    refused(
+        &three("[[1, 1, 1], [1, 2, 2], [1, 2, 2]]"),
+        "line 6: `cost.state`: not positive definite (Cholesky pivot 2",
+    );
     let p = accepted(&state("[1e-12, 3]"));
     assert_eq!(p.state_weight, vec![vec![1e-12, 0.0], vec![0.0, 3.0]]);
     // integers are numbers; the input weight is checked alike
