@@ -173,6 +173,11 @@ fn weights_are_diagonals_or_full_symmetric_positive_definite_matrices() {
         &three("[[1, 1, 1], [1, 2, 2], [1, 2, 2]]"),
         "line 6: `cost.state`: not positive definite (Cholesky pivot 2",
     );
+    // a pivot is small relative to its diagonal entry: 1e-7 left of 1e8 is refused
+    refused(
+        &state("[[1e4, 1e6], [1e6, 100000000.0000001]]"),
+        "line 6: `cost.state`: not positive definite (Cholesky pivot 1",
+    );
     let p = accepted(&state("[1e-12, 3]"));
     assert_eq!(p.state_weight, vec![vec![1e-12, 0.0], vec![0.0, 3.0]]);
     // integers are numbers; the input weight is checked alike
