@@ -61,7 +61,7 @@ pub struct VerifyArgs {
     /// Accept a run whose instances exercised no row or bound the spec has.
     #[arg(long)]
     pub allow_weak: bool,
-    /// Test only: perturb one emitted constant (Q[0][0] by 1 %).
+    /// Test only: perturb one emitted constant (`Q[0][0]` by 1 %).
     #[arg(long, hide = true)]
     pub perturb_constant: bool,
     /// Test only: plant a fault in the emitted solver.
