@@ -631,6 +631,27 @@ mod tests {
         ours.y[1][0] = -bars.multiplier;
         reference.y[1][0] = -bars.multiplier;
         assert!(check(&ours, &reference).disagreement.is_none());
+        // a violation exactly at the solution bar: u_0 = 1e-5 above u_hi = 0
+        let tight = crate::parse_spec(
+            "name = \"t\"\nhorizon = 2\nstates = 1\ninputs = 1\n[cost]\nstate = [1]\ninput = [1]\n\
+             [constraints]\nstate_rows = 1\ninput_lower = [-1]\ninput_upper = [0]\n",
+            "t.toml",
+        )
+        .expect("valid");
+        let mut ours = solved();
+        ours.u = vec![vec![bars.solution], vec![0.0]];
+        let c = compare(
+            &tight,
+            &instance(),
+            Activity::Some,
+            &ours,
+            Some(&ours),
+            &bars,
+        );
+        assert!(
+            c.violation == bars.solution && c.disagreement.is_none(),
+            "{c:?}"
+        );
         // and a negative multiplier is measured against the multipliers' scale
         let (mut ours, mut reference) = (solved(), solved());
         reference.y[0][0] = 1000.0;
