@@ -210,8 +210,8 @@ fn workspace_bytes(p: &Problem, kkt: &Kkt, factor: &Factor, paths: Paths) -> usi
         words += nk + 2 * ni + 2 * ni * ni;
         small += ni + 4 + 1;
     }
-    // u, x, y, slack, objective
-    let solution_words = n * (nu + nx + nc) + slack + 1;
+    // u, x, y, y_lower, y_upper, slack, objective
+    let solution_words = n * (nu + nx + nc + 2 * nu) + slack + 1;
     // Info: three f64, a u32 and the status, padded
     let info_bytes = 32;
     8 * (words + solution_words) + info_bytes + small.div_ceil(8) * 8
