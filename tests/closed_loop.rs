@@ -30,7 +30,36 @@ fn every_scenario_keeps_the_safety_distance() {
         assert!(m.min_h >= -1e-6, "{id}: h reached {:e}", m.min_h);
         // measured: 0.5-2.5 mm on the Panda, 6.3 mm on di2d
         assert!(m.final_error < 0.01, "{id}: final error {}", m.final_error);
+        // the torque rate is measured on the Panda (none on the double integrator)
+        let per_joint = m.tau_rate_max_per_joint.iter().copied().fold(0.0, f64::max);
+        assert_eq!(m.tau_rate_max, per_joint, "{id}");
+        assert_eq!(
+            m.tau_rate_max > 0.0,
+            id != "di2d",
+            "{id}: {}",
+            m.tau_rate_max
+        );
+        assert!(m.tau_rate_max.is_finite(), "{id}");
     }
+}
+
+#[test]
+fn the_logged_torque_rate_is_the_logged_torques_difference() {
+    let s = Scenario::load("force-pred").unwrap();
+    let r = run(&s).unwrap();
+    let m = metrics(&s, &r);
+    let mut largest = 0.0f64;
+    for pair in r.samples.windows(2) {
+        for i in 0..6 {
+            let rate = (pair[1].tau[i] - pair[0].tau[i]).abs() / s.control_period;
+            assert!((rate - pair[1].tau_rate[i]).abs() <= 1e-9 * (1.0 + rate));
+            largest = largest.max(rate);
+        }
+    }
+    assert!((largest - m.tau_rate_max).abs() <= 1e-9 * (1.0 + largest));
+    // Franka's interface limits the rate to 1000 N m/s; the controller does
+    // not keep to it yet (docs/faults.md, "Torque rate")
+    println!("force-pred: tau_rate_max {largest:.0} N m/s");
 }
 
 #[test]

@@ -11,7 +11,10 @@
 //!   and the same over the best of `timing_runs` identical runs,
 //!   `iterations_max`, `non_solved`, `soft_solved`, `faults` (ticks with any
 //!   fault) and `fault_ticks` per kind, `tau_max` (largest commanded joint
-//!   torque, N m) and `non_finite_outputs`.
+//!   torque, N m), `tau_rate_max` (largest change of a commanded joint
+//!   torque between ticks over the control period, N m/s, overall and per
+//!   joint: Franka's interface limits it to 1000 N m/s) and
+//!   `non_finite_outputs`.
 
 use super::run::{RunResult, Sample};
 use crate::controller::Faults;
@@ -96,6 +99,10 @@ pub struct Metrics {
     pub fault_ticks: BTreeMap<&'static str, usize>,
     /// Largest commanded joint torque (N m).
     pub tau_max: f64,
+    /// Largest |tau_i(k) - tau_i(k-1)| / period over the joints and ticks (N m/s).
+    pub tau_rate_max: f64,
+    /// The same per joint (joints 1-6; joint 7 is locked).
+    pub tau_rate_max_per_joint: [f64; 6],
     /// Largest |tau_i| / effort_i of any joint at any tick (at most 1 when
     /// every joint stays within its own effort limit).
     pub effort_ratio_max: f64,
@@ -169,6 +176,10 @@ pub fn compute(id: &str, run: &RunResult, dt: f64, radius: Option<f64>) -> Metri
         faults: samples.iter().filter(|s| s.faults.any()).count(),
         fault_ticks,
         tau_max: samples.iter().map(|s| s.tau_max).fold(0.0, f64::max),
+        tau_rate_max: samples.iter().flat_map(|s| s.tau_rate).fold(0.0, f64::max),
+        tau_rate_max_per_joint: std::array::from_fn(|i| {
+            samples.iter().map(|s| s.tau_rate[i]).fold(0.0, f64::max)
+        }),
         effort_ratio_max: samples.iter().map(|s| s.effort_ratio).fold(0.0, f64::max),
         non_finite_outputs: samples.iter().filter(|s| !s.output_finite).count(),
         samples: samples.len(),

@@ -22,7 +22,7 @@ fn fault_names(f: crate::controller::Faults) -> String {
 
 /// The CSV log, one row per control period.
 pub fn csv(samples: &[Sample]) -> String {
-    let mut out = String::from("time,x,y,z,x_ref,y_ref,z_ref,x_nominal,y_nominal,z_nominal,fx_cmd,fy_cmd,fz_cmd,fx_mod,fy_mod,fz_mod,fx_ext,fy_ext,fz_ext,h,distance,status,iterations,solve_us,tick_us,faults,tau_max,solve_us_best,tick_us_best\n");
+    let mut out = String::from("time,x,y,z,x_ref,y_ref,z_ref,x_nominal,y_nominal,z_nominal,fx_cmd,fy_cmd,fz_cmd,fx_mod,fy_mod,fz_mod,fx_ext,fy_ext,fz_ext,h,distance,status,iterations,solve_us,tick_us,faults,tau_max,solve_us_best,tick_us_best,tau1,tau2,tau3,tau4,tau5,tau6\n");
     for s in samples {
         let _ = write!(out, "{:.4}", s.t);
         for v in s
@@ -36,7 +36,7 @@ pub fn csv(samples: &[Sample]) -> String {
         {
             let _ = write!(out, ",{v:.6e}");
         }
-        let _ = writeln!(
+        let _ = write!(
             out,
             ",{:.6e},{:.6e},{},{},{:.2},{:.2},{},{:.3},{:.2},{:.2}",
             s.h,
@@ -50,6 +50,10 @@ pub fn csv(samples: &[Sample]) -> String {
             s.solve_us_best,
             s.tick_us_best
         );
+        for tau in s.tau {
+            let _ = write!(out, ",{tau:.4}");
+        }
+        out.push('\n');
     }
     out
 }

@@ -57,6 +57,12 @@ pub struct Sample {
     /// Largest |tau_i| / effort_i over the joints (Panda): at most 1 when
     /// every joint is within its own limit. 0 for the double integrator.
     pub effort_ratio: f64,
+    /// Commanded torques of the six driven joints (N m; zeros for the
+    /// double integrator).
+    pub tau: [f64; 6],
+    /// |tau_k - tau_{k-1}| / control period per joint (N m/s; 0 at the
+    /// first tick): what the robot interface's rate limiter would see.
+    pub tau_rate: [f64; 6],
     /// Every commanded value was finite.
     pub output_finite: bool,
 }
@@ -212,6 +218,7 @@ fn simulate_panda<S: MpcQp + Default>(
     let mut noise = pvi_stats::Rng::new(s.seed);
     let steps = (s.duration / s.control_period).round() as usize;
     let mut samples = Vec::with_capacity(steps);
+    let mut previous_tau: Option<SVector<f64, 6>> = None;
     let faults = &s.faults;
     let mut held_force = None;
     let clock = Clock::start(pace, s.control_period);
@@ -271,7 +278,12 @@ fn simulate_panda<S: MpcQp + Default>(
                 .map(|(t, e)| t.abs() / e)
                 .fold(0.0, f64::max),
             output_finite: tick.tau.iter().all(|v| v.is_finite()),
+            tau: tick.tau.into(),
+            tau_rate: previous_tau
+                .map(|p| ((tick.tau - p).abs() / s.control_period).into())
+                .unwrap_or([0.0; 6]),
         });
+        previous_tau = Some(tick.tau);
         let wrench = Vector6::new(f_true.x, f_true.y, f_true.z, 0.0, 0.0, 0.0);
         let report = plant.step(&tick.tau, &wrench, s.control_period);
         if report.numerical_failure {
@@ -359,6 +371,8 @@ fn simulate_di2d(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunRe
             faults: r.faults,
             tau_max: 0.0,
             effort_ratio: 0.0,
+            tau: [0.0; 6],
+            tau_rate: [0.0; 6],
             output_finite: r.f_mod.iter().all(|v| v.is_finite()),
         });
         // The reference moves at constant velocity within a segment, so the
