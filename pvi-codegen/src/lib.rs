@@ -46,6 +46,8 @@ mod symbolic;
 
 #[doc(hidden)]
 pub mod harness;
+#[doc(hidden)]
+pub mod spec_fuzz;
 #[cfg(feature = "verify")]
 pub mod verify;
 

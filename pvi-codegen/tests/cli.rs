@@ -108,6 +108,7 @@ fn help_at_every_level_and_version_exit_0() {
         &["check", "--help"],
         &["verify", "--help"],
         &["scaling", "--help"],
+        &["fuzz-spec", "--help"],
         &["help", "verify"],
     ] {
         let (code, stdout, stderr) = run_code(args);
@@ -153,4 +154,21 @@ fn generate_writes_the_module() {
         "every layout marker became a comment"
     );
     let _ = std::fs::remove_file(out);
+}
+
+#[test]
+fn fuzz_spec_runs_bytes_and_mutations_without_a_panic() {
+    let (code, stdout, stderr) = run_code(&["fuzz-spec", "--cases", "400", "--seed", "3"]);
+    assert_eq!(code, 0, "{stdout}\n{stderr}");
+    assert!(
+        stdout.starts_with("200 byte strings and 200 mutated specs: 0 panics"),
+        "{stdout}"
+    );
+    // a user's spec as the seed, and a bad count as a usage error
+    let (code, stdout, _) = run_code(&["fuzz-spec", "tests/specs/six_dof.toml", "--cases", "20"]);
+    assert_eq!(code, 0, "{stdout}");
+    let (code, _, stderr) = run_code(&["fuzz-spec", "--cases", "0"]);
+    assert_eq!(code, 2, "{stderr}");
+    let (code, _, stderr) = run_code(&["fuzz-spec", "no/such.toml"]);
+    assert_eq!(code, 1, "{stderr}");
 }

@@ -3,22 +3,17 @@
 //! panic. And a property test over random valid specs: every one generates,
 //! compiles (all in one release harness crate) and agrees with Clarabel.
 
-use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::process::Command;
-
+use pvi_codegen::spec_fuzz::{mutate, random_bytes, run_one, Outcome};
 use pvi_stats::Rng;
+use std::process::Command;
 
 /// Parse, check and (when valid) generate; true when a solver came out.
 /// A panic anywhere fails the test with the input that caused it.
 fn must_not_panic(text: &str) -> bool {
-    match catch_unwind(AssertUnwindSafe(|| {
-        pvi_codegen::parse_spec(text, "fuzz.toml")
-            .ok()
-            .map(|p| pvi_codegen::generate(&p))
-            .is_some()
-    })) {
-        Ok(generated) => generated,
-        Err(_) => panic!("the spec pipeline panicked on:\n{text}"),
+    match run_one(text) {
+        Outcome::Generated => true,
+        Outcome::Refused => false,
+        Outcome::Panicked => panic!("the spec pipeline panicked on:\n{text}"),
     }
 }
 
@@ -29,106 +24,13 @@ const SEEDS: [&str; 4] = [
     include_str!("../../generated/specs/tests/soft_rows.toml"),
 ];
 
-/// Values a mutation may put where a value was.
-const VALUES: [&str; 24] = [
-    "0",
-    "-1",
-    "1",
-    "2",
-    "1e308",
-    "-1e308",
-    "1e-320",
-    "nan",
-    "inf",
-    "-inf",
-    "99999999999999999999",
-    "\"x\"",
-    "\"\"",
-    "[]",
-    "[1]",
-    "[[1, 2], [3]]",
-    "[nan]",
-    "true",
-    "{}",
-    "1.5",
-    "[1, 2, 3, 4, 5, 6]",
-    "\"per_stage\"",
-    "\"schur\"",
-    "[[]]",
-];
-
-fn mutate(text: &str, rng: &mut Rng) -> String {
-    let mut lines: Vec<String> = text.lines().map(str::to_owned).collect();
-    for _ in 0..1 + rng.below(3) {
-        if lines.is_empty() {
-            break;
-        }
-        let i = rng.below(lines.len());
-        match rng.below(7) {
-            0 => {
-                lines.remove(i);
-            }
-            1 => {
-                let line = lines[i].clone();
-                lines.insert(rng.below(lines.len() + 1), line);
-            }
-            2 => {
-                // a new value for a key
-                if let Some((key, _)) = lines[i].clone().split_once('=') {
-                    lines[i] = format!("{key}= {}", rng.pick(&VALUES));
-                }
-            }
-            3 => {
-                let j = rng.below(lines.len());
-                lines.swap(i, j);
-            }
-            4 => {
-                let cut = rng.below(lines[i].len() + 1);
-                lines[i].truncate(cut);
-            }
-            5 => {
-                let junk = *rng.pick(&[
-                    "[", "]", "=", "\"", "#", "{", ",", "\u{0}", "é", "[[x]]", "a.b = 1",
-                ]);
-                let at = rng.below(lines[i].len() + 1);
-                if lines[i].is_char_boundary(at) {
-                    lines[i].insert_str(at, junk);
-                }
-            }
-            _ => {
-                let key = *rng.pick(&[
-                    "horizon",
-                    "states",
-                    "inputs",
-                    "state_rows",
-                    "soft_penalty",
-                    "soft_quadratic",
-                    "input_lower",
-                    "input_upper",
-                    "ordering",
-                    "code",
-                    "max_iterations",
-                    "tolerance",
-                    "terminal",
-                    "time_varying",
-                    "unknown_key",
-                ]);
-                lines.insert(i, format!("{key} = {}", rng.pick(&VALUES)));
-            }
-        }
-    }
-    lines.join("\n")
-}
-
 #[test]
 fn arbitrary_bytes_and_mutated_specs_never_panic() {
     let mut rng = Rng::new(0x5bec);
     let mut generated = 0;
     let cases_bytes = 2000;
     for _ in 0..cases_bytes {
-        let len = rng.below(300);
-        let bytes: Vec<u8> = (0..len).map(|_| rng.next_u64() as u8).collect();
-        must_not_panic(&String::from_utf8_lossy(&bytes));
+        must_not_panic(&random_bytes(&mut rng));
     }
     let cases_mutated = 1500;
     for k in 0..cases_mutated {

@@ -39,6 +39,21 @@ pub enum Command {
     Verify(VerifyArgs),
     /// Time the Panda family at several horizons (generation, compile, solve).
     Scaling(ScalingArgs),
+    /// Random bytes and mutated specs through parse, check and generate: no panic allowed.
+    FuzzSpec(FuzzSpecArgs),
+}
+
+/// `pvi-codegen fuzz-spec`'s arguments.
+#[derive(clap::Args, Debug)]
+pub struct FuzzSpecArgs {
+    /// Specs to mutate (default: three built-in seeds with rows, bounds, soft rows and per-stage data).
+    pub specs: Vec<PathBuf>,
+    /// Inputs to run: half random bytes, half mutated specs.
+    #[arg(long, default_value_t = 10_000, value_parser = clap::value_parser!(u64).range(1..))]
+    pub cases: u64,
+    /// The random stream's seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
 }
 
 /// `pvi-codegen verify`'s arguments.

@@ -30,6 +30,7 @@ fn main() -> ExitCode {
         Command::Check { spec } => check(&spec),
         Command::Verify(args) => verify::verify(args),
         Command::Scaling(args) => scaling::scaling(args),
+        Command::FuzzSpec(args) => fuzz_spec(args),
     };
     match result {
         Ok(code) => code,
@@ -61,4 +62,41 @@ fn generate(spec: &std::path::Path, output: &std::path::Path) -> Result<ExitCode
         first.lines().next().unwrap_or_default()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// `pvi-codegen fuzz-spec`: exit 1 when any input panicked, with the first ones shown.
+fn fuzz_spec(args: pvi_codegen::command_line::FuzzSpecArgs) -> Result<ExitCode, String> {
+    let mut seeds = Vec::with_capacity(args.specs.len());
+    for path in &args.specs {
+        seeds.push(std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?);
+    }
+    // a caught panic is a finding, reported below, not a message per input
+    std::panic::set_hook(Box::new(|_| {}));
+    let cases = usize::try_from(args.cases).map_err(|e| e.to_string())?;
+    let chunk = cases.div_ceil(10).max(1);
+    let mut total = pvi_codegen::spec_fuzz::Report::default();
+    let mut done = 0;
+    while done < cases {
+        let n = chunk.min(cases - done);
+        let r = pvi_codegen::spec_fuzz::campaign(&seeds, n, args.seed.wrapping_add(done as u64));
+        total.byte_cases += r.byte_cases;
+        total.mutated_cases += r.mutated_cases;
+        total.generated += r.generated;
+        total.refused += r.refused;
+        total.panics.extend(r.panics);
+        done += n;
+        progress(&format!(
+            "fuzz-spec: {done} / {cases} inputs, {} panics",
+            total.panics.len()
+        ));
+    }
+    let _ = std::panic::take_hook();
+    print_out(&format!("{total}\n"));
+    if total.panics.is_empty() {
+        return Ok(ExitCode::SUCCESS);
+    }
+    for text in total.panics.iter().take(3) {
+        eprintln!("panicked on:\n{text}\n");
+    }
+    Ok(ExitCode::from(FAILED))
 }
