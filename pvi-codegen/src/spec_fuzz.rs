@@ -185,7 +185,13 @@ impl std::fmt::Display for Report {
 
 /// `cases` inputs from `seed`: every other one random bytes, the others
 /// mutations of `seeds` in turn (the built-in seeds when empty).
-pub fn campaign(seeds: &[String], cases: usize, seed: u64) -> Report {
+/// `progress(done, report)` is called after each input.
+pub fn campaign(
+    seeds: &[String],
+    cases: usize,
+    seed: u64,
+    progress: &mut dyn FnMut(usize, &Report),
+) -> Report {
     let built_in: Vec<String> = BUILT_IN_SEEDS.iter().map(|s| (*s).to_owned()).collect();
     let seeds = if seeds.is_empty() { &built_in } else { seeds };
     let mut rng = Rng::new(seed);
@@ -200,6 +206,7 @@ pub fn campaign(seeds: &[String], cases: usize, seed: u64) -> Report {
         };
         let outcome = run_one(&text);
         report.add(text, outcome);
+        progress(k + 1, &report);
     }
     report
 }

@@ -216,39 +216,27 @@ pub fn compare(
     (c.violation, c.complementarity_error) = feasibility_and_complementarity(p, inst, ours, yscale);
     let nan =
         !ours.objective.is_finite() || flat(&ours.u).chain(flat(&ours.x)).any(|v| !v.is_finite());
-    if nan {
-        c.disagreement = Some("non-finite value in a Solved solution".into());
-    } else if negative > bars.multiplier {
-        c.disagreement = Some(format!(
-            "a multiplier is negative: {:.2e} (relative)",
-            -negative
-        ));
-    } else if c.violation > bars.solution {
-        c.disagreement = Some(format!(
-            "a row or bound is violated by {:.2e} (relative)",
-            c.violation
-        ));
-    } else if c.complementarity_error > bars.multiplier {
-        c.disagreement = Some(format!(
-            "complementarity: a multiplier and its slack are both {:.2e} (relative)",
-            c.complementarity_error
-        ));
-    } else if c.objective_error > bars.objective {
-        c.disagreement = Some(format!(
-            "objective differs by {:.2e} (relative)",
-            c.objective_error
-        ));
-    } else if c.solution_error > bars.solution {
-        c.disagreement = Some(format!(
-            "solution differs by {:.2e} (relative)",
-            c.solution_error
-        ));
-    } else if c.multiplier_error > bars.multiplier {
-        c.disagreement = Some(format!(
-            "multipliers differ by {:.2e} (relative)",
-            c.multiplier_error
-        ));
-    }
+    // in order: the first measure beyond its bar is the reason
+    let checks = [
+        (negative, bars.multiplier, "a multiplier is negative by"),
+        (c.violation, bars.solution, "a row or bound is violated by"),
+        (
+            c.complementarity_error,
+            bars.multiplier,
+            "complementarity: a multiplier and its slack are both",
+        ),
+        (c.objective_error, bars.objective, "objective differs by"),
+        (c.solution_error, bars.solution, "solution differs by"),
+        (c.multiplier_error, bars.multiplier, "multipliers differ by"),
+    ];
+    c.disagreement = if nan {
+        Some("non-finite value in a Solved solution".into())
+    } else {
+        checks
+            .iter()
+            .find(|(measured, bar, _)| measured > bar)
+            .map(|(measured, _, what)| format!("{what} {measured:.2e} (relative)"))
+    };
     c
 }
 

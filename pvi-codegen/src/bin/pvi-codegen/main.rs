@@ -73,23 +73,15 @@ fn fuzz_spec(args: pvi_codegen::command_line::FuzzSpecArgs) -> Result<ExitCode, 
     // a caught panic is a finding, reported below, not a message per input
     std::panic::set_hook(Box::new(|_| {}));
     let cases = usize::try_from(args.cases).map_err(|e| e.to_string())?;
-    let chunk = cases.div_ceil(10).max(1);
-    let mut total = pvi_codegen::spec_fuzz::Report::default();
-    let mut done = 0;
-    while done < cases {
-        let n = chunk.min(cases - done);
-        let r = pvi_codegen::spec_fuzz::campaign(&seeds, n, args.seed.wrapping_add(done as u64));
-        total.byte_cases += r.byte_cases;
-        total.mutated_cases += r.mutated_cases;
-        total.generated += r.generated;
-        total.refused += r.refused;
-        total.panics.extend(r.panics);
-        done += n;
-        progress(&format!(
-            "fuzz-spec: {done} / {cases} inputs, {} panics",
-            total.panics.len()
-        ));
-    }
+    let step = cases.div_ceil(10).max(1);
+    let total = pvi_codegen::spec_fuzz::campaign(&seeds, cases, args.seed, &mut |done, r| {
+        if done % step == 0 || done == cases {
+            progress(&format!(
+                "fuzz-spec: {done} / {cases} inputs, {} panics",
+                r.panics.len()
+            ));
+        }
+    });
     let _ = std::panic::take_hook();
     print_out(&format!("{total}\n"));
     if total.panics.is_empty() {
