@@ -20,7 +20,7 @@ fn main() {
 }
 
 /// Specs that exercise every feature of the format (equivalence tests only).
-const TEST_SPECS: [&str; 10] = [
+const TEST_SPECS: [&str; 12] = [
     "specs/tests/bounded_rows.toml",
     "specs/tests/full_weights_terminal.toml",
     "specs/tests/time_varying_affine.toml",
@@ -31,4 +31,6 @@ const TEST_SPECS: [&str; 10] = [
     "specs/tests/unrolled_stagewise.toml",
     "specs/tests/looped_schur.toml",
     "specs/tests/box_only.toml",
+    "specs/tests/rate_rows.toml",
+    "specs/tests/rate_only.toml",
 ];

@@ -57,6 +57,9 @@ fn assert_covers(problem: &pvi_codegen::Problem, report: &verify::Report) {
     if problem.input_bounds.is_some() {
         assert!(share(c.with_bounds, c.feasible) >= 0.3, "bounds: {report}");
     }
+    if problem.input_rate.is_some() {
+        assert!(share(c.with_rate, c.feasible) >= 0.3, "rate rows: {report}");
+    }
     if verify::can_be_infeasible(problem) {
         assert!(
             share(c.infeasible, c.instances) >= 0.05,
@@ -150,6 +153,20 @@ equivalence_test!(
     pvi_generated::test_specs::looped_schur,
     "tests/looped_schur.toml",
     11000
+);
+equivalence_test!(
+    rate_rows,
+    RateRows,
+    pvi_generated::test_specs::rate_rows,
+    "tests/rate_rows.toml",
+    13000
+);
+equivalence_test!(
+    rate_only,
+    RateOnly,
+    pvi_generated::test_specs::rate_only,
+    "tests/rate_only.toml",
+    14000
 );
 equivalence_test!(
     panda_pvi_soft,

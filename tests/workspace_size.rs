@@ -37,6 +37,8 @@ fn stated_workspace_is_the_solvers_size() {
         "tests/unrolled_stagewise.toml" => test_specs::unrolled_stagewise,
         "tests/looped_schur.toml" => test_specs::looped_schur,
         "tests/box_only.toml" => test_specs::box_only,
+        "tests/rate_rows.toml" => test_specs::rate_rows,
+        "tests/rate_only.toml" => test_specs::rate_only,
     );
-    assert_eq!(checked, 14);
+    assert_eq!(checked, 16);
 }

@@ -52,4 +52,6 @@ pub mod test_specs {
     include!(concat!(env!("OUT_DIR"), "/unrolled_stagewise.rs"));
     include!(concat!(env!("OUT_DIR"), "/looped_schur.rs"));
     include!(concat!(env!("OUT_DIR"), "/box_only.rs"));
+    include!(concat!(env!("OUT_DIR"), "/rate_rows.rs"));
+    include!(concat!(env!("OUT_DIR"), "/rate_only.rs"));
 }

@@ -16,7 +16,9 @@
 //!
 //! With soft rows (`[constraints] soft_penalty`), z ends with the slacks
 //! sigma and G has a -1 on each slack in its row and in its own row
-//! -sigma <= 0.
+//! -sigma <= 0. Input-rate rows (`[constraints] input_rate`) come last:
+//! u_j - u_{j-1} <= delta, then -(u_j - u_{j-1}) <= delta, with u_{-1} the
+//! parameter `u_prev` moved into h at j = 0.
 //!
 //! The matrix without `-W` is `K_struct`: it holds the weights (constants of
 //! the spec) and the dynamics and constraint matrices (parameters), and does
@@ -133,6 +135,15 @@ impl Kkt {
                 kkt.push(NodeKind::Inequality, format!("lam_sigma_{j}[{i}]"), j);
             }
         }
+        if p.input_rate.is_some() {
+            for side in ["hi", "lo"] {
+                for j in 0..n {
+                    for i in 0..nu {
+                        kkt.push(NodeKind::Inequality, format!("lam_rate_{side}_{j}[{i}]"), j);
+                    }
+                }
+            }
+        }
 
         // P: 2R on each u_j, 2Q (2Q_N at j = N) on each x_j.
         for j in 0..n {
@@ -216,6 +227,20 @@ impl Kkt {
                 for i in 0..nu {
                     kkt.set(hi0 + j * nu + i, p.u_index(j) + i, Coef::Const(1.0));
                     kkt.set(lo0 + j * nu + i, p.u_index(j) + i, Coef::Const(-1.0));
+                }
+            }
+        }
+        if p.input_rate.is_some() {
+            let hi0 = lam0 + p.rate_row_offset();
+            let lo0 = hi0 + n * nu;
+            for j in 0..n {
+                for i in 0..nu {
+                    kkt.set(hi0 + j * nu + i, p.u_index(j) + i, Coef::Const(1.0));
+                    kkt.set(lo0 + j * nu + i, p.u_index(j) + i, Coef::Const(-1.0));
+                    if j > 0 {
+                        kkt.set(hi0 + j * nu + i, p.u_index(j - 1) + i, Coef::Const(-1.0));
+                        kkt.set(lo0 + j * nu + i, p.u_index(j - 1) + i, Coef::Const(1.0));
+                    }
                 }
             }
         }

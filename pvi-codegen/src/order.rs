@@ -22,7 +22,9 @@ use std::collections::BTreeSet;
 ///   directions are then lost to cancellation. After its states, its pivot is
 ///   -W - a'(.)^{-1}a, bounded away from zero.
 ///
-/// Input-bound multipliers may go first: their update only adds 1/W to a diagonal.
+/// Input-bound multipliers may go first: their update only adds 1/W to a
+/// diagonal. Input-rate multipliers wait as state rows do: theirs adds
+/// g g'/W on the pair (u_j, u_{j-1}).
 ///
 /// Nodes marked `last` are eliminated only after all others.
 pub(crate) fn min_degree(adj: &[Vec<usize>], waits: &[Wait], last: &[bool]) -> Vec<usize> {
@@ -72,6 +74,8 @@ pub(crate) enum Wait {
 pub(crate) fn waits(p: &Problem, kkt: &Kkt) -> Vec<Wait> {
     let nz = p.num_primal();
     let state_rows_end = nz + p.num_equalities() + p.horizon * p.state_rows;
+    // an input-rate row couples u_j and u_{j-1}: a state row's reason to wait holds for it
+    let rate_rows_start = nz + p.num_equalities() + p.rate_row_offset();
     (0..kkt.size)
         .map(|v| match kkt.kinds[v] {
             NodeKind::Equality => {
@@ -79,7 +83,7 @@ pub(crate) fn waits(p: &Problem, kkt: &Kkt) -> Vec<Wait> {
                 let (k, i) = ((v - nz) / p.states, (v - nz) % p.states);
                 Wait::For(p.x_index(k + 1) + i)
             }
-            NodeKind::Inequality if v < state_rows_end => Wait::AnyPrimal,
+            NodeKind::Inequality if v < state_rows_end || v >= rate_rows_start => Wait::AnyPrimal,
             _ => Wait::Free,
         })
         .collect()
@@ -107,6 +111,13 @@ pub(crate) fn stagewise(p: &Problem, kkt: &Kkt) -> Vec<usize> {
             perm.extend((0..nu).map(|i| lo0 + (j - 1) * nu + i));
         }
         perm.extend((0..nu).map(|i| p.u_index(j - 1) + i));
+        // the rate rows of u_{j-1} after it: each then couples only u_{j-2}
+        if p.input_rate.is_some() {
+            let hi0 = lam0 + p.rate_row_offset();
+            let lo0 = hi0 + n * nu;
+            perm.extend((0..nu).map(|i| hi0 + (j - 1) * nu + i));
+            perm.extend((0..nu).map(|i| lo0 + (j - 1) * nu + i));
+        }
     }
     debug_assert_eq!(perm.len(), kkt.size);
     perm
@@ -182,6 +193,12 @@ pub(crate) fn range_space_order(p: &Problem, kkt: &Kkt) -> Vec<usize> {
         perm.extend((0..nc).map(|i| lam0 + (j - 1) * nc + i));
         if p.soft_rows.is_some() {
             perm.extend((0..nc).map(|i| sigma0 + (j - 1) * nc + i));
+        }
+        if p.input_rate.is_some() {
+            let rate_hi0 = lam0 + p.rate_row_offset();
+            let rate_lo0 = rate_hi0 + n * nu;
+            perm.extend((0..nu).map(|i| rate_hi0 + (j - 1) * nu + i));
+            perm.extend((0..nu).map(|i| rate_lo0 + (j - 1) * nu + i));
         }
     }
     debug_assert_eq!(perm.len(), kkt.size);

@@ -6,9 +6,10 @@ use crate::problem::Problem;
 use crate::symbolic::Symbolic;
 
 /// Whether the active-set finish ends most solves of `p`'s family: it has
-/// hard rows (state rows or input bounds) and no soft rows.
+/// hard rows (state rows, input bounds or input-rate rows) and no soft rows.
 pub fn finishes(p: &Problem) -> bool {
-    (p.state_rows > 0 || p.input_bounds.is_some()) && p.soft_rows.is_none()
+    (p.state_rows > 0 || p.input_bounds.is_some() || p.input_rate.is_some())
+        && p.soft_rows.is_none()
 }
 
 /// Which parts of the interior-point solver a module has.

@@ -10,7 +10,8 @@ pub type Matrix = Vec<Vec<f64>>;
 /// One QP family (solver-contract.md, "Problem family"):
 ///
 /// minimise   sum_{j=1..N} (x_j - xr_j)' Q_j (x_j - xr_j) + sum_{j=0..N-1} (u_j - ur_j)' R (u_j - ur_j)
-/// subject to x_{j+1} = Phi_j x_j + Gamma_j u_j + c_j,  A_j x_j <= b_j,  u_lo <= u_j <= u_hi.
+/// subject to x_{j+1} = Phi_j x_j + Gamma_j u_j + c_j,  A_j x_j <= b_j,  u_lo <= u_j <= u_hi,
+///            |u_j - u_{j-1}| <= delta (u_{-1} a parameter).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Problem {
     /// Module name (a snake_case identifier).
@@ -39,6 +40,8 @@ pub struct Problem {
     pub input_bounds: Option<InputBounds>,
     /// The state rows made soft with slacks and an exact penalty.
     pub soft_rows: Option<SoftRows>,
+    /// Input-rate rows |u_j - u_{j-1}| <= delta, u_{-1} the parameter `u_prev`.
+    pub input_rate: Option<InputRate>,
     /// Iteration bound, tolerance, refinement, regularisation, ordering and code mode.
     pub settings: Settings,
 }
@@ -68,6 +71,24 @@ pub struct InputBounds {
     pub lower: Vec<f64>,
     /// u_hi, NU entries (each above its u_lo).
     pub upper: Vec<f64>,
+}
+
+/// Input-rate (slew) rows, elementwise, with u_{-1} the parameter `u_prev`
+/// (the input applied last):
+///
+/// ```text
+/// -first <= u_0 - u_prev <= first,   -step <= u_j - u_{j-1} <= step  (j = 1..N-1)
+/// ```
+///
+/// `first` differs from `step` when the controller runs faster than the
+/// stages are long: u_0 follows the last applied input one control period
+/// later, u_j follows u_{j-1} one stage later.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputRate {
+    /// delta between consecutive stages, NU entries (> 0).
+    pub step: Vec<f64>,
+    /// delta between u_prev and u_0, NU entries (> 0; `step` unless the spec says).
+    pub first: Vec<f64>,
 }
 
 /// How the emitted solver iterates.
@@ -208,8 +229,25 @@ impl Problem {
         self.horizon * self.states
     }
     /// Number of inequality rows: state rows first, then upper, then lower
-    /// input bounds, then sigma >= 0 for soft rows.
+    /// input bounds, then sigma >= 0 for soft rows, then the upper and
+    /// lower input-rate rows.
     pub fn num_inequalities(&self) -> usize {
+        self.horizon * self.state_rows
+            + self.num_bound_rows()
+            + self.num_slacks()
+            + self.num_rate_rows()
+    }
+    /// Upper plus lower input-rate rows.
+    pub fn num_rate_rows(&self) -> usize {
+        if self.input_rate.is_some() {
+            2 * self.horizon * self.inputs
+        } else {
+            0
+        }
+    }
+    /// Offset in lam of the first upper input-rate row (the lower ones
+    /// follow N NU rows later).
+    pub fn rate_row_offset(&self) -> usize {
         self.horizon * self.state_rows + self.num_bound_rows() + self.num_slacks()
     }
     /// Upper plus lower input-bound rows.

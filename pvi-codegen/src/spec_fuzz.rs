@@ -6,11 +6,11 @@
 use pvi_stats::Rng;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-/// Seeds when none is given: a spec with rows and bounds, one with soft
-/// rows and a terminal weight, one time-varying with per-stage rows.
+/// Seeds when none is given: a spec with rows, bounds and rate rows, one
+/// with soft rows and a terminal weight, one time-varying with per-stage rows.
 pub const BUILT_IN_SEEDS: [&str; 3] = [
     "name = \"tiny\"\nhorizon = 2\nstates = 2\ninputs = 1\n[cost]\nstate = [1, 2]\ninput = [0.5]\n\
-     [constraints]\nstate_rows = 1\ninput_lower = [-1]\ninput_upper = [1]\n",
+     [constraints]\nstate_rows = 1\ninput_lower = [-1]\ninput_upper = [1]\ninput_rate = [0.5]\n",
     "name = \"soft\"\nhorizon = 4\nstates = 4\ninputs = 2\n[cost]\nstate = [1, 1, 1, 1]\ninput = [0.1, 0.1]\n\
      terminal = [[2, 0, 0, 0], [0, 2, 0, 0], [0, 0, 2, 0], [0, 0, 0, 2]]\n\
      [constraints]\nstate_rows = 2\nsoft_penalty = 100\n[solver]\ncode = \"looped\"\n",
@@ -97,6 +97,8 @@ pub fn mutate(text: &str, rng: &mut Rng) -> String {
                     "soft_quadratic",
                     "input_lower",
                     "input_upper",
+                    "input_rate",
+                    "input_rate_first",
                     "ordering",
                     "code",
                     "max_iterations",

@@ -167,6 +167,8 @@ const KEYS: &[(&str, &str)] = &[
     ("constraints", "input_upper"),
     ("constraints", "soft_penalty"),
     ("constraints", "soft_quadratic"),
+    ("constraints", "input_rate"),
+    ("constraints", "input_rate_first"),
     ("solver", "max_iterations"),
     ("solver", "tolerance"),
     ("solver", "refinement_steps"),

@@ -195,6 +195,11 @@ fn workspace_bytes(p: &Problem, kkt: &Kkt, factor: &Factor, paths: Paths) -> usi
     let (nl, np) = (factor.stored_l.max(1), factor.stored_partial.max(1));
     let na = p.num_constraint_matrices();
     let slack = if p.soft_rows.is_some() { n * nc } else { 0 };
+    let rate_multipliers = if p.input_rate.is_some() {
+        2 * n * nu
+    } else {
+        0
+    };
     // a_s, row_scale; q, z; d, nu; nine NI arrays; l, partial; eight NK
     // arrays; the two scales
     let mut words = na * nc * nx + na * nc + 2 * nz + 2 * ne + 9 * ni + nl + np + 8 * nk + 2;
@@ -210,8 +215,8 @@ fn workspace_bytes(p: &Problem, kkt: &Kkt, factor: &Factor, paths: Paths) -> usi
         words += nk + 2 * ni + 2 * ni * ni;
         small += ni + 4 + 1;
     }
-    // u, x, y, y_lower, y_upper, slack, objective
-    let solution_words = n * (nu + nx + nc + 2 * nu) + slack + 1;
+    // u, x, y, y_lower, y_upper, slack, y_rate_lower, y_rate_upper, objective
+    let solution_words = n * (nu + nx + nc + 2 * nu) + slack + rate_multipliers + 1;
     // Info: three f64, a u32 and the status, padded
     let info_bytes = 32;
     8 * (words + solution_words) + info_bytes + small.div_ceil(8) * 8

@@ -53,6 +53,10 @@ pub struct ConstraintsSection {
     pub soft_penalty: Option<Spanned<toml::Value>>,
     /// The quadratic slack weight rho_2 (extension, default 1).
     pub soft_quadratic: Option<Spanned<toml::Value>>,
+    /// Input-rate rows |u_j - u_{j-1}| <= delta (extension).
+    pub input_rate: Option<Spanned<toml::Value>>,
+    /// Their bound between `u_prev` and u_0 (default: `input_rate`).
+    pub input_rate_first: Option<Spanned<toml::Value>>,
 }
 
 /// `[solver]`: the generator's defaults apply to every key left out.

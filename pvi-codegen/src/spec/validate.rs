@@ -5,7 +5,7 @@
 //! without it.
 
 use crate::problem::{
-    CodeChoice, InputBounds, Matrix, OrderingChoice, Problem, Settings, SoftRows,
+    CodeChoice, InputBounds, InputRate, Matrix, OrderingChoice, Problem, Settings, SoftRows,
 };
 use crate::spec::diagnostic::{Report, SpecErrors};
 use crate::spec::syntax::{self as spec, SpecFile};
@@ -103,6 +103,10 @@ fn check(spec: &SpecFile, report: &mut Report) -> Option<Problem> {
         (Some(c), Some(nc)) => check_soft(c, nc, report),
         _ => None,
     };
+    let input_rate = match (constraints, inputs) {
+        (Some(c), Some(nu)) => check_rate(c, nu, report),
+        _ => None,
+    };
 
     let settings = spec
         .solver
@@ -124,6 +128,7 @@ fn check(spec: &SpecFile, report: &mut Report) -> Option<Problem> {
         per_stage_constraints,
         input_bounds,
         soft_rows,
+        input_rate,
         settings,
     })
 }
@@ -441,6 +446,46 @@ fn check_soft(c: &spec::ConstraintsSection, nc: usize, report: &mut Report) -> O
     })
 }
 
+/// Input-rate rows need a positive delta: with delta = 0 the inputs are
+/// pinned to `u_prev` and the box -delta <= u_j - u_{j-1} <= delta has no
+/// interior for the interior point to start from.
+fn check_rate(c: &spec::ConstraintsSection, nu: usize, report: &mut Report) -> Option<InputRate> {
+    let Some(step) = &c.input_rate else {
+        if let Some(first) = &c.input_rate_first {
+            report.error(
+                "constraints.input_rate_first",
+                span(first),
+                "given without `input_rate`: the rate rows exist only when `input_rate` is set",
+            );
+        }
+        return None;
+    };
+    let positive = |v: &Spanned<toml::Value>, key: &str, report: &mut Report| {
+        let values = check_vector(v, key, nu, report)?;
+        let mut ok = true;
+        for (i, &x) in values.iter().enumerate() {
+            if x <= 0.0 {
+                report.error(
+                    format!("{key}[{i}]"),
+                    span(v),
+                    format!("must be positive, found {x}"),
+                );
+                ok = false;
+            }
+        }
+        ok.then_some(values)
+    };
+    let step_values = positive(step, "constraints.input_rate", report);
+    let first_values = match &c.input_rate_first {
+        Some(first) => positive(first, "constraints.input_rate_first", report),
+        None => step_values.clone(),
+    };
+    Some(InputRate {
+        step: step_values?,
+        first: first_values?,
+    })
+}
+
 /// Solver settings: a zero iteration bound never solves anything, and a
 /// tolerance outside (0, 1) is either unreachable or meaningless.
 fn check_settings(s: &spec::SolverSection, report: &mut Report) -> Settings {
@@ -603,5 +648,68 @@ mod soft_tests {
         assert!(alone.contains("given without `soft_penalty`"), "{alone}");
         let no_rows = first_problem(&ROWS.replace("state_rows = 1", "soft_penalty = 5"));
         assert!(no_rows.contains("no state rows to soften"), "{no_rows}");
+    }
+}
+
+#[cfg(test)]
+mod rate_tests {
+    use super::load_str;
+
+    const BASE: &str = "name = \"ok\"\nhorizon = 3\nstates = 2\ninputs = 2\n[cost]\nstate = [1, 2]\ninput = [0.5, 0.5]\n[constraints]\n";
+
+    fn problems(extra: &str) -> Vec<String> {
+        match load_str(&format!("{BASE}{extra}"), "spec.toml") {
+            Ok(_) => Vec::new(),
+            Err(e) => e.diagnostics.iter().map(|d| d.to_string()).collect(),
+        }
+    }
+
+    #[test]
+    fn rate_rows_take_a_first_bound_that_defaults_to_the_step() {
+        let p = load_str(&format!("{BASE}input_rate = [1, 2.5]\n"), "s.toml").expect("valid");
+        let rate = p.input_rate.as_ref().expect("rate rows");
+        assert_eq!(
+            (rate.step.clone(), rate.first.clone()),
+            (vec![1.0, 2.5], vec![1.0, 2.5])
+        );
+        assert_eq!(p.num_inequalities(), 2 * 3 * 2);
+        assert_eq!(p.rate_row_offset(), 0);
+        let p = load_str(
+            &format!("{BASE}state_rows = 1\ninput_rate = [1, 2]\ninput_rate_first = [0.1, 0.2]\n"),
+            "s.toml",
+        )
+        .expect("valid");
+        assert_eq!(
+            p.input_rate.as_ref().expect("rate rows").first,
+            vec![0.1, 0.2]
+        );
+        assert_eq!(p.rate_row_offset(), 3);
+    }
+
+    #[test]
+    fn bad_rate_bounds_name_their_key_and_line() {
+        let zero = problems("input_rate = [1, 0]\n");
+        assert_eq!(zero.len(), 1, "{zero:?}");
+        assert!(
+            zero[0].starts_with("line 9: `constraints.input_rate[1]`: must be positive, found 0"),
+            "{zero:?}"
+        );
+        let short = problems("input_rate = [1]\n");
+        assert!(
+            short[0].starts_with("line 9: `constraints.input_rate`: expected 2 numbers, found 1"),
+            "{short:?}"
+        );
+        let alone = problems("input_rate_first = [1, 1]\n");
+        assert!(
+            alone[0]
+                .starts_with("line 9: `constraints.input_rate_first`: given without `input_rate`"),
+            "{alone:?}"
+        );
+        let first = problems("input_rate = [1, 1]\ninput_rate_first = [-1, \"x\"]\n");
+        assert_eq!(first.len(), 1, "{first:?}");
+        assert!(
+            first[0].starts_with("line 10: `constraints.input_rate_first[1]`: expected a number"),
+            "{first:?}"
+        );
     }
 }

@@ -70,21 +70,32 @@ pub struct Comparison {
     /// The reference neither solved nor proved infeasibility: the instance
     /// verifies nothing (a disagreement, reported apart).
     pub inconclusive: bool,
+    /// The reference's optimum is degenerate (its active rows are linearly
+    /// dependent, so the multipliers are not unique) and the multipliers
+    /// differed: `multiplier_error` is then the stationarity gap of ours at
+    /// the reference's (see `degeneracy.rs`).
+    pub degenerate: bool,
 }
 
 pub(crate) fn flat(v: &[Vec<f64>]) -> impl Iterator<Item = f64> + '_ {
     v.iter().flatten().copied()
 }
 
-/// Every multiplier of an outcome: the state rows', then the bounds'.
+/// Every multiplier of an outcome: the state rows', the bounds', then the
+/// rate rows'.
 fn multipliers(o: &Outcome) -> impl Iterator<Item = f64> + '_ {
-    flat(&o.y).chain(flat(&o.y_lower)).chain(flat(&o.y_upper))
+    flat(&o.y)
+        .chain(flat(&o.y_lower))
+        .chain(flat(&o.y_upper))
+        .chain(flat(&o.y_rate_lower))
+        .chain(flat(&o.y_rate_upper))
 }
 
 /// (slack, size) of every constraint at our solution, in the order of
 /// [`multipliers`]: b_j - A_j x_j for the hard state rows (soft rows are
 /// skipped: their slack variables are not in the outcome), u_j - u_lo and
-/// u_hi - u_j for the bounds. `size` is what a slack is measured against.
+/// u_hi - u_j for the bounds, delta +- (u_j - u_{j-1}) for the rate rows.
+/// `size` is what a slack is measured against.
 fn slacks(p: &Problem, inst: &Instance, o: &Outcome) -> Vec<(f64, f64)> {
     let mut out = Vec::new();
     if p.soft_rows.is_none() {
@@ -107,6 +118,21 @@ fn slacks(p: &Problem, inst: &Instance, o: &Outcome) -> Vec<(f64, f64)> {
             }
         }
     }
+    if let Some(rate) = &p.input_rate {
+        for side in [1.0, -1.0] {
+            for (j, u) in o.u.iter().enumerate() {
+                for i in 0..p.inputs {
+                    let (before, delta) = if j == 0 {
+                        (inst.u_prev[i], rate.first[i])
+                    } else {
+                        (o.u[j - 1][i], rate.step[i])
+                    };
+                    let change = u[i] - before;
+                    out.push((delta + side * change, 1.0 + delta + before.abs()));
+                }
+            }
+        }
+    }
     out
 }
 
@@ -125,7 +151,9 @@ fn feasibility_and_complementarity(
     let ys = flat(&o.y)
         .take(rows)
         .chain(flat(&o.y_lower))
-        .chain(flat(&o.y_upper));
+        .chain(flat(&o.y_upper))
+        .chain(flat(&o.y_rate_lower))
+        .chain(flat(&o.y_rate_upper));
     let (mut violation, mut complementarity) = (0.0f64, 0.0f64);
     for ((slack, size), y) in slacks(p, inst, o).into_iter().zip(ys) {
         violation = violation.max(-slack / size);
@@ -157,6 +185,7 @@ pub fn compare(
         iterations: ours.iterations,
         disagreement: None,
         inconclusive: false,
+        degenerate: false,
     };
     if activity == Activity::NonFinite {
         c.reference = Status::InvalidInput;
@@ -212,6 +241,33 @@ pub fn compare(
     } else {
         f64::INFINITY
     };
+    // an ill-determined multiplier can be the reference's error: re-solved
+    // at 1e-12 before the difference counts (same yscale)
+    if c.multiplier_error > bars.multiplier && c.multiplier_error.is_finite() {
+        use super::reference::{prepare_clarabel, ClarabelSettings};
+        if let Some(tight) =
+            prepare_clarabel(p, inst, ClarabelSettings::Check).map(|mut q| q.solve())
+        {
+            if tight.status == Some(Status::Solved)
+                && multipliers(&tight).count() == multipliers(ours).count()
+            {
+                let error = multipliers(ours)
+                    .zip(multipliers(&tight))
+                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+                    / yscale;
+                c.multiplier_error = c.multiplier_error.min(error);
+            }
+        }
+    }
+    if c.multiplier_error > bars.multiplier && c.multiplier_error.is_finite() {
+        let data = super::reference::qp_data(p, inst);
+        if super::degeneracy::is_degenerate(p, &data, r) {
+            if let Some(gap) = super::degeneracy::stationarity_gap(&data, ours, r) {
+                c.degenerate = true;
+                c.multiplier_error = gap / yscale;
+            }
+        }
+    }
     let negative = multipliers(ours).fold(0.0f64, |m, v| m.max(-v)) / yscale;
     (c.violation, c.complementarity_error) = feasibility_and_complementarity(p, inst, ours, yscale);
     let nan =
@@ -268,6 +324,7 @@ mod tests {
             u_ref: vec![vec![0.0]; 2],
             a: vec![vec![vec![1.0]]],
             b: vec![vec![0.3], vec![2.0]],
+            u_prev: Vec::new(),
         }
     }
 
@@ -281,6 +338,7 @@ mod tests {
             y_upper: vec![vec![0.0], vec![0.4]],
             objective: 10.0,
             iterations: 3,
+            ..Outcome::default()
         }
     }
 
@@ -591,6 +649,7 @@ mod tests {
             y_upper: vec![vec![0.0], vec![0.0]],
             objective: 0.0,
             iterations: 1,
+            ..Outcome::default()
         };
         let at_bar = |change: &dyn Fn(&mut Outcome)| {
             let mut ours = zero.clone();

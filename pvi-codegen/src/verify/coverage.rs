@@ -18,6 +18,8 @@ pub struct Exercised {
     pub row_stages: usize,
     /// Some input bound is active.
     pub bound: bool,
+    /// Some input-rate row is active.
+    pub rate: bool,
 }
 
 /// The activity of a solved reference: the stages with an active state row
@@ -52,6 +54,19 @@ pub fn exercised(p: &Problem, inst: &Instance, reference: &Outcome) -> Exercised
             })
         });
     }
+    if let Some(rate) = &p.input_rate {
+        out.rate = (0..p.horizon).any(|j| {
+            (0..p.inputs).any(|i| {
+                let (before, delta) = if j == 0 {
+                    (inst.u_prev[i], rate.first[i])
+                } else {
+                    (reference.u[j - 1][i], rate.step[i])
+                };
+                let change = (reference.u[j][i] - before).abs();
+                delta - change <= ACTIVE_SLACK * (1.0 + delta + before.abs())
+            })
+        });
+    }
     out
 }
 
@@ -70,6 +85,8 @@ pub struct Coverage {
     pub feasible_stages: usize,
     /// Of those, instances with some active input bound.
     pub with_bounds: usize,
+    /// Of those, instances with some active input-rate row.
+    pub with_rate: usize,
     /// Instances the reference proved infeasible.
     pub infeasible: usize,
     /// Instances with a non-finite parameter.
@@ -81,6 +98,7 @@ pub struct Coverage {
     /// The family has state rows (hard or soft), input bounds.
     has_rows: bool,
     has_bounds: bool,
+    has_rate: bool,
 }
 
 impl Coverage {
@@ -89,6 +107,7 @@ impl Coverage {
         Coverage {
             has_rows: p.state_rows > 0,
             has_bounds: p.input_bounds.is_some(),
+            has_rate: p.input_rate.is_some(),
             ..Default::default()
         }
     }
@@ -117,6 +136,7 @@ impl Coverage {
                 self.with_rows += usize::from(e.row_stages > 0);
                 self.active_row_stages += e.row_stages;
                 self.with_bounds += usize::from(e.bound);
+                self.with_rate += usize::from(e.rate);
                 self.iterations.push(iterations);
                 self.histogram.add(iterations);
             }
@@ -146,7 +166,12 @@ impl Coverage {
         if self.has_bounds && self.with_bounds == 0 {
             missing.push("input bounds");
         }
-        if self.iterations.iter().all(|&k| k == 0) && (self.has_rows || self.has_bounds) {
+        if self.has_rate && self.with_rate == 0 {
+            missing.push("input-rate rows");
+        }
+        if self.iterations.iter().all(|&k| k == 0)
+            && (self.has_rows || self.has_bounds || self.has_rate)
+        {
             missing.push("any iteration (every solve ended at the reference guess)");
         }
         (!missing.is_empty()).then(|| {
@@ -176,6 +201,13 @@ impl std::fmt::Display for Coverage {
             Self::percent(self.infeasible, self.instances),
             Self::percent(self.non_finite, self.instances),
         )?;
+        if self.has_rate {
+            writeln!(
+                f,
+                "coverage: input-rate rows active in {:.0} % of feasible instances",
+                Self::percent(self.with_rate, self.feasible)
+            )?;
+        }
         write!(
             f,
             "coverage: iterations on feasible instances: {}",

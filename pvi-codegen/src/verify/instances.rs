@@ -32,7 +32,8 @@ pub fn feasible_activity(index: usize) -> Activity {
 
 /// The activity instance `index` of `p`'s family gets: [`feasible_activity`]'s cycle, with infeasible and non-finite instances mixed in where the family allows them.
 pub fn activity_for(p: &Problem, index: usize) -> Activity {
-    let infeasible_possible = p.input_bounds.is_some() && p.state_rows > 0;
+    let infeasible_possible =
+        (p.input_bounds.is_some() || p.input_rate.is_some()) && p.state_rows > 0;
     match index % 10 {
         0..=2 => Activity::None,
         3..=6 => Activity::Some,
@@ -191,6 +192,9 @@ fn draw_around(
             .map(|_| (0..nu).map(|_| force * rng.normal()).collect())
             .collect();
     }
+    if let Some(rate) = &p.input_rate {
+        rate_walk(p, rate, seed, activity, &mut inst);
+    }
     if let (true, Some(bounds)) = (knobs.push_inputs, &p.input_bounds) {
         // a stream of its own, so that the rest of the draw is unchanged
         let mut push = Rng::new(seed ^ 0x5EED_B0DE_u64);
@@ -275,6 +279,48 @@ fn draw_around(
     inst
 }
 
+/// u_prev and the input references as a walk whose steps are drawn against
+/// the rate bounds: within half of them for [`Activity::None`], up to twice
+/// them otherwise, so that the rate rows bind at about half the changes.
+/// Inside the bounds when the family has them (u_prev inside keeps the
+/// instance feasible: u_j = u_prev meets every bound and rate row). A
+/// stream of its own, so that the rest of the draw is unchanged.
+fn rate_walk(
+    p: &Problem,
+    rate: &crate::problem::InputRate,
+    seed: u64,
+    activity: Activity,
+    inst: &mut Instance,
+) {
+    let mut walk = Rng::new(seed ^ 0x0A7E_5EED_u64);
+    let reach = if activity == Activity::None { 0.5 } else { 2.0 };
+    let clamp = |i: usize, v: f64, share: f64| match &p.input_bounds {
+        Some(b) => {
+            let (mid, half) = (
+                0.5 * (b.lower[i] + b.upper[i]),
+                0.5 * (b.upper[i] - b.lower[i]),
+            );
+            v.clamp(mid - share * half, mid + share * half)
+        }
+        None => v,
+    };
+    inst.u_prev = (0..p.inputs)
+        .map(|i| {
+            clamp(
+                i,
+                inst.u_ref[0][i] + rate.first[i] * walk.range(-reach, reach),
+                1.0,
+            )
+        })
+        .collect();
+    for j in 1..p.horizon {
+        for i in 0..p.inputs {
+            let step = rate.step[i] * walk.range(-reach, reach);
+            inst.u_ref[j][i] = clamp(i, inst.u_ref[j - 1][i] + step, 0.8);
+        }
+    }
+}
+
 /// One stage's constraint rows: Panda-like barrier rows [n, n / gamma] with
 /// |n| = D_s for mechanical families, Gaussian rows otherwise.
 fn draw_rows(p: &Problem, rng: &mut Rng, mechanical: bool) -> Matrix {
@@ -296,10 +342,11 @@ fn draw_rows(p: &Problem, rng: &mut Rng, mechanical: bool) -> Matrix {
         .collect()
 }
 
-/// b_1 below the smallest value a_1' x_1 takes over the input box; without
-/// bounds, stage 1's second row the first one's opposite, beyond it.
+/// b_1 below the smallest value a_1' x_1 takes over u_0's box (the input
+/// bounds, intersected with the rate rows' box around u_prev); without
+/// either, stage 1's second row the first one's opposite, beyond it.
 pub(crate) fn make_infeasible(p: &Problem, inst: &mut Instance, rng: &mut Rng, margin: f64) {
-    let Some(bounds) = &p.input_bounds else {
+    let Some((lower, upper)) = first_input_box(p, inst) else {
         contradict_rows(p, inst, rng, margin);
         return;
     };
@@ -313,10 +360,31 @@ pub(crate) fn make_infeasible(p: &Problem, inst: &mut Instance, rng: &mut Rng, m
     let mut least = dotv(&row, &free);
     for u in 0..p.inputs {
         let g: f64 = (0..p.states).map(|r| row[r] * inst.gamma[0][r][u]).sum();
-        least += (g * bounds.lower[u]).min(g * bounds.upper[u]);
+        least += (g * lower[u]).min(g * upper[u]);
     }
     let scale = row.iter().map(|v| v.abs()).sum::<f64>();
     inst.b[0][0] = least - scale * rng.range(0.01, 0.2) * margin;
+}
+
+/// The box u_0 must lie in: the input bounds and the rate rows' box around
+/// u_prev, whichever the family has (None with neither).
+fn first_input_box(p: &Problem, inst: &Instance) -> Option<(Vec<f64>, Vec<f64>)> {
+    let bounds = p
+        .input_bounds
+        .as_ref()
+        .map(|b| (b.lower.clone(), b.upper.clone()));
+    let rate = p.input_rate.as_ref().map(|r| {
+        let lower: Vec<f64> = (0..p.inputs).map(|i| inst.u_prev[i] - r.first[i]).collect();
+        let upper: Vec<f64> = (0..p.inputs).map(|i| inst.u_prev[i] + r.first[i]).collect();
+        (lower, upper)
+    });
+    match (bounds, rate) {
+        (Some((bl, bu)), Some((rl, ru))) => Some((
+            bl.iter().zip(&rl).map(|(a, b)| a.max(*b)).collect(),
+            bu.iter().zip(&ru).map(|(a, b)| a.min(*b)).collect(),
+        )),
+        (one, other) => one.or(other),
+    }
 }
 
 /// Replace one parameter by NaN, +inf or -inf.
@@ -332,6 +400,7 @@ pub(crate) fn poison(inst: &mut Instance, rng: &mut Rng) {
             inst.phi[0][r][0] = bad;
         }
         2 => inst.gamma[0][0][0] = bad,
+        3 if !inst.u_prev.is_empty() && rng.uniform() < 0.5 => inst.u_prev[0] = bad,
         3 => inst.u_ref[0][0] = bad,
         _ => {
             let j = rng.below(inst.x_ref.len());

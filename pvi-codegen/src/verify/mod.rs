@@ -9,6 +9,7 @@
 
 mod compare;
 mod coverage;
+mod degeneracy;
 mod instances;
 mod linalg;
 mod params_json;
@@ -54,6 +55,8 @@ pub struct Instance {
     pub a: Vec<Matrix>,
     /// `b[j - 1]` is b_j.
     pub b: Vec<Vec<f64>>,
+    /// u_prev, the input applied last (empty unless the family has input-rate rows).
+    pub u_prev: Vec<f64>,
 }
 
 /// How a solve ended, in terms common to every generated module and Clarabel.
@@ -87,6 +90,11 @@ pub struct Outcome {
     pub y_lower: Vec<Vec<f64>>,
     /// (see `y_lower`)
     pub y_upper: Vec<Vec<f64>>,
+    /// Multipliers of u_j - u_{j-1} >= -delta and <= delta, `[j]` for
+    /// stage j (empty when the family has no input-rate rows).
+    pub y_rate_lower: Vec<Vec<f64>>,
+    /// (see `y_rate_lower`)
+    pub y_rate_upper: Vec<Vec<f64>>,
     /// The cost at (u, x), constants included.
     pub objective: f64,
     /// Newton steps (interior-point iterations) taken.
@@ -145,6 +153,7 @@ macro_rules! adapt_solver {
                 for (k, b) in inst.b.iter().enumerate() {
                     if let Some(dst) = p.stage_rhs_mut(k) { dst.copy_from_slice(b); }
                 }
+                if let Some(dst) = p.previous_input_mut() { dst.copy_from_slice(&inst.u_prev); }
                 &*self.1
             }
             /// The wrapped solver, for direct (allocation-free) use.
@@ -170,6 +179,8 @@ macro_rules! adapt_solver {
                     y: sol.y.iter().map(|v| v.to_vec()).collect(),
                     y_lower: if m::INPUT_LOWER.is_some() { sol.y_lower.iter().map(|v| v.to_vec()).collect() } else { ::std::vec::Vec::new() },
                     y_upper: if m::INPUT_UPPER.is_some() { sol.y_upper.iter().map(|v| v.to_vec()).collect() } else { ::std::vec::Vec::new() },
+                    y_rate_lower: sol.rate_multipliers().map_or(::std::vec::Vec::new(), |(lo, _)| lo.iter().map(|v| v.to_vec()).collect()),
+                    y_rate_upper: sol.rate_multipliers().map_or(::std::vec::Vec::new(), |(_, hi)| hi.iter().map(|v| v.to_vec()).collect()),
                     objective: sol.objective,
                     iterations: sol.info.iterations,
                 }, elapsed)

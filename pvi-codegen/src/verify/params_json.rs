@@ -69,7 +69,7 @@ pub(crate) fn json_stack(
 
 /// Parses a params file: a JSON list of objects with the fields of the
 /// generated `Params` (`phi`, `gamma`, `c` when affine, `x0`, `x_ref`,
-/// `u_ref`, `a` and `b` when NC > 0), nested as in the contract. Errors name
+/// `u_ref`, `a` and `b` when NC > 0, `u_prev` with input-rate rows), nested as in the contract. Errors name
 /// the entry and the field.
 pub fn parse_params(p: &Problem, text: &str) -> Result<Vec<Instance>, String> {
     let doc: serde_json::Value =
@@ -89,6 +89,9 @@ pub fn parse_params(p: &Problem, text: &str) -> Result<Vec<Instance>, String> {
         }
         if nc > 0 {
             allowed.extend(["a", "b"]);
+        }
+        if p.input_rate.is_some() {
+            allowed.push("u_prev");
         }
         if let Some(extra) = obj.keys().find(|key| !allowed.contains(&key.as_str())) {
             return Err(format!(
@@ -131,6 +134,10 @@ pub fn parse_params(p: &Problem, text: &str) -> Result<Vec<Instance>, String> {
         } else {
             inst.b = vec![Vec::new(); n];
         }
+        if p.input_rate.is_some() {
+            inst.u_prev = json_vector(field("u_prev")?, nu)
+                .map_err(|m| format!("entry {k}: field `u_prev`: {m}"))?;
+        }
         out.push(inst);
     }
     Ok(out)
@@ -152,6 +159,7 @@ pub fn has_non_finite(inst: &Instance) -> bool {
         .chain(&inst.u_ref)
         .chain(&inst.b)
         .flatten()
-        .chain(&inst.x0);
+        .chain(&inst.x0)
+        .chain(&inst.u_prev);
     mats.chain(vecs).any(|v| !v.is_finite())
 }

@@ -139,6 +139,27 @@ pub fn qp_data(p: &Problem, inst: &Instance) -> QpData {
             }
         }
     }
+    // the rate rows come last: u_j - u_{j-1} <= delta, then -(u_j - u_{j-1}) <= delta
+    if let Some(rate) = &p.input_rate {
+        for sign in [1.0, -1.0] {
+            for j in 0..n {
+                for i in 0..nu {
+                    ai.push(row);
+                    aj.push(p.u_index(j) + i);
+                    av.push(sign);
+                    if j == 0 {
+                        rhs.push(rate.first[i] + sign * inst.u_prev[i]);
+                    } else {
+                        ai.push(row);
+                        aj.push(p.u_index(j - 1) + i);
+                        av.push(-sign);
+                        rhs.push(rate.step[i]);
+                    }
+                    row += 1;
+                }
+            }
+        }
+    }
     QpData {
         p: pm,
         q,
@@ -214,6 +235,7 @@ pub fn prepare_clarabel(
         constant,
         dims: (n, nx, nu, nc, ne),
         bounds: p.input_bounds.is_some(),
+        rate_rows_at: p.input_rate.as_ref().map(|_| ne + p.rate_row_offset()),
         index: (0..n).map(|j| (p.u_index(j), p.x_index(j + 1))).collect(),
     })
 }
@@ -224,6 +246,8 @@ pub struct ReferenceQp {
     constant: f64,
     dims: (usize, usize, usize, usize, usize),
     bounds: bool,
+    /// Where the rate rows start in Clarabel's rows, when the family has them.
+    rate_rows_at: Option<usize>,
     index: Vec<(usize, usize)>,
 }
 
@@ -239,6 +263,15 @@ impl ReferenceQp {
                 return Vec::new();
             }
             let at = ne + n * nc + which * n * nu;
+            (0..n)
+                .map(|j| sol.z[at + j * nu..at + (j + 1) * nu].to_vec())
+                .collect()
+        };
+        let rate_multipliers = |which: usize| -> Vec<Vec<f64>> {
+            let Some(start) = self.rate_rows_at else {
+                return Vec::new();
+            };
+            let at = start + which * n * nu;
             (0..n)
                 .map(|j| sol.z[at + j * nu..at + (j + 1) * nu].to_vec())
                 .collect()
@@ -268,6 +301,8 @@ impl ReferenceQp {
                 .collect(),
             y_upper: bound_multipliers(0),
             y_lower: bound_multipliers(1),
+            y_rate_upper: rate_multipliers(0),
+            y_rate_lower: rate_multipliers(1),
             objective: sol.obj_val + self.constant,
             iterations: sol.iterations,
         }

@@ -37,6 +37,9 @@ pub struct Report {
     /// Instances the reference could not settle (neither solved nor proved
     /// infeasible): they verify nothing, and do not count as agreed.
     pub inconclusive: usize,
+    /// Solved instances whose optimum is degenerate and whose multipliers
+    /// differed from the reference's: compared through stationarity instead.
+    pub degenerate: usize,
     /// Generated solver time per instance (us, `solve` alone).
     pub ours_us: Vec<f64>,
     /// Clarabel setup + solve time per instance at the reference's tolerances (us).
@@ -79,6 +82,7 @@ impl Report {
             self.worst_violation = self.worst_violation.max(c.violation);
             self.max_iterations_solved = self.max_iterations_solved.max(c.iterations);
             self.iteration_histogram.add(c.iterations);
+            self.degenerate += usize::from(c.degenerate);
         }
     }
 
@@ -121,6 +125,13 @@ impl std::fmt::Display for Report {
             .map(|(k, v)| format!("{k}: {v}"))
             .collect();
         writeln!(f, "statuses (ours/reference): {}", statuses.join(", "))?;
+        if self.degenerate > 0 {
+            writeln!(
+                f,
+                "degenerate optima (dependent active rows, multipliers not unique): {}, their multipliers compared through stationarity",
+                self.degenerate
+            )?;
+        }
         writeln!(f, "{}", self.coverage)?;
         if let Some(weak) = self.coverage.weakness() {
             writeln!(f, "warning: {weak}")?;

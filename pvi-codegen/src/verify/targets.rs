@@ -25,7 +25,9 @@ pub struct Target {
 /// that input bounds keep from being met, or two rows of a stage that
 /// contradict each other.
 pub fn can_be_infeasible(p: &Problem) -> bool {
-    p.soft_rows.is_none() && p.state_rows > 0 && (p.input_bounds.is_some() || p.state_rows >= 2)
+    p.soft_rows.is_none()
+        && p.state_rows > 0
+        && (p.input_bounds.is_some() || p.input_rate.is_some() || p.state_rows >= 2)
 }
 
 /// The instance mix of `verify`, the equivalence suites and the bench:

@@ -49,6 +49,10 @@ pub mod tiny {
     /// Exact-penalty weights (rho_1, rho_2) of soft state rows, when the
     /// spec makes them soft: cost + rho_1 sum sigma + rho_2 sum sigma^2.
     pub const SOFT_ROWS: Option<(f64, f64)> = None;
+    /// Bound on |u_j - u_{j-1}|, j >= 1, when the spec has input-rate rows.
+    pub const INPUT_RATE: Option<[f64; NU]> = None;
+    /// Bound on |u_0 - u_prev|, when the spec has input-rate rows.
+    pub const INPUT_RATE_FIRST: Option<[f64; NU]> = None;
     const NZ: usize = 6;
     const NE: usize = 4;
     const NI: usize = 6;
@@ -161,6 +165,14 @@ pub mod tiny {
             let _ = k;
             Some(&mut self.b[k])
         }
+        /// u_prev, when the spec has input-rate rows.
+        pub fn previous_input(&self) -> Option<&[f64; NU]> {
+            None
+        }
+        /// Mutable u_prev, when the spec has input-rate rows.
+        pub fn previous_input_mut(&mut self) -> Option<&mut [f64; NU]> {
+            None
+        }
     }
     /// How a solve ended.
     #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -206,6 +218,12 @@ pub mod tiny {
         pub objective: f64,
         /// How the solve went: status, iterations, residuals.
         pub info: Info,
+    }
+    impl Solution {
+        /// The multipliers (lower, upper) of the input-rate rows, when the spec has them.
+        pub fn rate_multipliers(&self) -> Option<(&[[f64; NU]; N], &[[f64; NU]; N])> {
+            None
+        }
     }
     /// Fixed-size workspace; build it once, solve many times.
     #[derive(Clone, Debug)]

@@ -4,6 +4,7 @@
 use super::super::expr::{ix, lit};
 use super::super::factor::{Factor, DYNAMIC_REGULARISATION};
 use super::super::tokens::{matrix_tokens, vector_tokens};
+use super::rate_rows::RateRowTokens;
 use super::soft_rows::SoftRowTokens;
 use crate::kkt::Kkt;
 use crate::paths::Paths;
@@ -42,6 +43,7 @@ pub(crate) fn constants(p: &Problem, kkt: &Kkt, factor: &Factor, paths: Paths) -
 
     let soft = SoftRowTokens::of(p);
     let (soft_const, soft_weights) = (&soft.contract_const, &soft.weights);
+    let rate_consts = RateRowTokens::of(p).contract_consts;
     quote! {
         /// Horizon.
         pub const N: usize = #n;
@@ -75,6 +77,7 @@ pub(crate) fn constants(p: &Problem, kkt: &Kkt, factor: &Factor, paths: Paths) -
         /// spec makes them soft: cost + rho_1 sum sigma + rho_2 sum sigma^2.
         pub const SOFT_ROWS: Option<(f64, f64)> = #soft_const;
         #soft_weights
+        #rate_consts
 
         const NZ: usize = #nz;
         const NE: usize = #ne;

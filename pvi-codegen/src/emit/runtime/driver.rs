@@ -4,6 +4,7 @@
 //! objective.
 
 use super::super::tokens::{linear_cost, quadratic_form, vector_tokens};
+use super::rate_rows::RateRowTokens;
 use super::soft_rows::SoftRowTokens;
 use crate::problem::Problem;
 use proc_macro2::TokenStream;
@@ -44,11 +45,13 @@ pub(crate) fn dual_dispatch(is_dual: bool) -> TokenStream {
 
 /// `Solver::solve`.
 pub(crate) fn solve_method(
+    p: &Problem,
     dual_dispatch: &TokenStream,
     full_guess: &TokenStream,
     full_first_finish: &TokenStream,
     polish: &TokenStream,
 ) -> TokenStream {
+    let rate_reset = RateRowTokens::of(p).solution_reset;
     quote! {
         /// Solves one instance: infeasible-start primal-dual interior point
         /// with Mehrotra's predictor-corrector, at most MAX_ITERATIONS Newton steps.
@@ -62,6 +65,7 @@ pub(crate) fn solve_method(
                 self.solution.y = [[0.0; NC]; N];
                 self.solution.y_lower = [[0.0; NU]; N];
                 self.solution.y_upper = [[0.0; NU]; N];
+                #rate_reset
                 self.solution.objective = f64::INFINITY;
                 self.solution.info = Info { status: Status::InvalidInput, iterations: 0, primal_residual: f64::INFINITY, dual_residual: f64::INFINITY, gap: f64::INFINITY };
                 return &self.solution;
@@ -140,6 +144,7 @@ pub(crate) fn setup_method(p: &Problem) -> TokenStream {
         quote!()
     };
     let soft_q = SoftRowTokens::of(p).linear_cost;
+    let rate_h = RateRowTokens::of(p).rhs;
     let bounds_h = if has_bounds {
         let b = p.input_bounds.as_ref().expect("bounds");
         let (lo, hi) = (vector_tokens(&b.lower), vector_tokens(&b.upper));
@@ -173,6 +178,7 @@ pub(crate) fn setup_method(p: &Problem) -> TokenStream {
         fn setup(&mut self, p: &Params) {
             #scale_rows
             #bounds_h
+            #rate_h
             __pvi_comment!("q = -2 R ur_j on u_j and -2 Q_j xr_j on x_j");
             for j in 0..N {
                 let u0 = j * (NU + NX);

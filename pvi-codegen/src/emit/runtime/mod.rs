@@ -11,6 +11,7 @@ mod guess;
 mod kernels;
 mod newton;
 mod params;
+mod rate_rows;
 mod soft_rows;
 mod types;
 
@@ -72,6 +73,7 @@ pub(crate) fn module(
     };
     let primal_products = guess::primal_products(kernels, paths.guess);
     let solve = driver::solve_method(
+        p,
         &driver::dual_dispatch(paths.dual),
         &guess::full_guess(paths.guess, &full_first_finish),
         &full_first_finish,
@@ -128,9 +130,14 @@ fn module_docs(p: &Problem) -> (String, String) {
     let (tv, aff, ps) = (p.time_varying, p.affine, p.per_stage_constraints);
     let (n, nx, nu, nc) = (p.horizon, p.states, p.inputs, p.state_rows);
     let dims_doc = format!(
-        " N = {n}, NX = {nx}, NU = {nu}, NC = {nc}{}{}{}{}{}.",
+        " N = {n}, NX = {nx}, NU = {nu}, NC = {nc}{}{}{}{}{}{}.",
         if p.input_bounds.is_some() {
             ", input bounds"
+        } else {
+            ""
+        },
+        if p.input_rate.is_some() {
+            ", input-rate rows"
         } else {
             ""
         },

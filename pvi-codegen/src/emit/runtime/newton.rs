@@ -225,6 +225,7 @@ pub(crate) fn step_methods(p: &Problem) -> TokenStream {
         quote!()
     };
     let slack_out = SoftRowTokens::of(p).extract;
+    let rate_out = super::rate_rows::RateRowTokens::of(p).extract;
     quote! {
         /// Farkas certificate from the multipliers: lam >= 0 with
         /// ||E'nu + G'lam|| (1 + ||z||_1) <= eps (-(d'nu + h'lam)).
@@ -313,6 +314,7 @@ pub(crate) fn step_methods(p: &Problem) -> TokenStream {
             #y_out
             #bounds_out
             #slack_out
+            #rate_out
             sol.objective = r.objective;
             sol.info = Info { status, iterations, primal_residual: r.primal, dual_residual: r.dual, gap: r.gap };
         }

@@ -3,6 +3,7 @@
 //! accessors, and the finite check of every entry.
 
 use super::super::tokens::{matrix_field, stage_ref};
+use super::rate_rows::RateRowTokens;
 use crate::problem::Problem;
 use proc_macro2::TokenStream;
 use quote::quote;
@@ -11,6 +12,9 @@ use quote::quote;
 pub(crate) fn params(p: &Problem) -> TokenStream {
     let (tv, aff, ps) = (p.time_varying, p.affine, p.per_stage_constraints);
     let has_rows = p.state_rows > 0;
+    let rate = RateRowTokens::of(p);
+    let (rate_field, rate_zero, rate_accessors) =
+        (&rate.param_field, &rate.param_zero, &rate.param_accessors);
 
     // Params fields: a matrix, or one per stage when the spec says so.
     let (phi_ty, phi_zero) = matrix_field(tv, quote!(NX), quote!(NX));
@@ -105,6 +109,7 @@ pub(crate) fn params(p: &Problem) -> TokenStream {
             /// Input references: `u_ref[j]` is ur_j, j = 0..N-1.
             pub u_ref: [[f64; NU]; N],
             #ab_fields
+            #rate_field
         }
 
         impl Default for Params {
@@ -117,6 +122,7 @@ pub(crate) fn params(p: &Problem) -> TokenStream {
                     x_ref: [[0.0; NX]; N],
                     u_ref: [[0.0; NU]; N],
                     #ab_zero
+                    #rate_zero
                 }
             }
         }
@@ -142,6 +148,7 @@ pub(crate) fn params(p: &Problem) -> TokenStream {
             pub fn stage_rhs(&self, k: usize) -> [f64; NC] { #unused_k #b_at }
             /// Mutable b_{k+1}, when NC > 0.
             pub fn stage_rhs_mut(&mut self, k: usize) -> Option<&mut [f64; NC]> { #unused_k #b_at_mut }
+            #rate_accessors
         }
     }
 }
@@ -177,6 +184,7 @@ pub(crate) fn params_finite(p: &Problem) -> TokenStream {
         });
         finite.push(quote!(all_finite(p.b.iter().flatten())));
     }
+    finite.extend(RateRowTokens::of(p).param_finite);
     quote! {
         fn params_finite(p: &Params) -> bool {
             #(#finite)&&*

@@ -1,6 +1,7 @@
 //! The module's result types (`Status`, `Info`, `Solution`) and the
 //! `Solver` workspace with its constructor.
 
+use super::rate_rows::RateRowTokens;
 use super::soft_rows::SoftRowTokens;
 use crate::paths::Paths;
 use crate::problem::Problem;
@@ -10,6 +11,8 @@ use quote::quote;
 /// `Status`, `Info` and `Solution`.
 pub(crate) fn result_types(p: &Problem) -> TokenStream {
     let slack_field = SoftRowTokens::of(p).field;
+    let rate = RateRowTokens::of(p);
+    let (rate_fields, rate_accessor) = (&rate.solution_fields, &rate.solution_accessor);
     quote! {
         /// How a solve ended.
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -54,12 +57,16 @@ pub(crate) fn result_types(p: &Problem) -> TokenStream {
             /// Multipliers (>= 0) of u_j <= u_hi (zero without input bounds).
             pub y_upper: [[f64; NU]; N],
             #slack_field
+            #rate_fields
             /// The cost at (u, x), constants included (and the slack penalty when soft).
             pub objective: f64,
             /// How the solve went: status, iterations, residuals.
             pub info: Info,
         }
 
+        impl Solution {
+            #rate_accessor
+        }
     }
 }
 
@@ -111,6 +118,7 @@ pub(crate) fn solver_struct(paths: Paths) -> TokenStream {
 /// `Solver::new` and `Solver::solution`.
 pub(crate) fn solver_new(p: &Problem, paths: Paths) -> TokenStream {
     let slack_zero = SoftRowTokens::of(p).zero;
+    let rate_zero = RateRowTokens::of(p).solution_zero;
     let path_zeros = path_fields(paths).1;
     quote! {
             /// A zeroed workspace.
@@ -151,6 +159,7 @@ pub(crate) fn solver_new(p: &Problem, paths: Paths) -> TokenStream {
                         y_lower: [[0.0; NU]; N],
                         y_upper: [[0.0; NU]; N],
                         #slack_zero
+                        #rate_zero
                         objective: 0.0,
                         info: Info { status: Status::InvalidInput, iterations: 0, primal_residual: 0.0, dual_residual: 0.0, gap: 0.0 },
                     },
