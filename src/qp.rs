@@ -53,6 +53,9 @@ pub trait MpcQp {
     fn set_row(&mut self, row: usize, k: usize, v: f64);
     /// b_j of row `row`, j = 1..=N.
     fn set_rhs(&mut self, j: usize, row: usize, v: f64);
+    /// Entry i of u_prev, the input applied last, which input-rate rows
+    /// bound u_0 against; solvers without rate rows ignore it.
+    fn set_u_prev(&mut self, _i: usize, _v: f64) {}
     /// Solves; the status and the Newton steps taken.
     fn solve(&mut self) -> (QpStatus, u32);
     /// Planned u_j of the last solve.
@@ -111,6 +114,9 @@ macro_rules! impl_mpc_qp {
             }
             fn set_rhs(&mut self, j: usize, row: usize, v: f64) {
                 if let Some(b) = self.params.stage_rhs_mut(j - 1) { b[row] = v; }
+            }
+            fn set_u_prev(&mut self, i: usize, v: f64) {
+                if let Some(u) = self.params.previous_input_mut() { u[i] = v; }
             }
             fn solve(&mut self) -> ($crate::qp::QpStatus, u32) {
                 use $($m)::+ as m;
@@ -209,6 +215,10 @@ impl<H: MpcQp, S: MpcQp> MpcQp for SoftFallback<H, S> {
         self.hard.set_rhs(j, row, v);
         self.soft.set_rhs(j, row, v);
     }
+    fn set_u_prev(&mut self, i: usize, v: f64) {
+        self.hard.set_u_prev(i, v);
+        self.soft.set_u_prev(i, v);
+    }
     fn solve(&mut self) -> (QpStatus, u32) {
         let (status, iterations) = self.hard.solve();
         self.soft_in_use = false;
@@ -256,4 +266,10 @@ impl PandaPviSafeQp {
 /// The PVI QP with the soft-row fallback: what the Panda scenarios run.
 pub type PandaPviSafeQp = SoftFallback<PandaPviQp, PandaPviSoftQp>;
 impl_mpc_qp!(PandaOneStepQp, pvi_generated::panda_one_step);
+impl_mpc_qp!(PandaPviRateQp, pvi_generated::panda_pvi_rate);
+impl_mpc_qp!(PandaPviRateSoftQp, pvi_generated::panda_pvi_rate_soft);
+/// The PVI QP with input-rate rows and its soft-row fallback: what the
+/// Panda scenarios run when the controller keeps the torque rate.
+pub type PandaPviRateSafeQp = SoftFallback<PandaPviRateQp, PandaPviRateSoftQp>;
+
 impl_mpc_qp!(Di2dQp, pvi_generated::di2d);

@@ -7,8 +7,11 @@
 //!
 //! (pvi-math.md sections 1 and 5; the robot compensates gravity itself, so
 //! G(q) is added here and the plant sees it). Rotation keeps its nominal
-//! impedance about the orientation held at start-up. Torques are clipped to
-//! the joints' effort limits (`Faults::TORQUE_CLIPPED`). While the force
+//! impedance about the orientation held at start-up. Each joint's command
+//! without gravity (what libfranka receives) changes by at most
+//! `torque_rate_limit` per second (`Faults::RATE_LIMITED`), so that the
+//! interface's own rate limiter never has to cut in; then torques are
+//! clipped to the joints' effort limits (`Faults::TORQUE_CLIPPED`). While the force
 //! sensor is stale (`stale_force_ticks` identical readings) the controller
 //! uses the momentum observer's model-based estimate instead
 //! (`Faults::STALE_FORCE`). Otherwise it adds to the reading the low-passed
@@ -43,7 +46,19 @@ pub struct PandaTick {
     pub velocity: Vector3<f64>,
     /// Commanded translational force F_t.
     pub force: Vector3<f64>,
+    /// The gravity term G(q) inside `tau` (the robot adds its own: libfranka
+    /// receives `tau - gravity`).
+    pub gravity: SVector<f64, 6>,
 }
+
+/// libfranka's `kMaxTorqueRate` (N m/s), the same for every joint.
+pub const FRANKA_MAX_TORQUE_RATE: f64 = 1000.0;
+
+/// libfranka's control period (s): 1 kHz.
+pub const FRANKA_PERIOD: f64 = 1e-3;
+
+/// The controller's rate clamp stays this fraction inside its limit.
+const RATE_MARGIN: f64 = 1e-6;
 
 /// The PVI (or 1-step) controller for the locked Panda.
 pub struct PandaController<S: MpcQp> {
@@ -62,6 +77,17 @@ pub struct PandaController<S: MpcQp> {
     stale: StaleCheck<3>,
     last_tau: SVector<f64, 6>,
     last_t: Option<f64>,
+    /// Bound on each joint command's rate (N m/s; 0 turns it off).
+    pub torque_rate_limit: f64,
+    /// The share of `torque_rate_limit` F_mod may take (0 to 1; 0 leaves
+    /// F_mod's rate to the Cartesian controller's own setting): every tick
+    /// F_mod's rate per axis is bounded by share * limit / lever, lever the
+    /// largest sum_i |J_ik| over the joints k (the translational rows), so
+    /// that F_mod alone changes no joint command by more than the share.
+    pub f_mod_rate_share: f64,
+    /// The last command without gravity (zero before the first, as
+    /// libfranka's `tau_J_d` starts).
+    last_command: SVector<f64, 6>,
     /// Time constant (s) of the model-error estimate d; 0 turns it off.
     pub disturbance_time_constant: f64,
     /// d: low-passed (observer - sensor), the force the model gets wrong
@@ -97,6 +123,9 @@ impl<S: MpcQp> PandaController<S> {
             stale: StaleCheck::default(),
             last_tau: SVector::zeros(),
             last_t: None,
+            torque_rate_limit: FRANKA_MAX_TORQUE_RATE,
+            f_mod_rate_share: 0.0,
+            last_command: SVector::zeros(),
             disturbance_time_constant: DISTURBANCE_TIME_CONSTANT,
             disturbance: Vector3::zeros(),
             sensor_lagged: Vector3::zeros(),
@@ -150,6 +179,14 @@ impl<S: MpcQp> PandaController<S> {
             (true, Some(f_obs)) => f_obs,
             _ => f_ext + self.disturbance,
         };
+        if self.f_mod_rate_share > 0.0 && self.torque_rate_limit > 0.0 {
+            let lever = (0..6)
+                .map(|k| (0..3).map(|i| s.jacobian[(i, k)].abs()).sum::<f64>())
+                .fold(0.0, f64::max);
+            // near a collapsed Jacobian the share is held at a 0.1 m lever
+            self.mpc.settings.f_mod_rate_limit =
+                self.f_mod_rate_share * self.torque_rate_limit / lever.max(0.1);
+        }
         let mut record = self.mpc.step(t, &p, &v, &lambda_inv, &xi, &f_used);
         if stale {
             record.faults |= Faults::STALE_FORCE;
@@ -167,6 +204,20 @@ impl<S: MpcQp> PandaController<S> {
             record.faults |= Faults::NON_FINITE_INPUT;
             tau = s.gravity;
         }
+        // A command the interface would clamp is clamped here, where it is counted.
+        if self.torque_rate_limit > 0.0 {
+            let period = if dt > 0.0 { dt } else { FRANKA_PERIOD };
+            // a hair inside the limit, so that the interface's own test,
+            // on a period rounded differently, never sees it crossed
+            let step = self.torque_rate_limit * period * (1.0 - RATE_MARGIN);
+            for i in 0..6 {
+                let change = tau[i] - s.gravity[i] - self.last_command[i];
+                if change.abs() > step {
+                    tau[i] = s.gravity[i] + self.last_command[i] + change.clamp(-step, step);
+                    record.faults |= Faults::RATE_LIMITED;
+                }
+            }
+        }
         // The drives cannot give more than their effort limits: say so instead of asking.
         for (i, joint) in self.model.params.joints.iter().take(6).enumerate() {
             if tau[i].abs() > joint.effort {
@@ -175,12 +226,14 @@ impl<S: MpcQp> PandaController<S> {
             }
         }
         self.last_tau = tau;
+        self.last_command = tau - s.gravity;
         PandaTick {
             tau,
             record,
             position: p,
             velocity: v,
             force,
+            gravity: s.gravity,
         }
     }
 }

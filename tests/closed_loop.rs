@@ -44,21 +44,24 @@ fn every_scenario_keeps_the_safety_distance() {
 }
 
 #[test]
-fn the_logged_torque_rate_is_the_logged_torques_difference() {
+fn the_logged_torque_rate_is_the_largest_rate_and_the_applied_torque_the_commanded() {
     let s = Scenario::load("force-pred").unwrap();
     let r = run(&s).unwrap();
     let m = metrics(&s, &r);
-    let mut largest = 0.0f64;
-    for pair in r.samples.windows(2) {
+    let largest = r
+        .samples
+        .iter()
+        .flat_map(|x| x.tau_rate)
+        .fold(0.0f64, f64::max);
+    assert_eq!(largest, m.tau_rate_max);
+    // the controller keeps the rate, so the interface passes every command
+    assert_eq!(m.rate_limited_ticks, 0);
+    for x in &r.samples {
+        assert!(!x.rate_limited);
         for i in 0..6 {
-            let rate = (pair[1].tau[i] - pair[0].tau[i]).abs() / s.control_period;
-            assert!((rate - pair[1].tau_rate[i]).abs() <= 1e-9 * (1.0 + rate));
-            largest = largest.max(rate);
+            assert!((x.tau_applied[i] - x.tau[i]).abs() <= 1e-12, "t = {}", x.t);
         }
     }
-    assert!((largest - m.tau_rate_max).abs() <= 1e-9 * (1.0 + largest));
-    // Franka's interface limits the rate to 1000 N m/s; the controller does
-    // not keep to it yet (docs/faults.md, "Torque rate")
     println!("force-pred: tau_rate_max {largest:.0} N m/s");
 }
 

@@ -28,6 +28,7 @@ fn controller_step_does_not_allocate() {
         stale_force_ticks: 20,
         absolute_damping: false,
         acceleration_metric: false,
+        f_mod_rate_limit: 0.0,
     };
     let reference = Trajectory::line(
         Vector3::new(0.358, -0.2, 0.395),

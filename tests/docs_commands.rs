@@ -217,6 +217,7 @@ fn manifests() -> Vec<(String, PathBuf, String)> {
         "pvi-macros/Cargo.toml",
         "pvi-stats/Cargo.toml",
         "generated/Cargo.toml",
+        "examples/franka/Cargo.toml",
     ]
     .iter()
     .map(|m| {
@@ -292,7 +293,12 @@ fn check_cargo(args: &[String], at: &str) {
             }
         }
     }
-    if sub == "run" && value("--example").is_none() && !tool_args.is_empty() {
+    // pvi-franka's command line is its own (tested by its dry run)
+    if sub == "run"
+        && value("--example").is_none()
+        && !tool_args.is_empty()
+        && package != "pvi-franka"
+    {
         let tool = if package == "pvi-codegen" {
             "pvi-codegen"
         } else {

@@ -85,6 +85,16 @@ fn a_stretched_arm_is_flagged_clipped_and_never_nan() {
     let (_, _, m) = run_fault("singularity.toml");
     assert_outputs_sane(&m);
     assert!(m.fault_ticks.get("model").copied().unwrap_or(0) > 100);
+    // the rate limit keeps the command from the effort limit here: the
+    // paper's controller, with no rate limit, reaches it
+    let path = format!(
+        "{}/scenarios/faults/singularity.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let mut s = Scenario::load(&path).unwrap();
+    s.torque_rate_limit = 0.0;
+    let m = metrics(&s, &run(&s).unwrap());
+    assert_outputs_sane(&m);
     // the reference beyond reach asks for more than the drives give: clipped, and said so
     let clipped = m.fault_ticks.get("torque_clipped").copied().unwrap_or(0);
     assert!(clipped >= 1, "no tick clipped: {:?}", m.fault_ticks);

@@ -5,6 +5,8 @@
 //! - [`panda_one_step`]: the 1-step baseline (N = 1).
 //! - [`di2d`]: the 2-D double integrator of the paper's section V.
 //! - [`panda_pvi_soft`]: the PVI QP with soft barrier rows (the controller's fallback when the hard one is infeasible).
+//! - [`panda_pvi_rate`], [`panda_pvi_rate_soft`]: the PVI QP and its fallback with
+//!   input-rate rows, so that the command respects the robot interface's torque-rate limit.
 //!
 //! Every module has the same shape (docs/solver-contract.md in the repository):
 //! fill `Params`, call `Solver::solve`, read `Solution` and its `Info`.
@@ -38,6 +40,8 @@ include!(concat!(env!("OUT_DIR"), "/panda_pvi.rs"));
 include!(concat!(env!("OUT_DIR"), "/panda_one_step.rs"));
 pvi_macros::include_solver!("di2d");
 include!(concat!(env!("OUT_DIR"), "/panda_pvi_soft.rs"));
+include!(concat!(env!("OUT_DIR"), "/panda_pvi_rate.rs"));
+include!(concat!(env!("OUT_DIR"), "/panda_pvi_rate_soft.rs"));
 
 /// Solvers for the extra test specs in `specs/tests/` (feature `test-specs`).
 #[cfg(feature = "test-specs")]

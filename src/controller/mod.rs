@@ -180,6 +180,11 @@ pub struct Settings<const D: usize> {
     /// the force F, so R weighs changes of acceleration (a minimal change of
     /// motion rather than of force).
     pub acceleration_metric: bool,
+    /// Bound on each axis of F_mod's rate (N/s; 0: none): the applied F_mod
+    /// moves towards the plan's by at most this per second. With a solver
+    /// whose input-rate rows bound u_0 - u_prev by a stage's worth of this
+    /// rate, the plan's first input is reached within its stage.
+    pub f_mod_rate_limit: f64,
 }
 
 /// What went wrong in one control period (bit flags; empty when all is well).
@@ -200,14 +205,17 @@ impl Faults {
     pub const HARD_INFEASIBLE: Faults = Faults(16);
     /// A joint torque was clipped to its effort limit.
     pub const TORQUE_CLIPPED: Faults = Faults(32);
+    /// A joint torque's change was clipped to the controller's rate limit.
+    pub const RATE_LIMITED: Faults = Faults(64);
     /// Every flag with its name, in bit order.
-    pub const ALL: [(Faults, &'static str); 6] = [
+    pub const ALL: [(Faults, &'static str); 7] = [
         (Faults::NON_FINITE_INPUT, "non_finite_input"),
         (Faults::MODEL, "model"),
         (Faults::STALE_FORCE, "stale_force"),
         (Faults::INSIDE_SAFETY, "inside_safety"),
         (Faults::HARD_INFEASIBLE, "hard_infeasible"),
         (Faults::TORQUE_CLIPPED, "torque_clipped"),
+        (Faults::RATE_LIMITED, "rate_limited"),
     ];
 
     /// Any flag set.
@@ -274,6 +282,9 @@ pub struct CartesianMpc<S: MpcQp, const D: usize, const NX: usize, const K: usiz
     /// Ticks planned by the soft-row QP because the hard one was infeasible.
     pub soft_solved: u64,
     stale: StaleCheck<D>,
+    /// The last tick's F_mod: input-rate rows bound this tick's against it.
+    last_f_mod: SVector<f64, D>,
+    last_t: Option<f64>,
 }
 
 /// Counts periods with a bit-identical reading (a frozen sensor: real
@@ -359,6 +370,8 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
             non_solved: 0,
             soft_solved: 0,
             stale: StaleCheck::default(),
+            last_f_mod: SVector::zeros(),
+            last_t: None,
         };
         mpc.obstacles[..obstacles.len()].copy_from_slice(obstacles);
         Ok(mpc)
@@ -383,6 +396,30 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
     /// One control period: F_mod from the current position and velocity,
     /// the operational-space quantities, the measured external force and time.
     pub fn step(
+        &mut self,
+        t: f64,
+        p: &SVector<f64, D>,
+        pdot: &SVector<f64, D>,
+        lambda_inv: &SMatrix<f64, D, D>,
+        xi: &SMatrix<f64, D, D>,
+        f_ext: &SVector<f64, D>,
+    ) -> Record<D> {
+        let mut record = self.plan_step(t, p, pdot, lambda_inv, xi, f_ext);
+        let dt = self.last_t.map_or(0.0, |last| t - last);
+        let limit = self.settings.f_mod_rate_limit * dt;
+        if limit > 0.0 {
+            for i in 0..D {
+                let change = record.f_mod[i] - self.last_f_mod[i];
+                record.f_mod[i] = self.last_f_mod[i] + change.clamp(-limit, limit);
+            }
+        }
+        self.last_t = Some(t);
+        self.last_f_mod = record.f_mod;
+        record
+    }
+
+    /// `step` but for remembering its F_mod.
+    fn plan_step(
         &mut self,
         t: f64,
         p: &SVector<f64, D>,
@@ -448,6 +485,7 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
         self.load_dynamics(&phi, &(gamma * to_force));
         self.load_references(t, p, pdot, &phi, &gamma, &to_qp, stale);
         self.load_barrier_rows(t, p);
+        self.load_previous_input(t, f_ext, &to_qp);
         let start = Instant::now();
         let (status, iterations) = self.qp.solve();
         record.solve_us = start.elapsed().as_secs_f64() * 1e6;
@@ -557,6 +595,17 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
                     }
                 }
             }
+        }
+    }
+
+    /// u_prev for input-rate rows: the input that gives the last tick's
+    /// F_mod under this tick's force, u = F_mod + F_ext + the damping
+    /// offset (section 5 solved for u), so that the rows bound the change
+    /// of F_mod itself, sensor noise included.
+    fn load_previous_input(&mut self, t: f64, f_ext: &SVector<f64, D>, to_qp: &SMatrix<f64, D, D>) {
+        let u_prev = to_qp * (self.last_f_mod + f_ext + self.damping_offset(t));
+        for i in 0..D {
+            self.qp.set_u_prev(i, u_prev[i]);
         }
     }
 

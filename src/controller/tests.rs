@@ -15,6 +15,7 @@ fn mpc_with(absolute_damping: bool, acceleration_metric: bool) -> CartesianMpc<D
         stale_force_ticks: 0,
         absolute_damping,
         acceleration_metric,
+        f_mod_rate_limit: 0.0,
     };
     let reference = Trajectory::line(Vector2::zeros(), Vector2::new(4.0, 2.0), 0.0, 10.0);
     CartesianMpc::new(Di2dQp::default(), settings, reference, &[]).unwrap()
@@ -160,6 +161,7 @@ fn recording(
         stale_force_ticks: 3,
         absolute_damping,
         acceleration_metric,
+        f_mod_rate_limit: 0.0,
     };
     let reference = Trajectory::new(&[
         (0.0, Vector2::new(0.0, 0.0)),

@@ -99,10 +99,14 @@ pub struct Metrics {
     pub fault_ticks: BTreeMap<&'static str, usize>,
     /// Largest commanded joint torque (N m).
     pub tau_max: f64,
-    /// Largest |tau_i(k) - tau_i(k-1)| / period over the joints and ticks (N m/s).
+    /// Largest |c_i(k) - c_i(k-1)| / period over the joints and ticks, c
+    /// the command libfranka receives (tau - G) (N m/s).
     pub tau_rate_max: f64,
     /// The same per joint (joints 1-6; joint 7 is locked).
     pub tau_rate_max_per_joint: [f64; 6],
+    /// Ticks whose command the interface's rate limiter clamped (0 when
+    /// the controller keeps the rate itself, or the limiter is off).
+    pub rate_limited_ticks: usize,
     /// Largest |tau_i| / effort_i of any joint at any tick (at most 1 when
     /// every joint stays within its own effort limit).
     pub effort_ratio_max: f64,
@@ -180,6 +184,7 @@ pub fn compute(id: &str, run: &RunResult, dt: f64, radius: Option<f64>) -> Metri
         tau_rate_max_per_joint: std::array::from_fn(|i| {
             samples.iter().map(|s| s.tau_rate[i]).fold(0.0, f64::max)
         }),
+        rate_limited_ticks: samples.iter().filter(|s| s.rate_limited).count(),
         effort_ratio_max: samples.iter().map(|s| s.effort_ratio).fold(0.0, f64::max),
         non_finite_outputs: samples.iter().filter(|s| !s.output_finite).count(),
         samples: samples.len(),

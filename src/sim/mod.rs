@@ -5,6 +5,7 @@
 pub mod error;
 pub mod figures;
 pub mod friction;
+pub mod interface;
 pub mod metrics;
 pub mod pace;
 pub mod plant;

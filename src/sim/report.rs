@@ -22,7 +22,7 @@ fn fault_names(f: crate::controller::Faults) -> String {
 
 /// The CSV log, one row per control period.
 pub fn csv(samples: &[Sample]) -> String {
-    let mut out = String::from("time,x,y,z,x_ref,y_ref,z_ref,x_nominal,y_nominal,z_nominal,fx_cmd,fy_cmd,fz_cmd,fx_mod,fy_mod,fz_mod,fx_ext,fy_ext,fz_ext,h,distance,status,iterations,solve_us,tick_us,faults,tau_max,solve_us_best,tick_us_best,tau1,tau2,tau3,tau4,tau5,tau6\n");
+    let mut out = String::from("time,x,y,z,x_ref,y_ref,z_ref,x_nominal,y_nominal,z_nominal,fx_cmd,fy_cmd,fz_cmd,fx_mod,fy_mod,fz_mod,fx_ext,fy_ext,fz_ext,h,distance,status,iterations,solve_us,tick_us,faults,tau_max,solve_us_best,tick_us_best,tau1,tau2,tau3,tau4,tau5,tau6,applied1,applied2,applied3,applied4,applied5,applied6,rate_limited,q1,q2,q3,q4,q5,q6,qd1,qd2,qd3,qd4,qd5,qd6,fx_meas,fy_meas,fz_meas\n");
     for s in samples {
         let _ = write!(out, "{:.4}", s.t);
         for v in s
@@ -50,8 +50,17 @@ pub fn csv(samples: &[Sample]) -> String {
             s.solve_us_best,
             s.tick_us_best
         );
-        for tau in s.tau {
+        for tau in s.tau.iter().chain(&s.tau_applied) {
             let _ = write!(out, ",{tau:.4}");
+        }
+        let _ = write!(out, ",{}", u8::from(s.rate_limited));
+        for v in s
+            .q_measured
+            .iter()
+            .chain(&s.qd_measured)
+            .chain(&s.f_measured)
+        {
+            let _ = write!(out, ",{v:.9e}");
         }
         out.push('\n');
     }

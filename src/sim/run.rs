@@ -7,8 +7,9 @@ use crate::barrier::Obstacle;
 use crate::controller::{CartesianMpc, Faults, Settings, Trajectory};
 use crate::impedance::{continuous_model, discretise, Gains};
 use crate::panda::{ik, Panda, PandaParams};
-use crate::qp::{Di2dQp, MpcQp, PandaOneStepQp, PandaPviSafeQp};
+use crate::qp::{Di2dQp, MpcQp, PandaOneStepQp, PandaPviRateSafeQp, PandaPviSafeQp};
 use crate::robot::{PandaController, RotationalGains};
+use crate::sim::interface::TorqueInterface;
 use crate::sim::pace::{Clock, Pace};
 use crate::sim::Plant;
 use nalgebra::{Matrix2, SVector, Vector3, Vector6};
@@ -60,9 +61,23 @@ pub struct Sample {
     /// Commanded torques of the six driven joints (N m; zeros for the
     /// double integrator).
     pub tau: [f64; 6],
-    /// |tau_k - tau_{k-1}| / control period per joint (N m/s; 0 at the
-    /// first tick): what the robot interface's rate limiter would see.
+    /// |c_k - c_{k-1}| / control period per joint, c = tau - G(q) the
+    /// command libfranka receives (N m/s; from zero at the first tick, as
+    /// libfranka's): what the interface's rate limiter sees.
     pub tau_rate: [f64; 6],
+    /// The torques the arm received after the interface (N m; zeros for
+    /// the double integrator).
+    pub tau_applied: [f64; 6],
+    /// The interface's rate limiter clamped this tick's command.
+    pub rate_limited: bool,
+    /// What the controller read: joint angles (rad), velocities (rad/s)
+    /// and the force sensor (N), noise and faults included (zeros for the
+    /// double integrator). A recorded state log for a dry run.
+    pub q_measured: [f64; 6],
+    /// (see `q_measured`)
+    pub qd_measured: [f64; 6],
+    /// (see `q_measured`)
+    pub f_measured: [f64; 3],
     /// Every commanded value was finite.
     pub output_finite: bool,
 }
@@ -131,8 +146,16 @@ fn settings<const D: usize>(s: &Scenario) -> Settings<D> {
         stale_force_ticks: s.faults.stale_force_ticks,
         absolute_damping: s.absolute_damping,
         acceleration_metric: s.acceleration_metric,
+        // the Panda controller sets it every tick from its Jacobian
+        f_mod_rate_limit: 0.0,
     }
 }
+
+/// F_mod's share of the torque-rate budget (`PandaController::f_mod_rate_share`)
+/// when the controller keeps the rate: the rest is left to the impedance
+/// and rotation terms. With the Panda's lever arms (at most 1.6 m) it is at
+/// least 350 N/s, the rate the PVI QP's rows (35 N per 0.1 s stage) plan with.
+pub const F_MOD_RATE_SHARE: f64 = 0.56;
 
 /// The external force at t: the operator's push.
 fn push_force<const D: usize>(s: &Scenario, t: f64) -> SVector<f64, D> {
@@ -163,11 +186,15 @@ fn jumps_at<const D: usize>(
     })
 }
 
-fn simulate_panda<S: MpcQp + Default>(
+/// The Panda controller a scenario describes, around solver `S`, and its
+/// start pose: the flange at the first waypoint, pointing down as in
+/// Franka's ready pose (the orientation the rotational impedance holds).
+/// What `pvi simulate` runs and the real-robot front end
+/// (examples/franka) drives.
+pub fn panda_controller<S: MpcQp + Default>(
     s: &Scenario,
     with_obstacles: bool,
-    pace: Pace,
-) -> Result<RunResult, SimError> {
+) -> Result<(PandaController<S>, SVector<f64, 6>), SimError> {
     let reference = trajectory::<3>(s)?;
     let obstacles = if with_obstacles {
         obstacles::<3>(s)
@@ -198,6 +225,25 @@ fn simulate_panda<S: MpcQp + Default>(
             source,
         }
     })?;
+    let rotational = RotationalGains {
+        stiffness: s.rotational_stiffness,
+        damping: 2.0 * s.rotational_stiffness.sqrt(),
+    };
+    let mut controller = PandaController::new(controller_model, mpc, rotational, orientation);
+    controller.torque_rate_limit = s.torque_rate_limit;
+    // the ramp goes with the PVI QP's rate rows; the baseline is only clamped
+    if s.controller == ControllerKind::Pvi {
+        controller.f_mod_rate_share = F_MOD_RATE_SHARE;
+    }
+    Ok((controller, q0))
+}
+
+fn simulate_panda<S: MpcQp + Default>(
+    s: &Scenario,
+    with_obstacles: bool,
+    pace: Pace,
+) -> Result<RunResult, SimError> {
+    let (mut controller, q0) = panda_controller::<S>(s, with_obstacles)?;
     let plant_params = PandaParams::load(s.inertials)?;
     let efforts: Vec<f64> = plant_params
         .joints
@@ -206,19 +252,16 @@ fn simulate_panda<S: MpcQp + Default>(
         .map(|j| j.effort)
         .collect();
     let mut plant = Plant::new(
-        Panda::<6>::with_params(plant_params, controller_model.locked_angle),
+        Panda::<6>::with_params(plant_params, controller.model.locked_angle),
         q0,
     );
     plant.friction = s.plant_friction;
-    let rotational = RotationalGains {
-        stiffness: s.rotational_stiffness,
-        damping: 2.0 * s.rotational_stiffness.sqrt(),
-    };
-    let mut controller = PandaController::new(controller_model, mpc, rotational, orientation);
     let mut noise = pvi_stats::Rng::new(s.seed);
     let steps = (s.duration / s.control_period).round() as usize;
     let mut samples = Vec::with_capacity(steps);
-    let mut previous_tau: Option<SVector<f64, 6>> = None;
+    let mut previous_command = SVector::<f64, 6>::zeros();
+    let mut interface = TorqueInterface::new(std::array::from_fn(|i| efforts[i]));
+    interface.limit_rate = s.interface_limit_rate;
     let faults = &s.faults;
     let mut held_force = None;
     let clock = Clock::start(pace, s.control_period);
@@ -245,6 +288,8 @@ fn simulate_panda<S: MpcQp + Default>(
         let start = Instant::now();
         let tick = controller.step(t, &q_meas, &qd_meas, &f_meas);
         let tick_us = start.elapsed().as_secs_f64() * 1e6;
+        let applied = interface.apply(&tick.tau, &tick.gravity);
+        let command = tick.tau - tick.gravity;
         let (p_d, _) = controller.mpc.reference.at(t);
         let distance = controller
             .mpc
@@ -279,13 +324,16 @@ fn simulate_panda<S: MpcQp + Default>(
                 .fold(0.0, f64::max),
             output_finite: tick.tau.iter().all(|v| v.is_finite()),
             tau: tick.tau.into(),
-            tau_rate: previous_tau
-                .map(|p| ((tick.tau - p).abs() / s.control_period).into())
-                .unwrap_or([0.0; 6]),
+            tau_rate: ((command - previous_command).abs() / s.control_period).into(),
+            tau_applied: applied.tau.into(),
+            rate_limited: applied.rate_limited,
+            q_measured: q_meas.into(),
+            qd_measured: qd_meas.into(),
+            f_measured: f_meas.into(),
         });
-        previous_tau = Some(tick.tau);
+        previous_command = command;
         let wrench = Vector6::new(f_true.x, f_true.y, f_true.z, 0.0, 0.0, 0.0);
-        let report = plant.step(&tick.tau, &wrench, s.control_period);
+        let report = plant.step(&applied.tau, &wrench, s.control_period);
         if report.numerical_failure {
             return Err(SimError::Diverged {
                 scenario: s.id.clone(),
@@ -373,6 +421,11 @@ fn simulate_di2d(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunRe
             effort_ratio: 0.0,
             tau: [0.0; 6],
             tau_rate: [0.0; 6],
+            tau_applied: [0.0; 6],
+            rate_limited: false,
+            q_measured: [0.0; 6],
+            qd_measured: [0.0; 6],
+            f_measured: [0.0; 3],
             output_finite: r.f_mod.iter().all(|v| v.is_finite()),
         });
         // The reference moves at constant velocity within a segment, so the
@@ -389,12 +442,19 @@ fn simulate_di2d(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunRe
 }
 
 fn simulate(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunResult, SimError> {
-    match (s.robot, s.controller) {
-        (Robot::DoubleIntegrator, _) => simulate_di2d(s, with_obstacles, pace),
-        (Robot::Panda, ControllerKind::Pvi) => {
+    // with a torque-rate limit, the QP's input-rate rows keep F_mod smooth
+    let rate = s.torque_rate_limit > 0.0;
+    match (s.robot, s.controller, rate) {
+        (Robot::DoubleIntegrator, _, _) => simulate_di2d(s, with_obstacles, pace),
+        (Robot::Panda, ControllerKind::Pvi, true) => {
+            simulate_panda::<PandaPviRateSafeQp>(s, with_obstacles, pace)
+        }
+        (Robot::Panda, ControllerKind::Pvi, false) => {
             simulate_panda::<PandaPviSafeQp>(s, with_obstacles, pace)
         }
-        (Robot::Panda, ControllerKind::OneStep) => {
+        // the baseline plans one period ahead: no rate rows, its torque
+        // clamped to the rate by the controller (`Faults::RATE_LIMITED`)
+        (Robot::Panda, ControllerKind::OneStep, _) => {
             simulate_panda::<PandaOneStepQp>(s, with_obstacles, pace)
         }
     }

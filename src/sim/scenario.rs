@@ -150,6 +150,11 @@ struct File {
     plant_friction: Option<toml::Value>,
     f_mod_limit: Option<f64>,
     planning_margin: Option<f64>,
+    /// The robot interface's rate limiter (libfranka's `limit_rate`; default true).
+    interface_limit_rate: Option<bool>,
+    /// The controller's own bound on each joint torque's rate (N m/s; default
+    /// 1000, libfranka's kMaxTorqueRate; 0 turns it off).
+    torque_rate_limit: Option<f64>,
     /// "velocity_error" (default: D acts on v_d - pdot) or "velocity" (the paper's -D pdot).
     damping_law: Option<String>,
     /// "force" (default) or "acceleration": what the QP's R weighs.
@@ -197,6 +202,10 @@ pub struct Scenario {
     pub inertials: InertialSet,
     /// The plant's joint friction (`sim::friction`).
     pub plant_friction: Friction,
+    /// The robot interface clamps each joint torque's rate (`sim::interface`).
+    pub interface_limit_rate: bool,
+    /// The controller's own bound on each joint torque's rate (N m/s; 0: none).
+    pub torque_rate_limit: f64,
     /// Bound on |F_mod| (N).
     pub f_mod_limit: f64,
     /// Margin added to D_s in the controller's rows (m, default 0.002).
@@ -377,6 +386,10 @@ impl Scenario {
             seed: f.seed.unwrap_or(1),
             inertials,
             plant_friction,
+            interface_limit_rate: f.interface_limit_rate.unwrap_or(true),
+            torque_rate_limit: f
+                .torque_rate_limit
+                .unwrap_or(crate::sim::interface::MAX_TORQUE_RATE),
             f_mod_limit: f.f_mod_limit.unwrap_or(100.0),
             planning_margin: f.planning_margin.unwrap_or(0.002),
             absolute_damping,
@@ -417,6 +430,13 @@ fn check_numbers(f: &File) -> Result<(), String> {
     for (key, v) in positive {
         if !(v.is_finite() && v > 0.0) {
             return Err(format!("{key}: must be a positive number, found {v}"));
+        }
+    }
+    if let Some(v) = f.torque_rate_limit {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(format!(
+                "torque_rate_limit: must be a number >= 0 (N m/s; 0 turns it off), found {v}"
+            ));
         }
     }
     Ok(())

@@ -42,3 +42,30 @@ fn file_and_inline_forms_solve_the_same_qp() {
     p.x0[0] = f64::NAN;
     assert_eq!(s1.solve(&p).info.status, user_robot::Status::InvalidInput);
 }
+
+#[test]
+fn inline_rate_rows_bound_every_change_of_the_input() {
+    use pvi_macro_user::slew_robot::{Params, Solver, Status, INPUT_RATE, INPUT_RATE_FIRST, N};
+    assert_eq!((INPUT_RATE, INPUT_RATE_FIRST), (Some([0.5]), Some([0.1])));
+    // a unit mass 1 m off the origin, at rest: the unconstrained plan pushes hard
+    let mut p = Params {
+        phi: [[1.0, 0.1], [0.0, 1.0]],
+        gamma: [[0.005], [0.1]],
+        x0: [1.0, 0.0],
+        u_prev: [0.3],
+        ..Default::default()
+    };
+    let mut solver = Solver::new();
+    let s = solver.solve(&p);
+    assert_eq!(s.info.status, Status::Solved, "{:?}", s.info);
+    assert!((s.u[0][0] - p.u_prev[0]).abs() <= 0.1 + 1e-9, "{:?}", s.u);
+    for j in 1..N {
+        assert!((s.u[j][0] - s.u[j - 1][0]).abs() <= 0.5 + 1e-9, "{:?}", s.u);
+    }
+    // the first row binds: u_0 = u_prev - 0.1, its multiplier positive
+    assert!((s.u[0][0] - 0.2).abs() < 1e-7, "{:?}", s.u);
+    let (lower, _) = s.rate_multipliers().expect("rate rows");
+    assert!(lower[0][0] > 0.0, "{lower:?}");
+    p.u_prev = [f64::NAN];
+    assert_eq!(solver.solve(&p).info.status, Status::InvalidInput);
+}
