@@ -220,6 +220,16 @@ impl Kkt {
                 }
             }
         }
+        kkt.input_rows(p, lam0);
+        kkt
+    }
+
+    /// G's rows on the inputs alone: u_j <= u_hi and -u_j <= -u_lo after
+    /// the state rows, the rate rows u_j - u_{j-1} <= delta and
+    /// -(u_j - u_{j-1}) <= delta after every other row.
+    fn input_rows(&mut self, p: &Problem, lam0: usize) {
+        let (n, nu, nc) = (p.horizon, p.inputs, p.state_rows);
+        let kkt = self;
         if p.input_bounds.is_some() {
             let hi0 = lam0 + n * nc;
             let lo0 = hi0 + n * nu;
@@ -244,7 +254,6 @@ impl Kkt {
                 }
             }
         }
-        kkt
     }
 
     fn push(&mut self, kind: NodeKind, label: String, stage: usize) {

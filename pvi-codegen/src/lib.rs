@@ -31,6 +31,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod api;
+pub mod c_api;
 mod cost_model;
 mod emit;
 mod kkt;
@@ -55,7 +56,9 @@ pub use api::builder::{compile, compile_all, write_if_changed, Builder};
 pub use pipeline::{generate, load, parse_spec, Generated};
 #[doc(hidden)]
 pub use problem::Mutation;
-pub use problem::{CodeChoice, InputBounds, Matrix, OrderingChoice, Problem, Settings, SoftRows};
+pub use problem::{
+    CodeChoice, InputBounds, InputRate, Matrix, OrderingChoice, Problem, Settings, SoftRows,
+};
 pub use spec::diagnostic::{Diagnostic, SpecErrors};
 pub use summary::Summary;
 pub use symbolic::{Candidate, Strategy};

@@ -157,6 +157,31 @@ fn generate_writes_the_module() {
 }
 
 #[test]
+fn generate_writes_the_c_api_crate() {
+    let dir = std::env::temp_dir().join(format!("pvi_codegen_c_api_{}", std::process::id()));
+    let (ok, _, stderr) = run(&[
+        "generate",
+        "../generated/specs/di2d.toml",
+        "--c-api",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(stderr.contains("the C API crate of `di2d`"), "{stderr}");
+    let header = std::fs::read_to_string(dir.join("include/di2d.h")).unwrap();
+    assert!(header.contains("#define DI2D_NX 4"), "{header}");
+    assert!(header.contains("int32_t di2d_solve(di2d_solver *solver, const di2d_params *params, di2d_solution *solution);"));
+    let lib = std::fs::read_to_string(dir.join("src/lib.rs")).unwrap();
+    assert!(lib.starts_with("//! The C API") && lib.contains("#![no_std]"));
+    assert!(std::fs::read_to_string(dir.join("src/di2d.rs"))
+        .unwrap()
+        .contains("pub mod di2d {"));
+    assert!(std::fs::read_to_string(dir.join("Cargo.toml"))
+        .unwrap()
+        .contains("panic = \"abort\""));
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
 fn fuzz_spec_runs_bytes_and_mutations_without_a_panic() {
     let (code, stdout, stderr) = run_code(&["fuzz-spec", "--cases", "400", "--seed", "3"]);
     assert_eq!(code, 0, "{stdout}\n{stderr}");

@@ -22,13 +22,17 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Subcommand, Debug)]
 pub enum Command {
-    /// Write the generated module for SPEC to FILE (`-o -`: standard output).
+    /// Write the generated module for SPEC to FILE (`-o -`: standard output), or its C API crate to DIR.
     Generate {
         /// The spec file (TOML).
         spec: PathBuf,
         /// Where to write the module; `-` for standard output.
-        #[arg(short, long, value_name = "FILE")]
-        output: PathBuf,
+        #[arg(short, long, value_name = "FILE", required_unless_present = "c_api")]
+        output: Option<PathBuf>,
+        /// Also write a crate with the solver's C API into DIR (staticlib and
+        /// cdylib, no_std, include/<name>.h).
+        #[arg(long, value_name = "DIR")]
+        c_api: Option<PathBuf>,
     },
     /// Print what the generator would build for SPEC, and why.
     Check {

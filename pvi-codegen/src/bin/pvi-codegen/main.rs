@@ -26,7 +26,11 @@ fn main() -> ExitCode {
         Err(e) => return usage(&e),
     };
     let result = match cli.command {
-        Command::Generate { spec, output } => generate(&spec, &output),
+        Command::Generate {
+            spec,
+            output,
+            c_api,
+        } => generate(&spec, output.as_deref(), c_api.as_deref()),
         Command::Check { spec } => check(&spec),
         Command::Verify(args) => verify::verify(args),
         Command::Scaling(args) => scaling::scaling(args),
@@ -47,8 +51,24 @@ fn check(spec: &std::path::Path) -> Result<ExitCode, String> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn generate(spec: &std::path::Path, output: &std::path::Path) -> Result<ExitCode, String> {
+fn generate(
+    spec: &std::path::Path,
+    output: Option<&std::path::Path>,
+    c_api: Option<&std::path::Path>,
+) -> Result<ExitCode, String> {
     let problem = pvi_codegen::load(spec).map_err(|e| e.to_string())?;
+    if let Some(dir) = c_api {
+        pvi_codegen::c_api::write_c_api(&problem, dir).map_err(|e| e.to_string())?;
+        eprintln!(
+            "wrote {}: the C API crate of `{}` (cargo build --release there; header include/{}.h)",
+            dir.display(),
+            problem.name,
+            problem.name
+        );
+    }
+    let Some(output) = output else {
+        return Ok(ExitCode::SUCCESS);
+    };
     let generated = pvi_codegen::generate(&problem);
     if output.as_os_str() == "-" {
         print_out(&generated.source);
