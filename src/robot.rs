@@ -202,7 +202,13 @@ impl<S: MpcQp> PandaController<S> {
         let mut tau = s.jacobian.transpose() * wrench + s.gravity;
         if !tau.iter().all(|x| x.is_finite()) {
             record.faults |= Faults::NON_FINITE_INPUT;
-            tau = s.gravity;
+            // gravity alone, or with a non-finite state the last command held
+            let gravity_known = s.gravity.iter().all(|x| x.is_finite());
+            tau = if gravity_known {
+                s.gravity
+            } else {
+                self.last_tau
+            };
         }
         // A command the interface would clamp is clamped here, where it is counted.
         if self.torque_rate_limit > 0.0 {
@@ -226,7 +232,9 @@ impl<S: MpcQp> PandaController<S> {
             }
         }
         self.last_tau = tau;
-        self.last_command = tau - s.gravity;
+        if s.gravity.iter().all(|x| x.is_finite()) {
+            self.last_command = tau - s.gravity;
+        }
         PandaTick {
             tau,
             record,

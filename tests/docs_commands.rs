@@ -323,7 +323,16 @@ fn every_documented_command_is_true() {
         match w[0].as_str() {
             "cargo" => check_cargo(&w[1..], &at),
             "pvi" | "pvi-codegen" => check_tool(&w[0], &w[1..], &at),
-            "python3" => {
+            "python3" | "python" if w.get(1).map(String::as_str) == Some("-m") => {
+                // a module (pip, pytest): every path it is given is in the repository
+                for a in w.iter().skip(3).filter(|a| a.contains('/')) {
+                    assert!(
+                        root().join(a).exists(),
+                        "{at}: {a} is not in the repository"
+                    );
+                }
+            }
+            "python3" | "python" => {
                 let script = w
                     .iter()
                     .skip(1)

@@ -168,3 +168,23 @@ fn the_momentum_observer_recovers_a_constant_flange_force() {
         "estimate {estimate:?} against {force:?}"
     );
 }
+
+#[test]
+fn a_non_finite_joint_state_holds_the_last_command() {
+    // found by the Python package's tests: with q NaN, gravity is NaN too,
+    // and the command was NaN; now the last command is held, flagged
+    let s = Scenario::load("free-gamma-5").unwrap();
+    let (mut c, q0) = pvi::sim::run::panda_controller::<PandaPviSafeQp>(&s, true).expect("builds");
+    let first = c.step(0.0, &q0, &SVector::zeros(), &Vector3::zeros());
+    let nan = SVector::<f64, 6>::repeat(f64::NAN);
+    let tick = c.step(0.001, &nan, &SVector::zeros(), &Vector3::zeros());
+    assert!(tick.tau.iter().all(|v| v.is_finite()), "{:?}", tick.tau);
+    assert_eq!(tick.tau, first.tau);
+    assert!(tick
+        .record
+        .faults
+        .contains(pvi::controller::Faults::NON_FINITE_INPUT));
+    // and the controller comes back with the state
+    let back = c.step(0.002, &q0, &SVector::zeros(), &Vector3::zeros());
+    assert!(back.tau.iter().all(|v| v.is_finite()));
+}

@@ -12,6 +12,7 @@ pub mod plant;
 pub mod report;
 pub mod run;
 pub mod scenario;
+pub mod session;
 
 pub use error::SimError;
 pub use pace::Pace;

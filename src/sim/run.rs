@@ -9,10 +9,10 @@ use crate::impedance::{continuous_model, discretise, Gains};
 use crate::panda::{ik, Panda, PandaParams};
 use crate::qp::{Di2dQp, MpcQp, PandaOneStepQp, PandaPviRateSafeQp, PandaPviSafeQp};
 use crate::robot::{PandaController, RotationalGains};
-use crate::sim::interface::TorqueInterface;
 use crate::sim::pace::{Clock, Pace};
+use crate::sim::session::PandaSession;
 use crate::sim::Plant;
-use nalgebra::{Matrix2, SVector, Vector3, Vector6};
+use nalgebra::{Matrix2, SVector, Vector6};
 use std::time::Instant;
 
 /// One control period of a run (positions padded to 3-D for the 2-D case).
@@ -96,7 +96,7 @@ pub struct RunResult {
     pub pace: Pace,
 }
 
-fn pad<const D: usize>(v: &SVector<f64, D>) -> [f64; 3] {
+pub(crate) fn pad<const D: usize>(v: &SVector<f64, D>) -> [f64; 3] {
     let mut out = [0.0; 3];
     for i in 0..D.min(3) {
         out[i] = v[i];
@@ -158,7 +158,7 @@ fn settings<const D: usize>(s: &Scenario) -> Settings<D> {
 pub const F_MOD_RATE_SHARE: f64 = 0.56;
 
 /// The external force at t: the operator's push.
-fn push_force<const D: usize>(s: &Scenario, t: f64) -> SVector<f64, D> {
+pub(crate) fn push_force<const D: usize>(s: &Scenario, t: f64) -> SVector<f64, D> {
     match &s.push {
         Some(p) => vec_of::<D>(&p.direction) * p.magnitude(t),
         None => SVector::zeros(),
@@ -166,7 +166,7 @@ fn push_force<const D: usize>(s: &Scenario, t: f64) -> SVector<f64, D> {
 }
 
 /// Obstacles whose jump time falls in [t, t + dt): (index, obstacle after the jump).
-fn jumps_at<const D: usize>(
+pub(crate) fn jumps_at<const D: usize>(
     s: &Scenario,
     t: f64,
     dt: f64,
@@ -243,111 +243,27 @@ fn simulate_panda<S: MpcQp + Default>(
     with_obstacles: bool,
     pace: Pace,
 ) -> Result<RunResult, SimError> {
-    let (mut controller, q0) = panda_controller::<S>(s, with_obstacles)?;
+    let (mut session, q0) = PandaSession::<S>::new(s, with_obstacles)?;
     let plant_params = PandaParams::load(s.inertials)?;
-    let efforts: Vec<f64> = plant_params
-        .joints
-        .iter()
-        .take(6)
-        .map(|j| j.effort)
-        .collect();
     let mut plant = Plant::new(
-        Panda::<6>::with_params(plant_params, controller.model.locked_angle),
+        Panda::<6>::with_params(plant_params, session.controller.model.locked_angle),
         q0,
     );
     plant.friction = s.plant_friction;
-    let mut noise = pvi_stats::Rng::new(s.seed);
-    let steps = (s.duration / s.control_period).round() as usize;
-    let mut samples = Vec::with_capacity(steps);
-    let mut previous_command = SVector::<f64, 6>::zeros();
-    let mut interface = TorqueInterface::new(std::array::from_fn(|i| efforts[i]));
-    interface.limit_rate = s.interface_limit_rate;
-    let faults = &s.faults;
-    let mut held_force = None;
     let clock = Clock::start(pace, s.control_period);
-    for k in 0..steps {
-        let t = k as f64 * s.control_period;
-        if with_obstacles {
-            for (i, o) in jumps_at::<3>(s, t, s.control_period) {
-                controller.mpc.update_obstacle(i, o);
-            }
-        }
-        let f_true = push_force::<3>(s, t);
-        let mut f_meas =
-            f_true + Vector3::new(noise.normal(), noise.normal(), noise.normal()) * s.force_noise;
-        // A dropout freezes the reading at its value when it starts.
-        match faults.force_dropout {
-            Some([a, b]) if t >= a && t < b => f_meas = *held_force.get_or_insert(f_meas),
-            _ => held_force = None,
-        }
-        let q_meas =
-            plant.q + SVector::<f64, 6>::from_fn(|_, _| noise.normal()) * faults.joint_noise;
-        let qd_meas = plant.qd
-            + SVector::<f64, 6>::from_fn(|_, _| noise.normal()) * faults.joint_velocity_noise;
+    for k in 0..session.steps() {
         clock.wait_for(k);
-        let start = Instant::now();
-        let tick = controller.step(t, &q_meas, &qd_meas, &f_meas);
-        let tick_us = start.elapsed().as_secs_f64() * 1e6;
-        let applied = interface.apply(&tick.tau, &tick.gravity);
-        let command = tick.tau - tick.gravity;
-        let (p_d, _) = controller.mpc.reference.at(t);
-        let distance = controller
-            .mpc
-            .obstacles()
-            .iter()
-            .map(|o| o.distance(&tick.position, t))
-            .fold(f64::INFINITY, f64::min);
-        samples.push(Sample {
-            t,
-            position: pad(&tick.position),
-            velocity: pad(&tick.velocity),
-            reference: pad(&p_d),
-            nominal: [0.0; 3],
-            force: pad(&tick.force),
-            f_mod: pad(&tick.record.f_mod),
-            f_ext: pad(&f_true),
-            h: tick.record.h,
-            distance,
-            status: tick.record.status.name(),
-            iterations: tick.record.iterations,
-            solve_us: tick.record.solve_us,
-            tick_us,
-            solve_us_best: tick.record.solve_us,
-            tick_us_best: tick_us,
-            faults: tick.record.faults,
-            tau_max: tick.tau.amax(),
-            effort_ratio: tick
-                .tau
-                .iter()
-                .zip(&efforts)
-                .map(|(t, e)| t.abs() / e)
-                .fold(0.0, f64::max),
-            output_finite: tick.tau.iter().all(|v| v.is_finite()),
-            tau: tick.tau.into(),
-            tau_rate: ((command - previous_command).abs() / s.control_period).into(),
-            tau_applied: applied.tau.into(),
-            rate_limited: applied.rate_limited,
-            q_measured: q_meas.into(),
-            qd_measured: qd_meas.into(),
-            f_measured: f_meas.into(),
-        });
-        previous_command = command;
+        let (tau, f_true) = session.tick(k, &plant.q, &plant.qd);
         let wrench = Vector6::new(f_true.x, f_true.y, f_true.z, 0.0, 0.0, 0.0);
-        let report = plant.step(&applied.tau, &wrench, s.control_period);
+        let report = plant.step(&tau, &wrench, s.control_period);
         if report.numerical_failure {
             return Err(SimError::Diverged {
                 scenario: s.id.clone(),
-                t,
+                t: k as f64 * s.control_period,
             });
         }
     }
-    Ok(RunResult {
-        samples,
-        non_solved: controller.mpc.non_solved,
-        soft_solved: controller.mpc.soft_solved,
-        timing_runs: 1,
-        pace,
-    })
+    Ok(session.finish(pace))
 }
 
 /// The double integrator: unit mass, Lambda_inv = I, Xi = 0, plant stepped
