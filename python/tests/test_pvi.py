@@ -104,3 +104,21 @@ def test_the_controller_from_a_dict_and_from_a_file():
     assert "panda" in text
     nan = c.step(0.001, np.full(6, math.nan), np.zeros(6), np.zeros(3))
     assert np.all(np.isfinite(nan)) and "non_finite_input" in c.last()["faults"]
+
+
+def test_every_scenario_file_as_a_dict_builds_the_same_controller():
+    tomllib = pytest.importorskip("tomllib")  # Python 3.11+
+    files = sorted((ROOT / "scenarios").glob("*.toml")) + sorted((ROOT / "scenarios" / "faults").glob("*.toml"))
+    built = 0
+    for path in files:
+        d = tomllib.loads(path.read_text())
+        if d["robot"] != "panda":
+            continue
+        from_dict, from_file = pvi.Controller(d), pvi.Controller(str(path))
+        assert np.array_equal(from_dict.start, from_file.start), path.name
+        q = from_file.start
+        a = from_dict.step(0.0, q, np.zeros(6), np.zeros(3))
+        b = from_file.step(0.0, q, np.zeros(6), np.zeros(3))
+        assert np.array_equal(a, b), path.name
+        built += 1
+    assert built >= 10
