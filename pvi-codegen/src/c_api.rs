@@ -177,7 +177,7 @@ pub struct CApi {
     pub manifest: String,
     /// src/lib.rs: the `extern "C"` functions and the `#[repr(C)]` structs.
     pub lib: String,
-    /// include/<name>.h.
+    /// `include/<name>.h`.
     pub header: String,
 }
 
@@ -190,8 +190,8 @@ pub fn c_api(p: &Problem) -> CApi {
     }
 }
 
-/// Writes the crate into `dir`: Cargo.toml, src/lib.rs, src/<name>.rs and
-/// include/<name>.h.
+/// Writes the crate into `dir`: Cargo.toml, src/lib.rs, `src/<name>.rs` and
+/// `include/<name>.h`.
 pub fn write_c_api(p: &Problem, dir: &std::path::Path) -> Result<(), crate::Error> {
     let api = c_api(p);
     let module = crate::generate(p).source;

@@ -30,7 +30,7 @@ pub enum Command {
         #[arg(short, long, value_name = "FILE", required_unless_present = "c_api")]
         output: Option<PathBuf>,
         /// Also write a crate with the solver's C API into DIR (staticlib and
-        /// cdylib, no_std, include/<name>.h).
+        /// cdylib, no_std, `include/<name>.h`).
         #[arg(long, value_name = "DIR")]
         c_api: Option<PathBuf>,
     },
