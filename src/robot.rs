@@ -57,8 +57,9 @@ pub const FRANKA_MAX_TORQUE_RATE: f64 = 1000.0;
 /// libfranka's control period (s): 1 kHz.
 pub const FRANKA_PERIOD: f64 = 1e-3;
 
-/// The controller's rate clamp stays this fraction inside its limit.
-const RATE_MARGIN: f64 = 1e-6;
+/// A rate clamp stays this fraction inside its limit, so that the
+/// interface's own test, on a period rounded differently, never sees it crossed.
+pub const RATE_MARGIN: f64 = 1e-6;
 
 /// The PVI (or 1-step) controller for the locked Panda.
 pub struct PandaController<S: MpcQp> {
@@ -213,8 +214,6 @@ impl<S: MpcQp> PandaController<S> {
         // A command the interface would clamp is clamped here, where it is counted.
         if self.torque_rate_limit > 0.0 {
             let period = if dt > 0.0 { dt } else { FRANKA_PERIOD };
-            // a hair inside the limit, so that the interface's own test,
-            // on a period rounded differently, never sees it crossed
             let step = self.torque_rate_limit * period * (1.0 - RATE_MARGIN);
             for i in 0..6 {
                 let change = tau[i] - s.gravity[i] - self.last_command[i];

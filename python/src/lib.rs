@@ -7,7 +7,8 @@ use nalgebra::{SVector, Vector3};
 use pvi::qp::{PandaOneStepQp, PandaPviRateSafeQp, PandaPviSafeQp};
 use pvi::robot::PandaController;
 use pvi::sim::run::panda_controller;
-use pvi::sim::scenario::{ControllerKind, Robot};
+use pvi::sim::run::PandaSolver;
+use pvi::sim::scenario::Robot;
 use pvi::sim::session::PandaSession;
 use pvi::sim::Scenario;
 use pyo3::exceptions::{PyKeyError, PyValueError};
@@ -228,6 +229,9 @@ impl NativePanda {
                 qd.len()
             )));
         }
+        if !q.iter().chain(&qd).all(|v| v.is_finite()) {
+            return Err(PyValueError::new_err("q and qd must be finite"));
+        }
         macro_rules! put {
             ($s:expr) => {{
                 let s = $s;
@@ -280,22 +284,16 @@ struct NativeController {
 
 fn build(s: &Scenario) -> PyResult<(AnyController, Vec<f64>)> {
     let err = |e: pvi::sim::SimError| PyValueError::new_err(e.to_string());
-    if s.robot != Robot::Panda {
-        return Err(PyValueError::new_err(format!(
-            "{}: the controller drives the Panda; this scenario's robot is the double integrator",
-            s.id
-        )));
-    }
-    Ok(match (s.controller, s.torque_rate_limit > 0.0) {
-        (ControllerKind::Pvi, true) => {
+    Ok(match PandaSolver::of(s) {
+        PandaSolver::PviRate => {
             let (c, q0) = panda_controller::<PandaPviRateSafeQp>(s, true).map_err(err)?;
             (AnyController::Pvi(c), q0.iter().copied().collect())
         }
-        (ControllerKind::Pvi, false) => {
+        PandaSolver::Pvi => {
             let (c, q0) = panda_controller::<PandaPviSafeQp>(s, true).map_err(err)?;
             (AnyController::PviPaper(c), q0.iter().copied().collect())
         }
-        (ControllerKind::OneStep, _) => {
+        PandaSolver::OneStep => {
             let (c, q0) = panda_controller::<PandaOneStepQp>(s, true).map_err(err)?;
             (AnyController::OneStep(c), q0.iter().copied().collect())
         }
@@ -400,13 +398,21 @@ impl<S: pvi::qp::MpcQp> AnySession for PandaSession<S> {
     }
 }
 
+/// A Panda scenario from a built-in name, a file, or its TOML text.
 fn scenario_of(text: &str) -> PyResult<Scenario> {
-    if text.contains('\n') {
+    let s = if text.contains('\n') {
         Scenario::parse(text, "<scenario>")
     } else {
         Scenario::load(text)
     }
-    .map_err(|e| PyValueError::new_err(e.to_string()))
+    .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    if s.robot != Robot::Panda {
+        return Err(PyValueError::new_err(format!(
+            "{}: the controller drives the Panda; this scenario's robot is the double integrator",
+            s.id
+        )));
+    }
+    Ok(s)
 }
 
 /// One run of a scenario with the plant outside (MuJoCo's): `tick(k, q,
@@ -426,24 +432,21 @@ impl NativeSession {
     fn new(scenario: &str, obstacles: bool) -> PyResult<Self> {
         let s = scenario_of(scenario)?;
         let err = |e: pvi::sim::SimError| PyValueError::new_err(e.to_string());
-        let (inner, q0): (Box<dyn AnySession>, SVector<f64, 6>) =
-            match (s.controller, s.torque_rate_limit > 0.0) {
-                (ControllerKind::Pvi, true) => {
-                    let (x, q0) =
-                        PandaSession::<PandaPviRateSafeQp>::new(&s, obstacles).map_err(err)?;
-                    (Box::new(x), q0)
-                }
-                (ControllerKind::Pvi, false) => {
-                    let (x, q0) =
-                        PandaSession::<PandaPviSafeQp>::new(&s, obstacles).map_err(err)?;
-                    (Box::new(x), q0)
-                }
-                (ControllerKind::OneStep, _) => {
-                    let (x, q0) =
-                        PandaSession::<PandaOneStepQp>::new(&s, obstacles).map_err(err)?;
-                    (Box::new(x), q0)
-                }
-            };
+        let (inner, q0): (Box<dyn AnySession>, SVector<f64, 6>) = match PandaSolver::of(&s) {
+            PandaSolver::PviRate => {
+                let (x, q0) =
+                    PandaSession::<PandaPviRateSafeQp>::new(&s, obstacles).map_err(err)?;
+                (Box::new(x), q0)
+            }
+            PandaSolver::Pvi => {
+                let (x, q0) = PandaSession::<PandaPviSafeQp>::new(&s, obstacles).map_err(err)?;
+                (Box::new(x), q0)
+            }
+            PandaSolver::OneStep => {
+                let (x, q0) = PandaSession::<PandaOneStepQp>::new(&s, obstacles).map_err(err)?;
+                (Box::new(x), q0)
+            }
+        };
         Ok(NativeSession {
             inner: Some(inner),
             start: q0.iter().copied().collect(),

@@ -74,6 +74,14 @@ def test_the_panda_model_is_consistent():
     assert locked.dof == 6 and locked.evaluate(q[:6])["M"].shape == (6, 6)
     with pytest.raises(ValueError):
         locked.evaluate(q)
+    with pytest.raises(ValueError, match="finite"):
+        arm.evaluate([math.nan] * 7)
+
+
+def test_a_double_integrator_scenario_is_refused_by_name():
+    for make in (pvi.Controller, pvi.Session):
+        with pytest.raises(ValueError, match="di2d: the controller drives the Panda"):
+            make("di2d")
 
 
 def test_the_controller_holds_the_arm_at_its_start():

@@ -357,22 +357,40 @@ fn simulate_di2d(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunRe
     })
 }
 
+/// Which generated solver a Panda scenario's controller drives (the
+/// simulator's choice, and the Python package's).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PandaSolver {
+    /// `PandaPviRateSafeQp`: with a torque-rate limit, the QP's input-rate
+    /// rows keep F_mod smooth.
+    PviRate,
+    /// `PandaPviSafeQp`: the paper's QP (`torque_rate_limit = 0`).
+    Pvi,
+    /// `PandaOneStepQp`: the baseline plans one period ahead, so it has no
+    /// rate rows; the controller clamps its torque to the rate
+    /// (`Faults::RATE_LIMITED`).
+    OneStep,
+}
+
+impl PandaSolver {
+    /// The solver of `s`'s controller.
+    pub fn of(s: &Scenario) -> PandaSolver {
+        match (s.controller, s.torque_rate_limit > 0.0) {
+            (ControllerKind::Pvi, true) => PandaSolver::PviRate,
+            (ControllerKind::Pvi, false) => PandaSolver::Pvi,
+            (ControllerKind::OneStep, _) => PandaSolver::OneStep,
+        }
+    }
+}
+
 fn simulate(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunResult, SimError> {
-    // with a torque-rate limit, the QP's input-rate rows keep F_mod smooth
-    let rate = s.torque_rate_limit > 0.0;
-    match (s.robot, s.controller, rate) {
-        (Robot::DoubleIntegrator, _, _) => simulate_di2d(s, with_obstacles, pace),
-        (Robot::Panda, ControllerKind::Pvi, true) => {
-            simulate_panda::<PandaPviRateSafeQp>(s, with_obstacles, pace)
-        }
-        (Robot::Panda, ControllerKind::Pvi, false) => {
-            simulate_panda::<PandaPviSafeQp>(s, with_obstacles, pace)
-        }
-        // the baseline plans one period ahead: no rate rows, its torque
-        // clamped to the rate by the controller (`Faults::RATE_LIMITED`)
-        (Robot::Panda, ControllerKind::OneStep, _) => {
-            simulate_panda::<PandaOneStepQp>(s, with_obstacles, pace)
-        }
+    if s.robot == Robot::DoubleIntegrator {
+        return simulate_di2d(s, with_obstacles, pace);
+    }
+    match PandaSolver::of(s) {
+        PandaSolver::PviRate => simulate_panda::<PandaPviRateSafeQp>(s, with_obstacles, pace),
+        PandaSolver::Pvi => simulate_panda::<PandaPviSafeQp>(s, with_obstacles, pace),
+        PandaSolver::OneStep => simulate_panda::<PandaOneStepQp>(s, with_obstacles, pace),
     }
 }
 

@@ -10,7 +10,7 @@
 
 use nalgebra::{SVector, Vector3};
 use pvi::qp::MpcQp;
-use pvi::robot::{PandaController, PandaTick, FRANKA_MAX_TORQUE_RATE, FRANKA_PERIOD};
+use pvi::robot::{PandaController, PandaTick, FRANKA_MAX_TORQUE_RATE, FRANKA_PERIOD, RATE_MARGIN};
 
 /// What the robot reports each period, in the units libfranka uses.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -87,7 +87,7 @@ impl<S: MpcQp> PviCallback<S> {
         let hold = (JOINT7_STIFFNESS * (locked - state.q[6]) - JOINT7_DAMPING * state.dq[6])
             .clamp(-JOINT7_EFFORT, JOINT7_EFFORT);
         // joint 7 keeps the rate limit too
-        let step = FRANKA_MAX_TORQUE_RATE * FRANKA_PERIOD * (1.0 - 1e-6);
+        let step = FRANKA_MAX_TORQUE_RATE * FRANKA_PERIOD * (1.0 - RATE_MARGIN);
         tau[6] = self.last_joint7 + (hold - self.last_joint7).clamp(-step, step);
         self.last_joint7 = tau[6];
         Command {

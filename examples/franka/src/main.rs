@@ -9,6 +9,7 @@ use pvi::sim::Scenario;
 use pvi_franka::replay;
 #[cfg(feature = "robot")]
 use pvi_franka::robot;
+use std::io::Write as _;
 use std::process::ExitCode;
 
 /// The PVI controller on a Franka Emika Panda.
@@ -66,7 +67,9 @@ fn dry_run(scenario_name: &str, log: &str, passes: usize) -> Result<(), String> 
         .collect::<Result<Vec<_>, _>>()?;
     let report = replay::dry_run(&recorded, controllers);
     let t = &report.callback_us;
-    println!(
+    // a closed standard output (`| head`) is no error
+    let _ = writeln!(
+        std::io::stdout(),
         "dry run of {} ({} periods, best of {passes} passes): callback us median {:.1} p99 {:.1} max {:.1}; \
          replayed commands within {:.2e} N m of the log's; command rate max {:.0} N m/s ({} periods over 1000); stops {}",
         s.id, report.ticks, t.median, t.p99, t.max, report.largest_difference, report.rate_max, report.over_rate, report.stops
