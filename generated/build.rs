@@ -8,6 +8,8 @@ fn main() {
         "specs/panda_pvi_soft.toml",
         "specs/panda_pvi_rate.toml",
         "specs/panda_pvi_rate_soft.toml",
+        "specs/panda_pvi_rate4.toml",
+        "specs/panda_pvi_rate4_soft.toml",
     ];
     if std::env::var_os("CARGO_FEATURE_TEST_SPECS").is_some() {
         specs.extend(TEST_SPECS);

@@ -7,9 +7,11 @@
 //!
 //! - [`panda`]: parameters, kinematics, dynamics and operational space.
 //! - [`sim`]: the plant simulator.
+//! - [`campaign`]: randomized scenarios by the thousand.
 
 #![warn(missing_docs)]
 
+pub mod campaign;
 pub mod cli;
 pub mod panda;
 pub mod sim;

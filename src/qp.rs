@@ -58,6 +58,11 @@ pub trait MpcQp {
     fn set_u_prev(&mut self, _i: usize, _v: f64) {}
     /// Solves; the status and the Newton steps taken.
     fn solve(&mut self) -> (QpStatus, u32);
+    /// The last solve, or a solver behind it (the hard QP of a
+    /// [`SoftFallback`]), ran into its iteration bound.
+    fn stalled(&self) -> bool {
+        false
+    }
     /// Planned u_j of the last solve.
     fn input(&self, j: usize, i: usize) -> f64;
     /// Planned x_j (j = 1..=N) of the last solve.
@@ -147,6 +152,7 @@ pub struct SoftFallback<H: MpcQp, S: MpcQp> {
     /// The soft-row solver, tried when the hard one does not solve.
     pub soft: S,
     soft_in_use: bool,
+    hard_stalled: bool,
 }
 
 /// The hard and the soft solver of a [`SoftFallback`] differ in shape.
@@ -172,6 +178,7 @@ impl<H: MpcQp, S: MpcQp> SoftFallback<H, S> {
             hard,
             soft,
             soft_in_use: false,
+            hard_stalled: false,
         })
     }
 }
@@ -222,6 +229,7 @@ impl<H: MpcQp, S: MpcQp> MpcQp for SoftFallback<H, S> {
     fn solve(&mut self) -> (QpStatus, u32) {
         let (status, iterations) = self.hard.solve();
         self.soft_in_use = false;
+        self.hard_stalled = status == QpStatus::MaxIterations || self.hard.stalled();
         if matches!(status, QpStatus::Infeasible | QpStatus::MaxIterations) {
             let (soft_status, soft_iterations) = self.soft.solve();
             if soft_status == QpStatus::Solved {
@@ -230,6 +238,9 @@ impl<H: MpcQp, S: MpcQp> MpcQp for SoftFallback<H, S> {
             }
         }
         (status, iterations)
+    }
+    fn stalled(&self) -> bool {
+        self.hard_stalled || self.soft.stalled()
     }
     fn input(&self, j: usize, i: usize) -> f64 {
         if self.soft_in_use {
@@ -271,5 +282,10 @@ impl_mpc_qp!(PandaPviRateSoftQp, pvi_generated::panda_pvi_rate_soft);
 /// The PVI QP with input-rate rows and its soft-row fallback: what the
 /// Panda scenarios run when the controller keeps the torque rate.
 pub type PandaPviRateSafeQp = SoftFallback<PandaPviRateQp, PandaPviRateSoftQp>;
+impl_mpc_qp!(PandaPviRate4Qp, pvi_generated::panda_pvi_rate4);
+impl_mpc_qp!(PandaPviRate4SoftQp, pvi_generated::panda_pvi_rate4_soft);
+/// [`PandaPviRateSafeQp`] with four barrier rows per stage: the Panda
+/// scenarios with more than one obstacle.
+pub type PandaPviRate4SafeQp = SoftFallback<PandaPviRate4Qp, PandaPviRate4SoftQp>;
 
 impl_mpc_qp!(Di2dQp, pvi_generated::di2d);

@@ -7,6 +7,8 @@
 //! - [`panda_pvi_soft`]: the PVI QP with soft barrier rows (the controller's fallback when the hard one is infeasible).
 //! - [`panda_pvi_rate`], [`panda_pvi_rate_soft`]: the PVI QP and its fallback with
 //!   input-rate rows, so that the command respects the robot interface's torque-rate limit.
+//! - [`panda_pvi_rate4`], [`panda_pvi_rate4_soft`]: the same with four barrier rows
+//!   per stage, for up to four obstacles at once.
 //!
 //! Every module has the same shape (docs/solver-contract.md in the repository):
 //! fill `Params`, call `Solver::solve`, read `Solution` and its `Info`.
@@ -42,6 +44,8 @@ pvi_macros::include_solver!("di2d");
 include!(concat!(env!("OUT_DIR"), "/panda_pvi_soft.rs"));
 include!(concat!(env!("OUT_DIR"), "/panda_pvi_rate.rs"));
 include!(concat!(env!("OUT_DIR"), "/panda_pvi_rate_soft.rs"));
+include!(concat!(env!("OUT_DIR"), "/panda_pvi_rate4.rs"));
+include!(concat!(env!("OUT_DIR"), "/panda_pvi_rate4_soft.rs"));
 
 /// Solvers for the extra test specs in `specs/tests/` (feature `test-specs`).
 #[cfg(feature = "test-specs")]

@@ -2,7 +2,7 @@
 
 - ``pvi.solvers.<name>.Solver()``: each solver of the generated crate
   (panda_pvi, panda_one_step, di2d, panda_pvi_soft, panda_pvi_rate,
-  panda_pvi_rate_soft); ``solve(params)`` takes a dict of numpy arrays
+  panda_pvi_rate_soft, panda_pvi_rate4, panda_pvi_rate4_soft); ``solve(params)`` takes a dict of numpy arrays
   named as the Rust ``Params`` fields.
 - ``pvi.Panda(locked=...)``: the Panda model (M, C, G, J, flange pose).
 - ``pvi.Controller(scenario)``: the Panda controller of a scenario, as

@@ -4,7 +4,7 @@
 //! into numpy arrays and checks the shapes, naming the field.
 
 use nalgebra::{SVector, Vector3};
-use pvi::qp::{PandaOneStepQp, PandaPviRateSafeQp, PandaPviSafeQp};
+use pvi::qp::{PandaOneStepQp, PandaPviRate4SafeQp, PandaPviRateSafeQp, PandaPviSafeQp};
 use pvi::robot::PandaController;
 use pvi::sim::run::panda_controller;
 use pvi::sim::run::PandaSolver;
@@ -125,15 +125,19 @@ solver!(Di2d, pvi_generated::di2d);
 solver!(PandaPviSoft, pvi_generated::panda_pvi_soft);
 solver!(PandaPviRate, pvi_generated::panda_pvi_rate);
 solver!(PandaPviRateSoft, pvi_generated::panda_pvi_rate_soft);
+solver!(PandaPviRate4, pvi_generated::panda_pvi_rate4);
+solver!(PandaPviRate4Soft, pvi_generated::panda_pvi_rate4_soft);
 
 /// The generated crate's solvers, by module name.
-const SOLVERS: [&str; 6] = [
+const SOLVERS: [&str; 8] = [
     "panda_pvi",
     "panda_one_step",
     "di2d",
     "panda_pvi_soft",
     "panda_pvi_rate",
     "panda_pvi_rate_soft",
+    "panda_pvi_rate4",
+    "panda_pvi_rate4_soft",
 ];
 
 fn make_solver(name: &str) -> Option<Box<dyn AnySolver>> {
@@ -144,6 +148,8 @@ fn make_solver(name: &str) -> Option<Box<dyn AnySolver>> {
         "panda_pvi_soft" => Box::new(PandaPviSoft::new()),
         "panda_pvi_rate" => Box::new(PandaPviRate::new()),
         "panda_pvi_rate_soft" => Box::new(PandaPviRateSoft::new()),
+        "panda_pvi_rate4" => Box::new(PandaPviRate4::new()),
+        "panda_pvi_rate4_soft" => Box::new(PandaPviRate4Soft::new()),
         _ => return None,
     })
 }
@@ -269,6 +275,7 @@ impl NativePanda {
 /// The scenario's controller, with the solver the simulator gives it.
 enum AnyController {
     Pvi(PandaController<PandaPviRateSafeQp>),
+    Pvi4(PandaController<PandaPviRate4SafeQp>),
     PviPaper(PandaController<PandaPviSafeQp>),
     OneStep(PandaController<PandaOneStepQp>),
 }
@@ -288,6 +295,10 @@ fn build(s: &Scenario) -> PyResult<(AnyController, Vec<f64>)> {
         PandaSolver::PviRate => {
             let (c, q0) = panda_controller::<PandaPviRateSafeQp>(s, true).map_err(err)?;
             (AnyController::Pvi(c), q0.iter().copied().collect())
+        }
+        PandaSolver::PviRate4 => {
+            let (c, q0) = panda_controller::<PandaPviRate4SafeQp>(s, true).map_err(err)?;
+            (AnyController::Pvi4(c), q0.iter().copied().collect())
         }
         PandaSolver::Pvi => {
             let (c, q0) = panda_controller::<PandaPviSafeQp>(s, true).map_err(err)?;
@@ -337,6 +348,7 @@ impl NativeController {
         );
         let tick = match &mut self.inner {
             AnyController::Pvi(c) => c.step(t, &q, &qd, &f),
+            AnyController::Pvi4(c) => c.step(t, &q, &qd, &f),
             AnyController::PviPaper(c) => c.step(t, &q, &qd, &f),
             AnyController::OneStep(c) => c.step(t, &q, &qd, &f),
         };
@@ -436,6 +448,11 @@ impl NativeSession {
             PandaSolver::PviRate => {
                 let (x, q0) =
                     PandaSession::<PandaPviRateSafeQp>::new(&s, obstacles).map_err(err)?;
+                (Box::new(x), q0)
+            }
+            PandaSolver::PviRate4 => {
+                let (x, q0) =
+                    PandaSession::<PandaPviRate4SafeQp>::new(&s, obstacles).map_err(err)?;
                 (Box::new(x), q0)
             }
             PandaSolver::Pvi => {

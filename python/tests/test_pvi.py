@@ -23,7 +23,7 @@ def double_integrator(n_axes, dt=0.1):
 
 
 def test_every_solver_of_the_generated_crate_is_there():
-    for name in ["panda_pvi", "panda_one_step", "di2d", "panda_pvi_soft", "panda_pvi_rate", "panda_pvi_rate_soft"]:
+    for name in ["panda_pvi", "panda_one_step", "di2d", "panda_pvi_soft", "panda_pvi_rate", "panda_pvi_rate_soft", "panda_pvi_rate4", "panda_pvi_rate4_soft"]:
         s = getattr(pvi.solvers, name).Solver()
         assert "phi" in s.shapes and "x0" in s.shapes
 

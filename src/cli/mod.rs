@@ -1,5 +1,6 @@
 //! The `pvi` command line (src/bin/pvi.rs is a thin wrapper).
 
+pub mod campaign;
 pub mod panda;
 pub mod simulate;
 
@@ -27,6 +28,8 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// The Panda model at one state, as JSON.
     Panda(panda::PandaArgs),
+    /// Randomized scenarios in parallel (or a shard of them), or `merge` shards.
+    Campaign(campaign::CampaignArgs),
 }
 
 /// Runs a parsed command line: the text for standard output, or a one-line error.
@@ -34,5 +37,6 @@ pub fn run(cli: Cli) -> Result<String, String> {
     match cli.command {
         Command::Simulate(args) => simulate::run(args),
         Command::Panda(args) => panda::run(args),
+        Command::Campaign(args) => campaign::run(args),
     }
 }

@@ -257,6 +257,9 @@ pub struct Record<const D: usize> {
     pub solve_us: f64,
     /// The fallback (previous plan or nominal) was used.
     pub fallback: bool,
+    /// The solve (or the hard one behind a soft fallback) ran into its
+    /// iteration bound.
+    pub stalled: bool,
     /// What went wrong.
     pub faults: Faults,
 }
@@ -447,6 +450,7 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
             iterations: 0,
             solve_us: 0.0,
             fallback: true,
+            stalled: false,
             faults: Faults::default(),
         };
         if h < 0.0 {
@@ -491,6 +495,7 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
         record.solve_us = start.elapsed().as_secs_f64() * 1e6;
         record.status = status;
         record.iterations = iterations;
+        record.stalled = status == QpStatus::MaxIterations || self.qp.stalled();
         if status == QpStatus::SoftSolved {
             self.non_solved += 1;
             self.soft_solved += 1;

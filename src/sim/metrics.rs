@@ -71,8 +71,11 @@ pub struct Metrics {
     pub mae_position: f64,
     /// Smallest h = |p - p_obs|^2 - D_s^2.
     pub min_h: f64,
-    /// Samples inside D_s by more than the 1 mm allowance.
+    /// Samples inside an obstacle's D_s by more than the 1 mm allowance.
     pub violations: usize,
+    /// Smallest distance to an obstacle's surface, D_s taken off (m;
+    /// negative inside; null without obstacles).
+    pub clearance_min: Option<f64>,
     /// Solve times (us) of one run.
     pub solve_us: Stats,
     /// Tick times (us) of one run.
@@ -89,6 +92,9 @@ pub struct Metrics {
     pub pace: &'static str,
     /// Most Newton steps of a tick's solve.
     pub iterations_max: u32,
+    /// Ticks whose solve (or the hard one behind the soft fallback) ran
+    /// into its iteration bound.
+    pub max_iterations_ticks: usize,
     /// Ticks whose QP was not Solved.
     pub non_solved: u64,
     /// Ticks planned by the soft-row QP.
@@ -120,8 +126,8 @@ fn norm3(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 
-/// Metrics of a run; `radius` is the (smallest) safety distance D_s.
-pub fn compute(id: &str, run: &RunResult, dt: f64, radius: Option<f64>) -> Metrics {
+/// Metrics of a run at control period `dt`.
+pub fn compute(id: &str, run: &RunResult, dt: f64) -> Metrics {
     let samples = &run.samples[..];
     let mut fault_ticks = BTreeMap::new();
     for (flag, name) in Faults::ALL {
@@ -135,9 +141,11 @@ pub fn compute(id: &str, run: &RunResult, dt: f64, radius: Option<f64>) -> Metri
         .iter()
         .map(|s| s.distance)
         .fold(f64::INFINITY, f64::min);
-    let violations = radius.map_or(0, |r| {
-        samples.iter().filter(|s| s.distance < r - 1e-3).count()
-    });
+    let violations = samples.iter().filter(|s| s.clearance < -1e-3).count();
+    let clearance_min = samples
+        .iter()
+        .map(|s| s.clearance)
+        .fold(f64::INFINITY, f64::min);
     let f_norm = |s: &Sample| (s.f_mod[0].powi(2) + s.f_mod[1].powi(2) + s.f_mod[2].powi(2)).sqrt();
     let t_dur = samples
         .iter()
@@ -168,6 +176,7 @@ pub fn compute(id: &str, run: &RunResult, dt: f64, radius: Option<f64>) -> Metri
         mae_position,
         min_h: samples.iter().map(|s| s.h).fold(f64::INFINITY, f64::min),
         violations,
+        clearance_min: clearance_min.is_finite().then_some(clearance_min),
         solve_us: Stats::of(&solve),
         tick_us: Stats::of(&tick),
         solve_us_best: Stats::of(&solve_best),
@@ -175,6 +184,7 @@ pub fn compute(id: &str, run: &RunResult, dt: f64, radius: Option<f64>) -> Metri
         timing_runs: run.timing_runs,
         pace: run.pace.name(),
         iterations_max: samples.iter().map(|s| s.iterations).max().unwrap_or(0),
+        max_iterations_ticks: samples.iter().filter(|s| s.stalled).count(),
         non_solved: run.non_solved,
         soft_solved: run.soft_solved,
         faults: samples.iter().filter(|s| s.faults.any()).count(),

@@ -17,5 +17,5 @@ pub mod session;
 pub use error::SimError;
 pub use pace::Pace;
 pub use plant::{Plant, PlantLimits, StepReport};
-pub use run::{run, run_timed, RunResult, Sample};
+pub use run::{run, run_controlled, run_timed, RunResult, Sample};
 pub use scenario::Scenario;

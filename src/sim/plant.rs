@@ -13,6 +13,8 @@
 //! tau_f above, the sticking one acts after the frictionless RK4 step as an
 //! impulse on the velocity (`friction::coulomb_step`), the position moved by
 //! half the velocity change over the step (the change builds up over it).
+//! With `torque_lag` the drives follow the command through a first-order
+//! lag (Franka's internal torque loop) before any of this.
 
 use super::friction::Friction;
 use crate::panda::Panda;
@@ -61,6 +63,11 @@ pub struct Plant<const N: usize> {
     pub limits: PlantLimits,
     /// Joint friction of the real arm (Gaz et al. 2019), unknown to the controller.
     pub friction: Friction,
+    /// Time constant (s) of the drives' torque tracking, a first-order lag
+    /// between the command and the torque the joints feel (0: exact).
+    pub torque_lag: f64,
+    /// The torque the drives give under `torque_lag` (None before the first step).
+    tracked: Option<SVector<f64, N>>,
 }
 
 impl<const N: usize> Plant<N> {
@@ -73,6 +80,8 @@ impl<const N: usize> Plant<N> {
             time: 0.0,
             limits: PlantLimits::default(),
             friction: Friction::None,
+            torque_lag: 0.0,
+            tracked: None,
         }
     }
 
@@ -110,6 +119,13 @@ impl<const N: usize> Plant<N> {
     pub fn step(&mut self, tau: &SVector<f64, N>, f_ext: &Vector6<f64>, dt: f64) -> StepReport {
         let mut report = StepReport::default();
         let mut tau = *tau;
+        if self.torque_lag > 0.0 {
+            // backward-Euler first order: stable for any dt; the first command is taken as it is
+            let follow = dt / (self.torque_lag + dt);
+            let tracked = self.tracked.get_or_insert(tau);
+            *tracked += (tau - *tracked) * follow;
+            tau = *tracked;
+        }
         if self.limits.saturate_torque {
             for i in 0..N {
                 let limit = self.model.params.joints[i].effort;

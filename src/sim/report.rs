@@ -191,8 +191,7 @@ pub fn figures(s: &Scenario, r: &RunResult) -> Vec<(String, String)> {
 
 /// Metrics of a run of `s`.
 pub fn metrics(s: &Scenario, r: &RunResult) -> Metrics {
-    let radius = s.obstacles.iter().map(|o| o.radius).reduce(f64::min);
-    compute(&s.id, r, s.control_period, radius)
+    compute(&s.id, r, s.control_period)
 }
 
 /// Writes log.csv, metrics.json and the figures into `dir`.

@@ -7,7 +7,9 @@ use crate::barrier::Obstacle;
 use crate::controller::{CartesianMpc, Faults, Settings, Trajectory};
 use crate::impedance::{continuous_model, discretise, Gains};
 use crate::panda::{ik, Panda, PandaParams};
-use crate::qp::{Di2dQp, MpcQp, PandaOneStepQp, PandaPviRateSafeQp, PandaPviSafeQp};
+use crate::qp::{
+    Di2dQp, MpcQp, PandaOneStepQp, PandaPviRate4SafeQp, PandaPviRateSafeQp, PandaPviSafeQp,
+};
 use crate::robot::{PandaController, RotationalGains};
 use crate::sim::pace::{Clock, Pace};
 use crate::sim::session::PandaSession;
@@ -38,10 +40,15 @@ pub struct Sample {
     pub h: f64,
     /// Smallest distance to an obstacle's centre (m).
     pub distance: f64,
+    /// Smallest distance to an obstacle's surface, distance to the centre
+    /// less D_s (m): negative inside a safety distance.
+    pub clearance: f64,
     /// The solve's status name.
     pub status: &'static str,
     /// Newton steps of the solve.
     pub iterations: u32,
+    /// The solve ran into its iteration bound (`Record::stalled`).
+    pub stalled: bool,
     /// Solve time (us).
     pub solve_us: f64,
     /// Whole tick time (us).
@@ -102,6 +109,21 @@ pub(crate) fn pad<const D: usize>(v: &SVector<f64, D>) -> [f64; 3] {
         out[i] = v[i];
     }
     out
+}
+
+/// The smallest distance from p to an obstacle's centre, and to its
+/// surface (the distance less D_s), at time t.
+pub(crate) fn distances<const D: usize>(
+    obstacles: &[Obstacle<D>],
+    p: &SVector<f64, D>,
+    t: f64,
+) -> (f64, f64) {
+    obstacles
+        .iter()
+        .fold((f64::INFINITY, f64::INFINITY), |(d, c), o| {
+            let distance = o.distance(p, t);
+            (d.min(distance), c.min(distance - o.radius))
+        })
 }
 
 fn vec_of<const D: usize>(v: &[f64]) -> SVector<f64, D> {
@@ -250,6 +272,7 @@ fn simulate_panda<S: MpcQp + Default>(
         q0,
     );
     plant.friction = s.plant_friction;
+    plant.torque_lag = s.plant_torque_lag;
     let clock = Clock::start(pace, s.control_period);
     for k in 0..session.steps() {
         clock.wait_for(k);
@@ -309,11 +332,7 @@ fn simulate_di2d(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunRe
         let start = Instant::now();
         let r = mpc.step(t, &p, &v, &Matrix2::identity(), &Matrix2::zeros(), &f_ext);
         let tick_us = start.elapsed().as_secs_f64() * 1e6;
-        let distance = mpc
-            .obstacles()
-            .iter()
-            .map(|o| o.distance(&p, t))
-            .fold(f64::INFINITY, f64::min);
+        let (distance, clearance) = distances(mpc.obstacles(), &p, t);
         let u = r.f_mod + f_ext + mpc.damping_offset(t);
         samples.push(Sample {
             t,
@@ -326,8 +345,10 @@ fn simulate_di2d(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunRe
             f_ext: pad(&f_ext),
             h: r.h,
             distance,
+            clearance,
             status: r.status.name(),
             iterations: r.iterations,
+            stalled: r.stalled,
             solve_us: r.solve_us,
             tick_us,
             solve_us_best: r.solve_us,
@@ -364,6 +385,9 @@ pub enum PandaSolver {
     /// `PandaPviRateSafeQp`: with a torque-rate limit, the QP's input-rate
     /// rows keep F_mod smooth.
     PviRate,
+    /// `PandaPviRate4SafeQp`: `PviRate` with four barrier rows, for a
+    /// scenario with two to four obstacles.
+    PviRate4,
     /// `PandaPviSafeQp`: the paper's QP (`torque_rate_limit = 0`).
     Pvi,
     /// `PandaOneStepQp`: the baseline plans one period ahead, so it has no
@@ -376,6 +400,7 @@ impl PandaSolver {
     /// The solver of `s`'s controller.
     pub fn of(s: &Scenario) -> PandaSolver {
         match (s.controller, s.torque_rate_limit > 0.0) {
+            (ControllerKind::Pvi, true) if s.obstacles.len() > 1 => PandaSolver::PviRate4,
             (ControllerKind::Pvi, true) => PandaSolver::PviRate,
             (ControllerKind::Pvi, false) => PandaSolver::Pvi,
             (ControllerKind::OneStep, _) => PandaSolver::OneStep,
@@ -389,6 +414,7 @@ fn simulate(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunResult,
     }
     match PandaSolver::of(s) {
         PandaSolver::PviRate => simulate_panda::<PandaPviRateSafeQp>(s, with_obstacles, pace),
+        PandaSolver::PviRate4 => simulate_panda::<PandaPviRate4SafeQp>(s, with_obstacles, pace),
         PandaSolver::Pvi => simulate_panda::<PandaPviSafeQp>(s, with_obstacles, pace),
         PandaSolver::OneStep => simulate_panda::<PandaOneStepQp>(s, with_obstacles, pace),
     }
@@ -410,10 +436,17 @@ pub fn run(s: &Scenario) -> Result<RunResult, SimError> {
 /// are paced by `pace`, the nominal one is not (its times are not reported).
 pub fn run_timed(s: &Scenario, timing_runs: usize, pace: Pace) -> Result<RunResult, SimError> {
     let nominal = simulate(s, false, Pace::Free)?;
-    let mut result = simulate(s, true, pace)?;
+    let mut result = run_controlled(s, timing_runs, pace)?;
     for (a, b) in result.samples.iter_mut().zip(&nominal.samples) {
         a.nominal = b.position;
     }
+    Ok(result)
+}
+
+/// The controlled run of [`run_timed`] alone (no nominal twin: `nominal`
+/// stays zero), repeated `timing_runs` times for the best-of times.
+pub fn run_controlled(s: &Scenario, timing_runs: usize, pace: Pace) -> Result<RunResult, SimError> {
+    let mut result = simulate(s, true, pace)?;
     for run in 2..=timing_runs {
         let repeat = simulate(s, true, pace)?;
         for (a, b) in result.samples.iter_mut().zip(&repeat.samples) {

@@ -148,6 +148,8 @@ struct File {
     /// Joint friction in the plant (Panda only; the controller does not model
     /// it): false / "none", true / "smooth" or "sticking".
     plant_friction: Option<toml::Value>,
+    /// The plant's torque-tracking lag (s, first order; default 0).
+    plant_torque_lag: Option<f64>,
     f_mod_limit: Option<f64>,
     planning_margin: Option<f64>,
     /// The robot interface's rate limiter (libfranka's `limit_rate`; default true).
@@ -202,6 +204,8 @@ pub struct Scenario {
     pub inertials: InertialSet,
     /// The plant's joint friction (`sim::friction`).
     pub plant_friction: Friction,
+    /// Time constant of the plant's torque tracking (s; 0: exact).
+    pub plant_torque_lag: f64,
     /// The robot interface clamps each joint torque's rate (`sim::interface`).
     pub interface_limit_rate: bool,
     /// The controller's own bound on each joint torque's rate (N m/s; 0: none).
@@ -386,6 +390,7 @@ impl Scenario {
             seed: f.seed.unwrap_or(1),
             inertials,
             plant_friction,
+            plant_torque_lag: f.plant_torque_lag.unwrap_or(0.0),
             interface_limit_rate: f.interface_limit_rate.unwrap_or(true),
             torque_rate_limit: f
                 .torque_rate_limit
@@ -430,6 +435,13 @@ fn check_numbers(f: &File) -> Result<(), String> {
     for (key, v) in positive {
         if !(v.is_finite() && v > 0.0) {
             return Err(format!("{key}: must be a positive number, found {v}"));
+        }
+    }
+    if let Some(v) = f.plant_torque_lag {
+        if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+            return Err(format!(
+                "plant_torque_lag: must be a time constant in [0, 1] s, found {v}"
+            ));
         }
     }
     if let Some(v) = f.torque_rate_limit {

@@ -7,7 +7,7 @@
 
 use super::error::SimError;
 use super::interface::TorqueInterface;
-use super::run::{jumps_at, pad, panda_controller, push_force, RunResult, Sample};
+use super::run::{distances, jumps_at, pad, panda_controller, push_force, RunResult, Sample};
 use super::scenario::Scenario;
 use crate::panda::PandaParams;
 use crate::qp::MpcQp;
@@ -97,13 +97,7 @@ impl<S: MpcQp> PandaSession<S> {
         let applied = self.interface.apply(&tick.tau, &tick.gravity);
         let command = tick.tau - tick.gravity;
         let (p_d, _) = self.controller.mpc.reference.at(t);
-        let distance = self
-            .controller
-            .mpc
-            .obstacles()
-            .iter()
-            .map(|o| o.distance(&tick.position, t))
-            .fold(f64::INFINITY, f64::min);
+        let (distance, clearance) = distances(self.controller.mpc.obstacles(), &tick.position, t);
         self.samples.push(Sample {
             t,
             position: pad(&tick.position),
@@ -115,8 +109,10 @@ impl<S: MpcQp> PandaSession<S> {
             f_ext: pad(&f_true),
             h: tick.record.h,
             distance,
+            clearance,
             status: tick.record.status.name(),
             iterations: tick.record.iterations,
+            stalled: tick.record.stalled,
             solve_us: tick.record.solve_us,
             tick_us,
             solve_us_best: tick.record.solve_us,

@@ -1,0 +1,355 @@
+//! What a campaign found: one [`RunRecord`] per run (runs.csv) and their
+//! totals (campaign.json), which [`CampaignReport::merge`] adds up across
+//! shards.
+
+use super::histogram::LogHistogram;
+use crate::controller::Faults;
+use crate::sim::RunResult;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeSet;
+
+/// A tick's time budget at 1 kHz for the controller (us): the rest of the
+/// millisecond belongs to the robot's interface and the operating system.
+pub const TICK_BUDGET_US: f64 = 100.0;
+
+/// A sample inside D_s by more than this (m) is a violation.
+pub const VIOLATION_ALLOWANCE: f64 = 1e-3;
+
+/// One run of a campaign.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RunRecord {
+    /// The run's index in the campaign.
+    pub index: u64,
+    /// Obstacles in the scenario.
+    pub obstacles: usize,
+    /// Control periods simulated.
+    pub ticks: u64,
+    /// Smallest distance to an obstacle's surface, D_s taken off (m).
+    pub clearance_min: f64,
+    /// Samples inside D_s by more than the allowance.
+    pub violation_samples: u64,
+    /// Ticks with a non-finite command.
+    pub non_finite_outputs: u64,
+    /// Ticks whose QP gave no plan (neither the hard nor the soft one solved).
+    pub non_solved_ticks: u64,
+    /// Ticks planned by the soft-row QP (the hard one infeasible or stalled).
+    pub soft_solved_ticks: u64,
+    /// Ticks whose solve (or the hard one) hit the iteration bound.
+    pub max_iterations_ticks: u64,
+    /// Ticks without a usable operational-space model.
+    pub model_fault_ticks: u64,
+    /// Ticks over [`TICK_BUDGET_US`] in the best-of-runs timing.
+    pub over_budget_ticks: u64,
+    /// Largest commanded joint torque (N m).
+    pub tau_max: f64,
+    /// Largest |tau_i| / effort_i.
+    pub effort_ratio_max: f64,
+    /// Largest rate of the command libfranka receives (N m/s).
+    pub tau_rate_max: f64,
+    /// The run could not be simulated: why.
+    pub error: Option<String>,
+    /// Best-of-runs tick times (us).
+    pub tick_us_best: LogHistogram,
+    /// Best-of-runs solve times (us).
+    pub solve_us_best: LogHistogram,
+}
+
+impl RunRecord {
+    /// The record of a simulated run.
+    pub fn of(index: u64, obstacles: usize, r: &RunResult) -> RunRecord {
+        let mut out = RunRecord {
+            index,
+            obstacles,
+            clearance_min: f64::INFINITY,
+            ..RunRecord::default()
+        };
+        for s in &r.samples {
+            out.ticks += 1;
+            out.clearance_min = out.clearance_min.min(s.clearance);
+            out.violation_samples += u64::from(s.clearance < -VIOLATION_ALLOWANCE);
+            out.non_finite_outputs += u64::from(!s.output_finite);
+            out.non_solved_ticks += u64::from(!matches!(s.status, "solved" | "soft_solved"));
+            out.soft_solved_ticks += u64::from(s.status == "soft_solved");
+            out.max_iterations_ticks += u64::from(s.stalled);
+            out.model_fault_ticks += u64::from(s.faults.contains(Faults::MODEL));
+            out.over_budget_ticks += u64::from(s.tick_us_best > TICK_BUDGET_US);
+            out.tau_max = out.tau_max.max(s.tau_max);
+            out.effort_ratio_max = out.effort_ratio_max.max(s.effort_ratio);
+            out.tau_rate_max = s.tau_rate.iter().fold(out.tau_rate_max, |m, v| m.max(*v));
+            out.tick_us_best.add(s.tick_us_best);
+            out.solve_us_best.add(s.solve_us_best);
+        }
+        out
+    }
+
+    /// What makes this run a failure (empty when it passed).
+    pub fn failures(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if let Some(e) = &self.error {
+            out.push(format!("not simulated: {e}"));
+        }
+        let counts = [
+            (self.violation_samples, "samples inside D_s - 1 mm"),
+            (self.non_finite_outputs, "non-finite commands"),
+            (self.non_solved_ticks, "ticks without a plan"),
+            (self.max_iterations_ticks, "ticks at the iteration bound"),
+        ];
+        for (n, what) in counts {
+            if n > 0 {
+                out.push(format!("{n} {what}"));
+            }
+        }
+        if self.effort_ratio_max > 1.0 + 1e-9 {
+            out.push(format!(
+                "torque beyond an effort limit (ratio {:.3})",
+                self.effort_ratio_max
+            ));
+        }
+        out
+    }
+
+    /// The header of runs.csv.
+    pub const CSV_HEADER: &'static str = "index,obstacles,ticks,clearance_min,violation_samples,non_finite_outputs,non_solved_ticks,soft_solved_ticks,max_iterations_ticks,model_fault_ticks,over_budget_ticks,tick_us_best_max,solve_us_best_max,tau_max,effort_ratio_max,tau_rate_max,error";
+
+    /// The record as a line of runs.csv.
+    pub fn csv_line(&self) -> String {
+        format!(
+            "{},{},{},{:.6},{},{},{},{},{},{},{},{:.2},{:.2},{:.3},{:.4},{:.1},{}",
+            self.index,
+            self.obstacles,
+            self.ticks,
+            self.clearance_min,
+            self.violation_samples,
+            self.non_finite_outputs,
+            self.non_solved_ticks,
+            self.soft_solved_ticks,
+            self.max_iterations_ticks,
+            self.model_fault_ticks,
+            self.over_budget_ticks,
+            self.tick_us_best.max,
+            self.solve_us_best.max,
+            self.tau_max,
+            self.effort_ratio_max,
+            self.tau_rate_max,
+            self.error
+                .as_deref()
+                .unwrap_or("")
+                .replace([',', '\n'], ";")
+        )
+    }
+}
+
+/// Median, p99 and maximum of a histogram (us).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Percentiles {
+    /// The median.
+    pub median: f64,
+    /// The 99th percentile.
+    pub p99: f64,
+    /// The largest value.
+    pub max: f64,
+}
+
+impl Percentiles {
+    fn of(h: &LogHistogram) -> Percentiles {
+        Percentiles {
+            median: h.quantile(0.5),
+            p99: h.quantile(0.99),
+            max: h.max,
+        }
+    }
+}
+
+/// A failing run: where its scenario file is and what failed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Failure {
+    /// The run's index.
+    pub index: u64,
+    /// Its scenario file, relative to the campaign's folder.
+    pub scenario: String,
+    /// What failed.
+    pub reasons: Vec<String>,
+}
+
+/// campaign.json: the totals of the runs of one or more shards.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CampaignReport {
+    /// The campaign's seed.
+    pub seed: u64,
+    /// Runs in the whole campaign (all shards).
+    pub campaign_runs: u64,
+    /// The shards whose runs are counted here, as "I/N".
+    pub shards: Vec<String>,
+    /// Runs counted here.
+    pub runs: u64,
+    /// Runs with any sample inside D_s - 1 mm.
+    pub violations: u64,
+    /// Ticks with a non-finite command, over all runs.
+    pub non_finite_outputs: u64,
+    /// Ticks whose QP gave no plan.
+    pub non_solved_ticks: u64,
+    /// Ticks planned by the soft-row QP.
+    pub soft_solved_ticks: u64,
+    /// Ticks whose solve hit the iteration bound.
+    pub max_iterations_ticks: u64,
+    /// Ticks without a usable operational-space model.
+    pub model_fault_ticks: u64,
+    /// Ticks over the 100 us budget in the best-of-runs timing.
+    pub over_budget_ticks: u64,
+    /// Control periods simulated.
+    pub ticks: u64,
+    /// Runs that could not be simulated.
+    pub errors: u64,
+    /// Best-of-runs tick time (us).
+    pub tick_us_best: Percentiles,
+    /// Best-of-runs solve time (us).
+    pub solve_us_best: Percentiles,
+    /// Largest commanded joint torque (N m).
+    pub tau_max: f64,
+    /// Largest |tau_i| / effort_i (at most 1 within the limits).
+    pub effort_ratio_max: f64,
+    /// Largest rate of the command libfranka receives (N m/s).
+    pub tau_rate_max: f64,
+    /// Smallest distance to an obstacle's surface over all runs (m).
+    pub clearance_min: f64,
+    /// Controlled runs behind each best-of time.
+    pub timing_runs: usize,
+    /// The failing runs, by index.
+    pub failures: Vec<Failure>,
+    /// The time histograms behind the percentiles (for merging).
+    pub histograms: Histograms,
+}
+
+/// The mergeable part of the timing.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Histograms {
+    /// Best-of-runs tick times (us).
+    pub tick_us_best: LogHistogram,
+    /// Best-of-runs solve times (us).
+    pub solve_us_best: LogHistogram,
+}
+
+/// Why shards cannot be merged.
+#[derive(Debug, thiserror::Error)]
+pub enum MergeError {
+    /// Nothing to merge.
+    #[error("no campaign.json to merge")]
+    Empty,
+    /// Two shards of different campaigns.
+    #[error("{shard}: campaign seed {seed} of {runs} runs, the first shard has seed {first_seed} of {first_runs} runs")]
+    Mismatch {
+        /// The shard that differs.
+        shard: String,
+        /// Its seed.
+        seed: u64,
+        /// Its campaign's run count.
+        runs: u64,
+        /// The first shard's seed.
+        first_seed: u64,
+        /// The first shard's run count.
+        first_runs: u64,
+    },
+    /// The same shard twice.
+    #[error("shard {0} appears twice")]
+    Duplicate(String),
+}
+
+impl CampaignReport {
+    /// The totals of `records`, shard `shard` of a campaign of `campaign_runs`.
+    pub fn of(
+        seed: u64,
+        campaign_runs: u64,
+        shard: String,
+        timing_runs: usize,
+        records: &[RunRecord],
+        failures: Vec<Failure>,
+    ) -> CampaignReport {
+        let mut h = Histograms::default();
+        let sum = |f: fn(&RunRecord) -> u64| records.iter().map(f).sum::<u64>();
+        let max = |f: fn(&RunRecord) -> f64| records.iter().map(f).fold(0.0, f64::max);
+        for r in records {
+            h.tick_us_best.merge(&r.tick_us_best);
+            h.solve_us_best.merge(&r.solve_us_best);
+        }
+        CampaignReport {
+            seed,
+            campaign_runs,
+            shards: vec![shard],
+            runs: records.len() as u64,
+            violations: records.iter().filter(|r| r.violation_samples > 0).count() as u64,
+            non_finite_outputs: sum(|r| r.non_finite_outputs),
+            non_solved_ticks: sum(|r| r.non_solved_ticks),
+            soft_solved_ticks: sum(|r| r.soft_solved_ticks),
+            max_iterations_ticks: sum(|r| r.max_iterations_ticks),
+            model_fault_ticks: sum(|r| r.model_fault_ticks),
+            over_budget_ticks: sum(|r| r.over_budget_ticks),
+            ticks: sum(|r| r.ticks),
+            errors: records.iter().filter(|r| r.error.is_some()).count() as u64,
+            tick_us_best: Percentiles::of(&h.tick_us_best),
+            solve_us_best: Percentiles::of(&h.solve_us_best),
+            tau_max: max(|r| r.tau_max),
+            effort_ratio_max: max(|r| r.effort_ratio_max),
+            tau_rate_max: max(|r| r.tau_rate_max),
+            // finite for JSON even without obstacles
+            clearance_min: records.iter().map(|r| r.clearance_min).fold(1e9, f64::min),
+            timing_runs,
+            failures,
+            histograms: h,
+        }
+    }
+
+    /// The totals of several shards of one campaign.
+    pub fn merge(parts: &[CampaignReport]) -> Result<CampaignReport, MergeError> {
+        let (first, rest) = parts.split_first().ok_or(MergeError::Empty)?;
+        let mut out = first.clone();
+        let mut seen: BTreeSet<String> = first.shards.iter().cloned().collect();
+        for p in rest {
+            if (p.seed, p.campaign_runs) != (first.seed, first.campaign_runs) {
+                return Err(MergeError::Mismatch {
+                    shard: p.shards.join(" "),
+                    seed: p.seed,
+                    runs: p.campaign_runs,
+                    first_seed: first.seed,
+                    first_runs: first.campaign_runs,
+                });
+            }
+            for s in &p.shards {
+                if !seen.insert(s.clone()) {
+                    return Err(MergeError::Duplicate(s.clone()));
+                }
+            }
+            out.shards.extend(p.shards.iter().cloned());
+            out.runs += p.runs;
+            out.violations += p.violations;
+            out.non_finite_outputs += p.non_finite_outputs;
+            out.non_solved_ticks += p.non_solved_ticks;
+            out.soft_solved_ticks += p.soft_solved_ticks;
+            out.max_iterations_ticks += p.max_iterations_ticks;
+            out.model_fault_ticks += p.model_fault_ticks;
+            out.over_budget_ticks += p.over_budget_ticks;
+            out.ticks += p.ticks;
+            out.errors += p.errors;
+            out.tau_max = out.tau_max.max(p.tau_max);
+            out.effort_ratio_max = out.effort_ratio_max.max(p.effort_ratio_max);
+            out.tau_rate_max = out.tau_rate_max.max(p.tau_rate_max);
+            out.clearance_min = out.clearance_min.min(p.clearance_min);
+            out.timing_runs = out.timing_runs.min(p.timing_runs);
+            out.failures.extend(p.failures.iter().cloned());
+            out.histograms
+                .tick_us_best
+                .merge(&p.histograms.tick_us_best);
+            out.histograms
+                .solve_us_best
+                .merge(&p.histograms.solve_us_best);
+        }
+        out.failures.sort_by_key(|f| f.index);
+        out.tick_us_best = Percentiles::of(&out.histograms.tick_us_best);
+        out.solve_us_best = Percentiles::of(&out.histograms.solve_us_best);
+        Ok(out)
+    }
+
+    /// Every run of the campaign is counted here.
+    pub fn complete(&self) -> bool {
+        self.runs == self.campaign_runs
+    }
+}

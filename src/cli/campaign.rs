@@ -1,0 +1,144 @@
+//! `pvi campaign --runs K --seed S --out DIR [--shard I/N] [--threads T]`
+//! and `pvi campaign merge --out DIR SHARD_DIR...` (src/campaign).
+
+use crate::campaign::{self, CampaignReport, Config, Shard};
+use clap::{Args, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal as _;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// `pvi campaign`: run a campaign (or a shard of one), or merge shards.
+#[derive(Args, Debug)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct CampaignArgs {
+    /// `merge`: add up the shards' outputs.
+    #[command(subcommand)]
+    pub merge: Option<MergeCommand>,
+    /// Randomized runs in the whole campaign.
+    #[arg(long, value_name = "K", required = true, value_parser = clap::value_parser!(u64).range(1..))]
+    pub runs: Option<u64>,
+    /// The campaign's seed (run i is the same scenario for the same seed, in any shard).
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    pub seed: u64,
+    /// Where campaign.json, runs.csv and failures/ go.
+    #[arg(long, value_name = "DIR", required = true)]
+    pub out: Option<PathBuf>,
+    /// Run only the I-th of N disjoint parts (0 <= I < N): the runs whose index is I modulo N.
+    #[arg(long, value_name = "I/N", default_value = "0/1")]
+    pub shard: Shard,
+    /// Worker threads (default: one per core).
+    #[arg(long, value_name = "T", value_parser = clap::value_parser!(u64).range(1..=1024))]
+    pub threads: Option<u64>,
+    /// Time each run R times and keep each tick's best (the motion is the same each time).
+    #[arg(long, value_name = "R", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=20))]
+    pub timing_runs: u64,
+}
+
+/// The subcommand of `pvi campaign`.
+#[derive(Subcommand, Debug)]
+pub enum MergeCommand {
+    /// Merge the campaign.json, runs.csv and failures/ of shard folders into one.
+    Merge {
+        /// Where the merged campaign goes.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// The shards' folders.
+        #[arg(required = true, value_name = "SHARD_DIR")]
+        shards: Vec<PathBuf>,
+    },
+}
+
+/// One paragraph on what a campaign found.
+pub fn summary(r: &CampaignReport) -> String {
+    let status = if r.complete() {
+        String::new()
+    } else {
+        format!(
+            " (shards {} of a {}-run campaign)",
+            r.shards.join(" "),
+            r.campaign_runs
+        )
+    };
+    format!(
+        "campaign seed {}: {} runs{status}, {} ticks; violations {}, non-finite outputs {}, ticks without a plan {}, soft-solved {}, at the iteration bound {}, model faults {}, errors {}; tick_us best-of-{} median {:.1} p99 {:.1} max {:.1} ({} over 100 us); solve_us median {:.1} p99 {:.1} max {:.1}; tau_max {:.1} N m (effort ratio {:.3}), tau_rate_max {:.0} N m/s, clearance_min {:.4} m; {} failing runs",
+        r.seed, r.runs, r.ticks, r.violations, r.non_finite_outputs, r.non_solved_ticks, r.soft_solved_ticks,
+        r.max_iterations_ticks, r.model_fault_ticks, r.errors, r.timing_runs, r.tick_us_best.median,
+        r.tick_us_best.p99, r.tick_us_best.max, r.over_budget_ticks, r.solve_us_best.median,
+        r.solve_us_best.p99, r.solve_us_best.max, r.tau_max, r.effort_ratio_max, r.tau_rate_max,
+        r.clearance_min, r.failures.len()
+    )
+}
+
+/// Runs `pvi campaign`: the summary for standard output; Err (exit 1) when a run failed.
+pub fn run(args: CampaignArgs) -> Result<String, String> {
+    if let Some(MergeCommand::Merge { out, shards }) = args.merge {
+        let parts: Vec<&std::path::Path> = shards.iter().map(PathBuf::as_path).collect();
+        let report = campaign::merge(&parts, &out).map_err(|e| e.to_string())?;
+        return finish(&report, &out);
+    }
+    let (Some(runs), Some(out)) = (args.runs, args.out) else {
+        // clap requires both without `merge`
+        return Err("pvi campaign needs --runs K and --out DIR".into());
+    };
+    let config = Config {
+        runs,
+        seed: args.seed,
+        shard: args.shard,
+        threads: args.threads.map(|t| t as usize),
+        timing_runs: args.timing_runs as usize,
+    };
+    let todo = args.shard.indices(runs).count() as u64;
+    let done = AtomicU64::new(0);
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let bar = ProgressBar::new(todo);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "campaign {pos}/{len} runs [{elapsed_precise}, {eta} left] {wide_bar}",
+            )
+            .expect("a valid template"),
+        );
+        bar
+    });
+    // without a terminal (a batch job's log): a line every tenth
+    let progress = || {
+        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+        match &bar {
+            Some(bar) => bar.inc(1),
+            None if n % (todo / 10).max(1) == 0 || n == todo => {
+                eprintln!("campaign: {n}/{todo} runs")
+            }
+            None => {}
+        }
+    };
+    let report = campaign::run(&config, &out, &progress).map_err(|e| e.to_string())?;
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    finish(&report, &out)
+}
+
+/// The summary when every run passed; else the summary on standard
+/// error and one line naming the failing runs (exit 1).
+fn finish(report: &CampaignReport, out: &std::path::Path) -> Result<String, String> {
+    let text = summary(report);
+    if report.failures.is_empty() {
+        return Ok(format!(
+            "{text}\nwrote {}/campaign.json and runs.csv",
+            out.display()
+        ));
+    }
+    eprintln!("{text}");
+    let names: Vec<&str> = report
+        .failures
+        .iter()
+        .map(|f| f.scenario.as_str())
+        .collect();
+    Err(format!(
+        "{} of {} runs failed (each reproducible with `pvi simulate {}/<file>`): {}",
+        names.len(),
+        report.runs,
+        out.display(),
+        names.join(", ")
+    ))
+}
