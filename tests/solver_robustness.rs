@@ -135,3 +135,45 @@ fn hostile_parameters_give_a_status_never_a_panic_or_a_nan() {
     }
     println!("{cases} hostile cases: {counts:?}");
 }
+
+mod fuzzed {
+    //! `pvi-codegen fuzz`'s cases (`pvi_codegen::verify::fuzz`) in process,
+    //! through every project solver and the test families with bounds,
+    //! soft rows, per-stage data and rate rows: no panic, no NaN in a
+    //! Solved solution, InvalidInput exactly for non-finite parameters,
+    //! every kind of spoiling exercised.
+    use pvi_codegen::verify::fuzz::{run, KINDS};
+    use pvi_codegen::verify::GeneratedSolver;
+
+    pvi_codegen::adapt_solver!(PandaPvi, pvi_generated::panda_pvi);
+    pvi_codegen::adapt_solver!(PandaPviRate4Soft, pvi_generated::panda_pvi_rate4_soft);
+    pvi_codegen::adapt_solver!(OneStep, pvi_generated::panda_one_step);
+    pvi_codegen::adapt_solver!(Di2d, pvi_generated::di2d);
+    pvi_codegen::adapt_solver!(Bounded, pvi_generated::test_specs::per_stage_bounded);
+    pvi_codegen::adapt_solver!(Affine, pvi_generated::test_specs::time_varying_affine);
+    pvi_codegen::adapt_solver!(Rate, pvi_generated::test_specs::rate_rows);
+
+    fn fuzz(spec: &str, solver: &mut dyn GeneratedSolver) {
+        let path = format!("{}/generated/specs/{spec}", env!("CARGO_MANIFEST_DIR"));
+        let p = pvi_codegen::load(&path).expect("spec");
+        let report = run(&p, solver, 4_000, 7, &mut |_, _| {});
+        println!("{report}");
+        assert!(report.passed(), "{report}");
+        for kind in KINDS {
+            assert!(report.kinds.get(kind).is_some_and(|k| k.cases > 100), "{kind}: {report}");
+        }
+        let invalid = report.total.statuses.get("invalid_input").copied().unwrap_or(0);
+        assert!(invalid >= report.kinds["non_finite"].cases, "{report}");
+    }
+
+    #[test]
+    fn hostile_cases_through_every_kind_of_family() {
+        fuzz("panda_pvi.toml", &mut PandaPvi::new());
+        fuzz("panda_pvi_rate4_soft.toml", &mut PandaPviRate4Soft::new());
+        fuzz("panda_one_step.toml", &mut OneStep::new());
+        fuzz("di2d.toml", &mut Di2d::new());
+        fuzz("tests/per_stage_bounded.toml", &mut Bounded::new());
+        fuzz("tests/time_varying_affine.toml", &mut Affine::new());
+        fuzz("tests/rate_rows.toml", &mut Rate::new());
+    }
+}

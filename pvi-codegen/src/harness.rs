@@ -22,6 +22,8 @@ pub enum Mode {
     Verify,
     /// `pvi_codegen::verify::timing::timing_main`, every module's solver at once.
     Timing,
+    /// `pvi_codegen::verify::fuzz::fuzz_main`: hostile parameters.
+    Fuzz,
 }
 
 /// A built harness: its binary and how long the build took.
@@ -33,10 +35,10 @@ pub struct Built {
 /// Writes the crate for `module` (a generated source whose module is `name`)
 /// and builds it with `cargo build --release`.
 pub fn build(name: &str, source: &str, mode: Mode) -> Result<Built, String> {
-    let suffix = if mode == Mode::Verify {
-        "verify"
-    } else {
-        "timing"
+    let suffix = match mode {
+        Mode::Verify => "verify",
+        Mode::Timing => "timing",
+        Mode::Fuzz => "fuzz",
     };
     build_many(&format!("{name}-{suffix}"), &[(name, source)], mode)
 }
@@ -58,6 +60,7 @@ pub fn build_many(crate_dir: &str, modules: &[(&str, &str)], mode: Mode) -> Resu
     let entry = match mode {
         Mode::Verify => "pvi_codegen::verify::harness_main(solver, &args).map(|verdict| match verdict { pvi_codegen::verify::Verdict::Passed => {} pvi_codegen::verify::Verdict::Disagreed => std::process::exit(1), pvi_codegen::verify::Verdict::Weak => std::process::exit(3) })",
         Mode::Timing => "pvi_codegen::verify::timing::timing_main(&mut solvers, &args)",
+        Mode::Fuzz => "pvi_codegen::verify::fuzz::fuzz_main(solver, &args).map(|passed| if !passed { std::process::exit(1) })",
     };
     let mut main = format!("//! @generated harness for {} solver(s).\n", modules.len());
     let (mut arms, mut all) = (String::new(), String::new());

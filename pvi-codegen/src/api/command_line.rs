@@ -45,6 +45,21 @@ pub enum Command {
     Scaling(ScalingArgs),
     /// Random bytes and mutated specs through parse, check and generate: no panic allowed.
     FuzzSpec(FuzzSpecArgs),
+    /// Hostile parameter sets through SPEC's generated solver: no panic, no NaN in a Solved solution.
+    Fuzz(FuzzArgs),
+}
+
+/// `pvi-codegen fuzz`'s arguments.
+#[derive(clap::Args, Debug)]
+pub struct FuzzArgs {
+    /// The spec file (TOML) whose solver is fuzzed.
+    pub spec: String,
+    /// Hostile parameter sets to solve.
+    #[arg(long, default_value_t = 100_000, value_parser = clap::value_parser!(u64).range(1..))]
+    pub cases: u64,
+    /// The random stream's seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
 }
 
 /// `pvi-codegen fuzz-spec`'s arguments.

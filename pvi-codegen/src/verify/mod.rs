@@ -10,6 +10,7 @@
 mod compare;
 mod coverage;
 mod degeneracy;
+pub mod fuzz;
 mod instances;
 mod linalg;
 mod params_json;

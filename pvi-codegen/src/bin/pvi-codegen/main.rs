@@ -1,10 +1,12 @@
-//! The `pvi-codegen` command line: `generate`, `check`, `verify`, `scaling`.
+//! The `pvi-codegen` command line: `generate`, `check`, `verify`, `scaling`,
+//! `fuzz-spec`, `fuzz`.
 //!
 //! Exit codes: 0 success; 1 the job ran and failed (a spec refused or
 //! unreadable, `verify`: the solver disagrees with Clarabel or the run was
-//! weak); 2 a usage error, in one line; 3 the tool itself could not run
-//! (`verify`'s harness does not build or run).
+//! weak, `fuzz`: a case failed); 2 a usage error, in one line; 3 the tool itself could not run
+//! (the harness of `verify` or `fuzz` does not build or run).
 
+mod fuzz;
 mod scaling;
 mod terminal;
 mod verify;
@@ -35,6 +37,7 @@ fn main() -> ExitCode {
         Command::Verify(args) => verify::verify(args),
         Command::Scaling(args) => scaling::scaling(args),
         Command::FuzzSpec(args) => fuzz_spec(args),
+        Command::Fuzz(args) => fuzz::fuzz(args),
     };
     match result {
         Ok(code) => code,
