@@ -8,8 +8,17 @@
 //!    b_j = n'(p_d(t_k + j Ts) + v_d(t_k + j Ts) / gamma - p_int,j)
 //! ```
 //!
-//! For a moving obstacle the tangent plane moves with it:
-//! p_int,j = p_obs,j + n, with n fixed at the current time.
+//! For a moving obstacle the tangent plane moves with it,
+//! p_int,j = p_obs,j + n with n fixed at the current time, and the barrier's
+//! rate is the relative one, dh/dt = 2 (p - p_obs)'(pdot - v_obs):
+//!
+//! ```text
+//! n'(p + (pdot - v_obs) / gamma - p_int) >= 0
+//! => b_j = n'(p_d + (v_d - v_obs) / gamma - p_int,j)
+//! ```
+//!
+//! (the paper's (43) with a position-varying rho_obs, its section VII; at
+//! rest v_obs = 0 and this is (36)-(39)).
 
 use nalgebra::SVector;
 
@@ -76,11 +85,18 @@ impl<const D: usize> BarrierRow<D> {
         }
     }
 
-    /// b_j for the reference (p_d, v_d) at the stage's time and the obstacle
-    /// centre there.
-    pub fn b(&self, p_d: &SVector<f64, D>, v_d: &SVector<f64, D>, centre: &SVector<f64, D>) -> f64 {
+    /// b_j for the reference (p_d, v_d) at the stage's time, the obstacle's
+    /// centre there and its velocity.
+    pub fn b(
+        &self,
+        p_d: &SVector<f64, D>,
+        v_d: &SVector<f64, D>,
+        centre: &SVector<f64, D>,
+        obstacle_velocity: &SVector<f64, D>,
+    ) -> f64 {
         let p_int = centre + self.normal;
-        self.normal.dot(&(p_d + v_d / self.gamma - p_int))
+        self.normal
+            .dot(&(p_d + (v_d - obstacle_velocity) / self.gamma - p_int))
     }
 }
 
@@ -159,8 +175,10 @@ mod tests {
         assert!(n.dot(&v_d).abs() > 1e-3);
         let x: Vec<f64> = (p_d - p).iter().chain((v_d - v).iter()).copied().collect();
         let lhs: f64 = (0..6).map(|k| row.a(k) * x[k]).sum();
-        let b = row.b(&p_d, &v_d, &o.centre);
-        let barrier = n.dot(&(p + v / 4.0 - (o.centre + n)));
+        let b = row.b(&p_d, &v_d, &o.centre, &o.velocity);
+        // the relative velocity: the obstacle moves
+        assert!(n.dot(&o.velocity).abs() > 1e-3);
+        let barrier = n.dot(&(p + (v - o.velocity) / 4.0 - (o.centre + n)));
         // a'x <= b  <=>  barrier >= 0, with the same slack
         assert!((b - lhs - barrier).abs() < 1e-15, "{b} {lhs} {barrier}");
     }

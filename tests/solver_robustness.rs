@@ -160,9 +160,17 @@ mod fuzzed {
         println!("{report}");
         assert!(report.passed(), "{report}");
         for kind in KINDS {
-            assert!(report.kinds.get(kind).is_some_and(|k| k.cases > 100), "{kind}: {report}");
+            assert!(
+                report.kinds.get(kind).is_some_and(|k| k.cases > 100),
+                "{kind}: {report}"
+            );
         }
-        let invalid = report.total.statuses.get("invalid_input").copied().unwrap_or(0);
+        let invalid = report
+            .total
+            .statuses
+            .get("invalid_input")
+            .copied()
+            .unwrap_or(0);
         assert!(invalid >= report.kinds["non_finite"].cases, "{report}");
     }
 
