@@ -3,6 +3,7 @@
 pub mod campaign;
 pub mod panda;
 pub mod simulate;
+pub mod soak;
 
 use clap::{Parser, Subcommand};
 
@@ -30,6 +31,8 @@ pub enum Command {
     Panda(panda::PandaArgs),
     /// Randomized scenarios in parallel (or a shard of them), or `merge` shards.
     Campaign(campaign::CampaignArgs),
+    /// One long run (an hour by default) with moving obstacles and repeated pushes, minute by minute.
+    Soak(soak::SoakArgs),
 }
 
 /// Runs a parsed command line: the text for standard output, or a one-line error.
@@ -38,5 +41,6 @@ pub fn run(cli: Cli) -> Result<String, String> {
         Command::Simulate(args) => simulate::run(args),
         Command::Panda(args) => panda::run(args),
         Command::Campaign(args) => campaign::run(args),
+        Command::Soak(args) => soak::run(args),
     }
 }

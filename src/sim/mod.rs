@@ -13,9 +13,10 @@ pub mod report;
 pub mod run;
 pub mod scenario;
 pub mod session;
+pub mod soak;
 
 pub use error::SimError;
 pub use pace::Pace;
 pub use plant::{Plant, PlantLimits, StepReport};
-pub use run::{run, run_controlled, run_timed, RunResult, Sample};
+pub use run::{run, run_controlled, run_in_chunks, run_timed, RunResult, Sample};
 pub use scenario::Scenario;

@@ -187,24 +187,31 @@ pub(crate) fn push_force<const D: usize>(s: &Scenario, t: f64) -> SVector<f64, D
     }
 }
 
-/// Obstacles whose jump time falls in [t, t + dt): (index, obstacle after the jump).
+/// Obstacles that jump in [t, t + dt): (index, obstacle after the jump).
+/// An obstacle jumps at its `jump.time`, and one with a `period` back to
+/// its first centre at every multiple of the period (moving on from there).
 pub(crate) fn jumps_at<const D: usize>(
     s: &Scenario,
     t: f64,
     dt: f64,
 ) -> impl Iterator<Item = (usize, Obstacle<D>)> + '_ {
     s.obstacles.iter().enumerate().filter_map(move |(i, o)| {
-        let j = o.jump.as_ref()?;
-        (j.time >= t && j.time < t + dt).then(|| {
-            (
-                i,
-                Obstacle {
-                    centre: vec_of(&j.centre),
-                    velocity: o.velocity.as_ref().map_or(SVector::zeros(), |v| vec_of(v)),
-                    radius: o.radius,
-                },
-            )
-        })
+        let velocity = o.velocity.as_ref().map_or(SVector::zeros(), |v| vec_of(v));
+        // the centre given at time `at`: Obstacle keeps the centre at t = 0
+        let placed = |centre: SVector<f64, D>, at: f64| Obstacle {
+            centre: centre - velocity * at,
+            velocity,
+            radius: o.radius,
+        };
+        if let Some(j) = o.jump.as_ref().filter(|j| j.time >= t && j.time < t + dt) {
+            return Some((i, placed(vec_of(&j.centre), 0.0)));
+        }
+        let phase = if o.period > 0.0 {
+            t % o.period
+        } else {
+            f64::INFINITY
+        };
+        (t > 0.0 && phase < dt - 1e-12).then(|| (i, placed(vec_of(&o.centre), t - phase)))
     })
 }
 
@@ -264,6 +271,7 @@ fn simulate_panda<S: MpcQp + Default>(
     s: &Scenario,
     with_obstacles: bool,
     pace: Pace,
+    chunk: &mut Chunks<'_>,
 ) -> Result<RunResult, SimError> {
     let (mut session, q0) = PandaSession::<S>::new(s, with_obstacles)?;
     let plant_params = PandaParams::load(s.inertials)?;
@@ -274,7 +282,8 @@ fn simulate_panda<S: MpcQp + Default>(
     plant.friction = s.plant_friction;
     plant.torque_lag = s.plant_torque_lag;
     let clock = Clock::start(pace, s.control_period);
-    for k in 0..session.steps() {
+    let steps = session.steps();
+    for k in 0..steps {
         clock.wait_for(k);
         let (tau, f_true) = session.tick(k, &plant.q, &plant.qd);
         let wrench = Vector6::new(f_true.x, f_true.y, f_true.z, 0.0, 0.0, 0.0);
@@ -285,8 +294,28 @@ fn simulate_panda<S: MpcQp + Default>(
                 t: k as f64 * s.control_period,
             });
         }
+        if let Some((every, on_chunk)) = chunk {
+            if (k + 1) % *every == 0 || k + 1 == steps {
+                on_chunk(session.take_samples());
+            }
+        }
     }
     Ok(session.finish(pace))
+}
+
+/// Every so many periods, the samples since the last chunk (a long run
+/// handed over piece by piece; None keeps them all in the result).
+type Chunks<'a> = Option<(usize, &'a mut dyn FnMut(Vec<Sample>))>;
+
+/// The controlled run of a Panda scenario handed to `on_chunk` every
+/// `every` periods (and at the end), so that an hour-long run keeps its
+/// memory flat: the returned result holds the counts, not the samples.
+pub fn run_in_chunks(
+    s: &Scenario,
+    every: usize,
+    on_chunk: &mut dyn FnMut(Vec<Sample>),
+) -> Result<RunResult, SimError> {
+    simulate(s, true, Pace::Free, &mut Some((every.max(1), on_chunk)))
 }
 
 /// The double integrator: unit mass, Lambda_inv = I, Xi = 0, plant stepped
@@ -408,15 +437,24 @@ impl PandaSolver {
     }
 }
 
-fn simulate(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunResult, SimError> {
+fn simulate(
+    s: &Scenario,
+    with_obstacles: bool,
+    pace: Pace,
+    chunk: &mut Chunks<'_>,
+) -> Result<RunResult, SimError> {
     if s.robot == Robot::DoubleIntegrator {
         return simulate_di2d(s, with_obstacles, pace);
     }
     match PandaSolver::of(s) {
-        PandaSolver::PviRate => simulate_panda::<PandaPviRateSafeQp>(s, with_obstacles, pace),
-        PandaSolver::PviRate4 => simulate_panda::<PandaPviRate4SafeQp>(s, with_obstacles, pace),
-        PandaSolver::Pvi => simulate_panda::<PandaPviSafeQp>(s, with_obstacles, pace),
-        PandaSolver::OneStep => simulate_panda::<PandaOneStepQp>(s, with_obstacles, pace),
+        PandaSolver::PviRate => {
+            simulate_panda::<PandaPviRateSafeQp>(s, with_obstacles, pace, chunk)
+        }
+        PandaSolver::PviRate4 => {
+            simulate_panda::<PandaPviRate4SafeQp>(s, with_obstacles, pace, chunk)
+        }
+        PandaSolver::Pvi => simulate_panda::<PandaPviSafeQp>(s, with_obstacles, pace, chunk),
+        PandaSolver::OneStep => simulate_panda::<PandaOneStepQp>(s, with_obstacles, pace, chunk),
     }
 }
 
@@ -435,7 +473,7 @@ pub fn run(s: &Scenario) -> Result<RunResult, SimError> {
 /// shows in every run, so it survives the minimum. The controlled runs
 /// are paced by `pace`, the nominal one is not (its times are not reported).
 pub fn run_timed(s: &Scenario, timing_runs: usize, pace: Pace) -> Result<RunResult, SimError> {
-    let nominal = simulate(s, false, Pace::Free)?;
+    let nominal = simulate(s, false, Pace::Free, &mut None)?;
     let mut result = run_controlled(s, timing_runs, pace)?;
     for (a, b) in result.samples.iter_mut().zip(&nominal.samples) {
         a.nominal = b.position;
@@ -446,9 +484,9 @@ pub fn run_timed(s: &Scenario, timing_runs: usize, pace: Pace) -> Result<RunResu
 /// The controlled run of [`run_timed`] alone (no nominal twin: `nominal`
 /// stays zero), repeated `timing_runs` times for the best-of times.
 pub fn run_controlled(s: &Scenario, timing_runs: usize, pace: Pace) -> Result<RunResult, SimError> {
-    let mut result = simulate(s, true, pace)?;
+    let mut result = simulate(s, true, pace, &mut None)?;
     for run in 2..=timing_runs {
-        let repeat = simulate(s, true, pace)?;
+        let repeat = simulate(s, true, pace, &mut None)?;
         for (a, b) in result.samples.iter_mut().zip(&repeat.samples) {
             if !same_motion(a, b) {
                 return Err(SimError::NotDeterministic {

@@ -47,12 +47,18 @@ pub struct Push {
     /// "ramp_hold": the release's length (s).
     #[serde(default)]
     pub release: f64,
+    /// The push repeats every `period` seconds from `start` (0: once).
+    #[serde(default)]
+    pub period: f64,
 }
 
 impl Push {
     /// Magnitude at time t.
     pub fn magnitude(&self, t: f64) -> f64 {
-        let s = t - self.start;
+        let mut s = t - self.start;
+        if self.period > 0.0 && s > 0.0 {
+            s %= self.period;
+        }
         if s < 0.0 || s > self.duration {
             return 0.0;
         }
@@ -89,6 +95,10 @@ pub struct ObstacleSpec {
     /// The obstacle jumps (perception re-detects it elsewhere) at this time.
     #[serde(default)]
     pub jump: Option<Jump>,
+    /// A moving obstacle is re-detected at `centre` every `period` seconds
+    /// (a stream of objects crossing the workspace; 0: never).
+    #[serde(default)]
+    pub period: f64,
 }
 
 /// A sudden move of an obstacle: at `time` its centre becomes `centre`.
@@ -472,10 +482,16 @@ fn check_geometry(f: &File, dim: usize) -> Result<(), String> {
             .jump
             .as_ref()
             .is_some_and(|j| j.centre.len() != dim || !j.time.is_finite());
-        if o.centre.len() != dim || bad_velocity || bad_jump || o.radius.is_nan() || o.radius <= 0.0
+        let bad_period = !(o.period.is_finite() && o.period >= 0.0);
+        if o.centre.len() != dim
+            || bad_velocity
+            || bad_jump
+            || bad_period
+            || o.radius.is_nan()
+            || o.radius <= 0.0
         {
             return Err(format!(
-                "obstacles[{i}]: centre (and velocity, jump.centre) need {dim} numbers and radius > 0"
+                "obstacles[{i}]: centre (and velocity, jump.centre) need {dim} numbers, radius > 0 and period >= 0"
             ));
         }
     }
@@ -485,14 +501,21 @@ fn check_geometry(f: &File, dim: usize) -> Result<(), String> {
                 "push: direction needs {dim} numbers; profile is \"half_sine\" or \"ramp_hold\""
             ));
         }
-        let finite = [p.amplitude, p.start, p.duration, p.ramp, p.release]
-            .iter()
-            .chain(&p.direction)
-            .all(|v| v.is_finite());
-        if !finite || p.duration <= 0.0 || p.ramp < 0.0 || p.release < 0.0 {
+        let finite = [
+            p.amplitude,
+            p.start,
+            p.duration,
+            p.ramp,
+            p.release,
+            p.period,
+        ]
+        .iter()
+        .chain(&p.direction)
+        .all(|v| v.is_finite());
+        if !finite || p.duration <= 0.0 || p.ramp < 0.0 || p.release < 0.0 || p.period < 0.0 {
             return Err(format!(
-                "push: numbers must be finite, duration > 0, ramp and release >= 0 (duration {}, ramp {}, release {})",
-                p.duration, p.ramp, p.release
+                "push: numbers must be finite, duration > 0, ramp, release and period >= 0 (duration {}, ramp {}, release {}, period {})",
+                p.duration, p.ramp, p.release, p.period
             ));
         }
     }

@@ -138,6 +138,11 @@ impl<S: MpcQp> PandaSession<S> {
         (applied.tau, f_true)
     }
 
+    /// The samples since the last call (a long run keeps its memory flat).
+    pub fn take_samples(&mut self) -> Vec<Sample> {
+        std::mem::take(&mut self.samples)
+    }
+
     /// The run so far, paced as `pace` says.
     pub fn finish(self, pace: Pace) -> RunResult {
         RunResult {
