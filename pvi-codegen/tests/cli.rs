@@ -109,6 +109,7 @@ fn help_at_every_level_and_version_exit_0() {
         &["verify", "--help"],
         &["scaling", "--help"],
         &["fuzz-spec", "--help"],
+        &["fuzz", "--help"],
         &["help", "verify"],
     ] {
         let (code, stdout, stderr) = run_code(args);
@@ -196,4 +197,23 @@ fn fuzz_spec_runs_bytes_and_mutations_without_a_panic() {
     assert_eq!(code, 2, "{stderr}");
     let (code, _, stderr) = run_code(&["fuzz-spec", "no/such.toml"]);
     assert_eq!(code, 1, "{stderr}");
+}
+
+/// `fuzz`'s arguments: usage errors exit 2 in one line, a missing spec is
+/// a failed job named by its path (the cases themselves run in process in
+/// the root package's tests/solver_robustness.rs).
+#[test]
+fn fuzz_refuses_bad_arguments() {
+    for args in [
+        &["fuzz"][..],
+        &["fuzz", "x.toml", "--cases", "0"],
+        &["fuzz", "x.toml", "--seed", "-1"],
+    ] {
+        let (code, _, stderr) = run_code(args);
+        assert_eq!(code, 2, "{args:?}: {stderr}");
+        assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+    }
+    let (code, _, stderr) = run_code(&["fuzz", "no/such.toml"]);
+    assert_eq!(code, 1, "{stderr}");
+    assert!(stderr.contains("no/such.toml"), "{stderr}");
 }

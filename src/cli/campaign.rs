@@ -105,7 +105,7 @@ pub fn run(args: CampaignArgs) -> Result<String, String> {
         let n = done.fetch_add(1, Ordering::Relaxed) + 1;
         match &bar {
             Some(bar) => bar.inc(1),
-            None if n % (todo / 10).max(1) == 0 || n == todo => {
+            None if n.is_multiple_of((todo / 10).max(1)) || n == todo => {
                 eprintln!("campaign: {n}/{todo} runs")
             }
             None => {}

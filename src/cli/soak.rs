@@ -54,7 +54,6 @@ pub fn run(args: SoakArgs) -> Result<String, String> {
             args.log.then_some(&mut write as &mut dyn FnMut(&str));
         soak::run(args.minutes, &mut sink)?
     };
-    drop(write);
     if let Some(e) = failed {
         return Err(format!("{}: {e}", dir.join("log.csv").display()));
     }

@@ -100,6 +100,8 @@ pub struct Trajectory<const D: usize> {
     times: [f64; MAX_WAYPOINTS],
     points: [SVector<f64, D>; MAX_WAYPOINTS],
     len: usize,
+    /// The trajectory repeats with this period (s; 0: it holds its last point).
+    period: f64,
 }
 
 impl<const D: usize> Trajectory<D> {
@@ -114,6 +116,7 @@ impl<const D: usize> Trajectory<D> {
             times: [0.0; MAX_WAYPOINTS],
             points: [SVector::zeros(); MAX_WAYPOINTS],
             len: 0,
+            period: 0.0,
         };
         for (i, (time, p)) in waypoints.iter().enumerate() {
             if i > 0 && *time <= t.times[i - 1] {
@@ -136,6 +139,11 @@ impl<const D: usize> Trajectory<D> {
 
     /// (p_d, v_d) at time t.
     pub fn at(&self, t: f64) -> (SVector<f64, D>, SVector<f64, D>) {
+        let t = if self.period > 0.0 && t > 0.0 {
+            t % self.period
+        } else {
+            t
+        };
         if t < self.times[0] || self.len == 1 {
             return (self.points[0], SVector::zeros());
         }
@@ -147,6 +155,18 @@ impl<const D: usize> Trajectory<D> {
             }
         }
         (self.points[self.len - 1], SVector::zeros())
+    }
+
+    /// The same waypoints repeated every `period` seconds from t = 0 (a
+    /// cycle: its last point should be its first); 0 or a non-finite
+    /// period leaves it as it is.
+    pub fn repeating(mut self, period: f64) -> Self {
+        self.period = if period.is_finite() && period > 0.0 {
+            period
+        } else {
+            0.0
+        };
+        self
     }
 }
 

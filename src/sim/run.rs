@@ -148,10 +148,12 @@ fn trajectory<const D: usize>(s: &Scenario) -> Result<Trajectory<D>, SimError> {
         .iter()
         .map(|w| (w[0], vec_of(&w[1..])))
         .collect();
-    Trajectory::new(&points).map_err(|source| SimError::Reference {
-        scenario: s.id.clone(),
-        source,
-    })
+    Trajectory::new(&points)
+        .map(|t| t.repeating(s.reference.period))
+        .map_err(|source| SimError::Reference {
+            scenario: s.id.clone(),
+            source,
+        })
 }
 
 fn settings<const D: usize>(s: &Scenario) -> Settings<D> {

@@ -135,6 +135,9 @@ pub struct FaultSpec {
 pub struct ReferenceSpec {
     /// [t, x, y(, z)] rows, times increasing.
     pub waypoints: Vec<Vec<f64>>,
+    /// The waypoints repeat every `period` seconds (0: the last one is held).
+    #[serde(default)]
+    pub period: f64,
 }
 
 #[derive(Deserialize)]
@@ -474,6 +477,12 @@ fn check_geometry(f: &File, dim: usize) -> Result<(), String> {
     {
         return Err(format!(
             "reference.waypoints: each row must be [t, {dim} coordinates] of finite numbers"
+        ));
+    }
+    if !(f.reference.period.is_finite() && f.reference.period >= 0.0) {
+        return Err(format!(
+            "reference.period: must be a number of seconds >= 0, found {}",
+            f.reference.period
         ));
     }
     for (i, o) in f.obstacles.iter().enumerate() {

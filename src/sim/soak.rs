@@ -13,14 +13,6 @@ use std::fmt::Write as _;
 /// The soak's scenario for `minutes` of simulated time.
 pub fn scenario_text(minutes: f64) -> String {
     let duration = minutes * 60.0;
-    let legs = (duration / 10.0).ceil() as usize;
-    let (a, b) = ([0.45, -0.15, 0.45], [0.45, 0.20, 0.45]);
-    let waypoints: Vec<String> = (0..=legs)
-        .map(|i| {
-            let p = if i % 2 == 0 { a } else { b };
-            format!("[{:.1}, {}, {}, {}]", i as f64 * 10.0, p[0], p[1], p[2])
-        })
-        .collect();
     format!(
         r#"id = "soak"
 description = "{minutes} min back and forth past a fixed obstacle, a moving one crossing every 10 s, a push every 20 s"
@@ -39,7 +31,9 @@ seed = 3600
 stale_force_ticks = 20
 
 [reference]
-waypoints = [{}]
+# there in 8 s, held 2 s, back in 8 s, held 2 s: a 20 s cycle
+waypoints = [[0.0, 0.45, -0.15, 0.45], [8.0, 0.45, 0.2, 0.45], [10.0, 0.45, 0.2, 0.45], [18.0, 0.45, -0.15, 0.45], [20.0, 0.45, -0.15, 0.45]]
+period = 20.0
 
 [[obstacles]]
 centre = [0.48, 0.02, 0.45]
@@ -60,8 +54,7 @@ ramp = 0.5
 duration = 2.0
 release = 0.5
 period = 20.0
-"#,
-        waypoints.join(", ")
+"#
     )
 }
 
