@@ -130,7 +130,7 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CampaignError + '_ {
 }
 
 /// Runs the shard of `config`, calling `progress` after each run, and
-/// writes DIR/campaign.json, DIR/runs.csv and DIR/failures/run-<index>.toml.
+/// writes DIR/campaign.json, DIR/runs.csv and `DIR/failures/run-<index>.toml`.
 pub fn run(
     config: &Config,
     out: &Path,
