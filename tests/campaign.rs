@@ -2,7 +2,7 @@
 //! gives the same runs and counts; a failing run's scenario file
 //! reproduces it with `pvi simulate`; bad arguments are usage errors.
 
-use pvi::campaign::{self, Config, Shard};
+use pvi::campaign::{self, Config, Shard, TickCounts};
 use pvi::sim::{run_controlled, Pace, Scenario};
 use std::path::Path;
 use std::process::Command;
@@ -32,6 +32,15 @@ fn config(shard: Shard) -> Config {
     }
 }
 
+/// The counts without the one that depends on time (ticks over budget):
+/// the motion is deterministic.
+fn motion(c: &TickCounts) -> TickCounts {
+    TickCounts {
+        over_budget_ticks: 0,
+        ..c.clone()
+    }
+}
+
 #[test]
 fn shards_merged_are_the_whole_campaign() {
     let root = std::env::temp_dir().join(format!("pvi-campaign-test-{}", std::process::id()));
@@ -50,25 +59,17 @@ fn shards_merged_are_the_whole_campaign() {
     let merged_dir = dir.path().join("merged");
     let merged = campaign::merge(&paths, &merged_dir).unwrap();
     assert!(merged.complete());
-    // the motion is deterministic; only the times differ between runs
     let counts = |r: &campaign::CampaignReport| {
         (
             r.runs,
-            r.ticks,
             r.violations,
-            r.non_finite_outputs,
-            r.non_solved_ticks,
-            r.soft_solved_ticks,
-            r.max_iterations_ticks,
-            r.model_fault_ticks,
             r.errors,
-            r.tau_max.to_bits(),
-            r.clearance_min.to_bits(),
+            motion(&r.counts),
             r.failures.clone(),
         )
     };
     assert_eq!(counts(&merged), counts(&whole));
-    assert_eq!(merged.histograms.tick_us_best.count, whole.ticks);
+    assert_eq!(merged.histograms.tick_us_best.count, whole.counts.ticks);
     let csv = |d: &Path| {
         let text = std::fs::read_to_string(d.join("runs.csv")).unwrap();
         // index to ticks: the timing columns differ between runs
@@ -92,13 +93,7 @@ fn each_run_is_its_scenario_file() {
         s.obstacles.len(),
         &run_controlled(&s, 1, Pace::Free).unwrap(),
     );
-    assert_eq!(again.ticks, record.ticks);
-    assert_eq!(again.violation_samples, record.violation_samples);
-    assert_eq!(
-        again.clearance_min.to_bits(),
-        record.clearance_min.to_bits()
-    );
-    assert_eq!(again.tau_max.to_bits(), record.tau_max.to_bits());
+    assert_eq!(motion(&again.counts), motion(&record.counts));
 }
 
 #[test]

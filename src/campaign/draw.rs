@@ -3,8 +3,9 @@
 //! draw depends on (seed, index) alone, so a run is the same scenario in
 //! any shard, on any machine, and its TOML reproduces it with `pvi simulate`.
 
-use crate::panda::{ik, Panda};
-use nalgebra::{SVector, Vector3};
+use crate::panda::Panda;
+use crate::sim::run::start_pose;
+use nalgebra::Vector3;
 use pvi_stats::Rng;
 use std::fmt::Write as _;
 
@@ -44,16 +45,7 @@ fn clamp_to_workspace(p: Vector3<f64>) -> Vector3<f64> {
 
 /// The flange can be placed at `p` pointing down (the controller's start).
 fn reachable(model: &Panda<6>, p: &Vector3<f64>) -> bool {
-    let ready = SVector::<f64, 6>::from([
-        0.0,
-        -std::f64::consts::FRAC_PI_4,
-        0.0,
-        -3.0 * std::f64::consts::FRAC_PI_4,
-        0.0,
-        std::f64::consts::FRAC_PI_2,
-    ]);
-    let (_, down) = model.flange_pose(&ready);
-    ik::solve_locked(model, p, &down, &ready).is_ok()
+    start_pose(model, p).is_ok()
 }
 
 fn list(v: &[f64]) -> String {

@@ -10,7 +10,7 @@ pub mod draw;
 pub mod histogram;
 pub mod report;
 
-pub use report::{CampaignReport, Failure, RunRecord};
+pub use report::{CampaignReport, Failure, RunRecord, TickCounts};
 
 use crate::sim::{run_controlled, Pace, Scenario};
 use rayon::prelude::*;
@@ -86,7 +86,6 @@ pub fn run_one(seed: u64, index: u64, timing_runs: usize) -> (RunRecord, String)
             Err(e) => RunRecord {
                 index,
                 obstacles: s.obstacles.len(),
-                clearance_min: f64::INFINITY,
                 error: Some(e.to_string()),
                 ..RunRecord::default()
             },

@@ -4,7 +4,7 @@
 
 use super::histogram::LogHistogram;
 use crate::controller::Faults;
-use crate::sim::RunResult;
+use crate::sim::{RunResult, Sample};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 
@@ -15,17 +15,15 @@ pub const TICK_BUDGET_US: f64 = 100.0;
 /// A sample inside D_s by more than this (m) is a violation.
 pub const VIOLATION_ALLOWANCE: f64 = 1e-3;
 
-/// One run of a campaign.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct RunRecord {
-    /// The run's index in the campaign.
-    pub index: u64,
-    /// Obstacles in the scenario.
-    pub obstacles: usize,
+/// Clearance standing for "no obstacle" (m): the identity of the minimum
+/// that JSON can write (it has no infinity).
+pub const NO_OBSTACLE: f64 = 1e9;
+
+/// What the ticks of one run, or of many, add up to.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TickCounts {
     /// Control periods simulated.
     pub ticks: u64,
-    /// Smallest distance to an obstacle's surface, D_s taken off (m).
-    pub clearance_min: f64,
     /// Samples inside D_s by more than the allowance.
     pub violation_samples: u64,
     /// Ticks with a non-finite command.
@@ -42,16 +40,80 @@ pub struct RunRecord {
     pub over_budget_ticks: u64,
     /// Largest commanded joint torque (N m).
     pub tau_max: f64,
-    /// Largest |tau_i| / effort_i.
+    /// Largest |tau_i| / effort_i (at most 1 within the limits).
     pub effort_ratio_max: f64,
     /// Largest rate of the command libfranka receives (N m/s).
     pub tau_rate_max: f64,
+    /// Smallest distance to an obstacle's surface, D_s taken off (m).
+    pub clearance_min: f64,
+}
+
+impl Default for TickCounts {
+    fn default() -> Self {
+        TickCounts {
+            ticks: 0,
+            violation_samples: 0,
+            non_finite_outputs: 0,
+            non_solved_ticks: 0,
+            soft_solved_ticks: 0,
+            max_iterations_ticks: 0,
+            model_fault_ticks: 0,
+            over_budget_ticks: 0,
+            tau_max: 0.0,
+            effort_ratio_max: 0.0,
+            tau_rate_max: 0.0,
+            clearance_min: NO_OBSTACLE,
+        }
+    }
+}
+
+impl TickCounts {
+    /// Counts one sample.
+    fn count(&mut self, s: &Sample) {
+        self.ticks += 1;
+        self.violation_samples += u64::from(s.clearance < -VIOLATION_ALLOWANCE);
+        self.non_finite_outputs += u64::from(!s.output_finite);
+        self.non_solved_ticks += u64::from(!matches!(s.status, "solved" | "soft_solved"));
+        self.soft_solved_ticks += u64::from(s.status == "soft_solved");
+        self.max_iterations_ticks += u64::from(s.stalled);
+        self.model_fault_ticks += u64::from(s.faults.contains(Faults::MODEL));
+        self.over_budget_ticks += u64::from(s.tick_us_best > TICK_BUDGET_US);
+        self.tau_max = self.tau_max.max(s.tau_max);
+        self.effort_ratio_max = self.effort_ratio_max.max(s.effort_ratio);
+        self.tau_rate_max = s.tau_rate.iter().fold(self.tau_rate_max, |m, v| m.max(*v));
+        self.clearance_min = self.clearance_min.min(s.clearance);
+    }
+
+    /// Adds `other`'s counts (sums, and the extremes of both).
+    pub fn add(&mut self, other: &TickCounts) {
+        self.ticks += other.ticks;
+        self.violation_samples += other.violation_samples;
+        self.non_finite_outputs += other.non_finite_outputs;
+        self.non_solved_ticks += other.non_solved_ticks;
+        self.soft_solved_ticks += other.soft_solved_ticks;
+        self.max_iterations_ticks += other.max_iterations_ticks;
+        self.model_fault_ticks += other.model_fault_ticks;
+        self.over_budget_ticks += other.over_budget_ticks;
+        self.tau_max = self.tau_max.max(other.tau_max);
+        self.effort_ratio_max = self.effort_ratio_max.max(other.effort_ratio_max);
+        self.tau_rate_max = self.tau_rate_max.max(other.tau_rate_max);
+        self.clearance_min = self.clearance_min.min(other.clearance_min);
+    }
+}
+
+/// One run of a campaign.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RunRecord {
+    /// The run's index in the campaign.
+    pub index: u64,
+    /// Obstacles in the scenario.
+    pub obstacles: usize,
+    /// What its ticks add up to.
+    pub counts: TickCounts,
     /// The run could not be simulated: why.
     pub error: Option<String>,
-    /// Best-of-runs tick times (us).
-    pub tick_us_best: LogHistogram,
-    /// Best-of-runs solve times (us).
-    pub solve_us_best: LogHistogram,
+    /// Its best-of-runs tick and solve times.
+    pub times: Histograms,
 }
 
 impl RunRecord {
@@ -60,24 +122,12 @@ impl RunRecord {
         let mut out = RunRecord {
             index,
             obstacles,
-            clearance_min: f64::INFINITY,
             ..RunRecord::default()
         };
         for s in &r.samples {
-            out.ticks += 1;
-            out.clearance_min = out.clearance_min.min(s.clearance);
-            out.violation_samples += u64::from(s.clearance < -VIOLATION_ALLOWANCE);
-            out.non_finite_outputs += u64::from(!s.output_finite);
-            out.non_solved_ticks += u64::from(!matches!(s.status, "solved" | "soft_solved"));
-            out.soft_solved_ticks += u64::from(s.status == "soft_solved");
-            out.max_iterations_ticks += u64::from(s.stalled);
-            out.model_fault_ticks += u64::from(s.faults.contains(Faults::MODEL));
-            out.over_budget_ticks += u64::from(s.tick_us_best > TICK_BUDGET_US);
-            out.tau_max = out.tau_max.max(s.tau_max);
-            out.effort_ratio_max = out.effort_ratio_max.max(s.effort_ratio);
-            out.tau_rate_max = s.tau_rate.iter().fold(out.tau_rate_max, |m, v| m.max(*v));
-            out.tick_us_best.add(s.tick_us_best);
-            out.solve_us_best.add(s.solve_us_best);
+            out.counts.count(s);
+            out.times.tick_us_best.add(s.tick_us_best);
+            out.times.solve_us_best.add(s.solve_us_best);
         }
         out
     }
@@ -88,21 +138,22 @@ impl RunRecord {
         if let Some(e) = &self.error {
             out.push(format!("not simulated: {e}"));
         }
+        let c = &self.counts;
         let counts = [
-            (self.violation_samples, "samples inside D_s - 1 mm"),
-            (self.non_finite_outputs, "non-finite commands"),
-            (self.non_solved_ticks, "ticks without a plan"),
-            (self.max_iterations_ticks, "ticks at the iteration bound"),
+            (c.violation_samples, "samples inside D_s - 1 mm"),
+            (c.non_finite_outputs, "non-finite commands"),
+            (c.non_solved_ticks, "ticks without a plan"),
+            (c.max_iterations_ticks, "ticks at the iteration bound"),
         ];
         for (n, what) in counts {
             if n > 0 {
                 out.push(format!("{n} {what}"));
             }
         }
-        if self.effort_ratio_max > 1.0 + 1e-9 {
+        if c.effort_ratio_max > 1.0 + 1e-9 {
             out.push(format!(
                 "torque beyond an effort limit (ratio {:.3})",
-                self.effort_ratio_max
+                c.effort_ratio_max
             ));
         }
         out
@@ -113,24 +164,25 @@ impl RunRecord {
 
     /// The record as a line of runs.csv.
     pub fn csv_line(&self) -> String {
+        let c = &self.counts;
         format!(
             "{},{},{},{:.6},{},{},{},{},{},{},{},{:.2},{:.2},{:.3},{:.4},{:.1},{}",
             self.index,
             self.obstacles,
-            self.ticks,
-            self.clearance_min,
-            self.violation_samples,
-            self.non_finite_outputs,
-            self.non_solved_ticks,
-            self.soft_solved_ticks,
-            self.max_iterations_ticks,
-            self.model_fault_ticks,
-            self.over_budget_ticks,
-            self.tick_us_best.max,
-            self.solve_us_best.max,
-            self.tau_max,
-            self.effort_ratio_max,
-            self.tau_rate_max,
+            c.ticks,
+            c.clearance_min,
+            c.violation_samples,
+            c.non_finite_outputs,
+            c.non_solved_ticks,
+            c.soft_solved_ticks,
+            c.max_iterations_ticks,
+            c.model_fault_ticks,
+            c.over_budget_ticks,
+            self.times.tick_us_best.max,
+            self.times.solve_us_best.max,
+            c.tau_max,
+            c.effort_ratio_max,
+            c.tau_rate_max,
             self.error
                 .as_deref()
                 .unwrap_or("")
@@ -184,34 +236,15 @@ pub struct CampaignReport {
     pub runs: u64,
     /// Runs with any sample inside D_s - 1 mm.
     pub violations: u64,
-    /// Ticks with a non-finite command, over all runs.
-    pub non_finite_outputs: u64,
-    /// Ticks whose QP gave no plan.
-    pub non_solved_ticks: u64,
-    /// Ticks planned by the soft-row QP.
-    pub soft_solved_ticks: u64,
-    /// Ticks whose solve hit the iteration bound.
-    pub max_iterations_ticks: u64,
-    /// Ticks without a usable operational-space model.
-    pub model_fault_ticks: u64,
-    /// Ticks over the 100 us budget in the best-of-runs timing.
-    pub over_budget_ticks: u64,
-    /// Control periods simulated.
-    pub ticks: u64,
     /// Runs that could not be simulated.
     pub errors: u64,
+    /// What the ticks of all these runs add up to.
+    #[serde(flatten)]
+    pub counts: TickCounts,
     /// Best-of-runs tick time (us).
     pub tick_us_best: Percentiles,
     /// Best-of-runs solve time (us).
     pub solve_us_best: Percentiles,
-    /// Largest commanded joint torque (N m).
-    pub tau_max: f64,
-    /// Largest |tau_i| / effort_i (at most 1 within the limits).
-    pub effort_ratio_max: f64,
-    /// Largest rate of the command libfranka receives (N m/s).
-    pub tau_rate_max: f64,
-    /// Smallest distance to an obstacle's surface over all runs (m).
-    pub clearance_min: f64,
     /// Controlled runs behind each best-of time.
     pub timing_runs: usize,
     /// The failing runs, by index.
@@ -227,6 +260,14 @@ pub struct Histograms {
     pub tick_us_best: LogHistogram,
     /// Best-of-runs solve times (us).
     pub solve_us_best: LogHistogram,
+}
+
+impl Histograms {
+    /// Adds every count of `other`.
+    pub fn merge(&mut self, other: &Histograms) {
+        self.tick_us_best.merge(&other.tick_us_best);
+        self.solve_us_best.merge(&other.solve_us_best);
+    }
 }
 
 /// Why shards cannot be merged.
@@ -264,38 +305,34 @@ impl CampaignReport {
         records: &[RunRecord],
         failures: Vec<Failure>,
     ) -> CampaignReport {
-        let mut h = Histograms::default();
-        let sum = |f: fn(&RunRecord) -> u64| records.iter().map(f).sum::<u64>();
-        let max = |f: fn(&RunRecord) -> f64| records.iter().map(f).fold(0.0, f64::max);
-        for r in records {
-            h.tick_us_best.merge(&r.tick_us_best);
-            h.solve_us_best.merge(&r.solve_us_best);
-        }
-        CampaignReport {
+        let mut out = CampaignReport {
             seed,
             campaign_runs,
             shards: vec![shard],
-            runs: records.len() as u64,
-            violations: records.iter().filter(|r| r.violation_samples > 0).count() as u64,
-            non_finite_outputs: sum(|r| r.non_finite_outputs),
-            non_solved_ticks: sum(|r| r.non_solved_ticks),
-            soft_solved_ticks: sum(|r| r.soft_solved_ticks),
-            max_iterations_ticks: sum(|r| r.max_iterations_ticks),
-            model_fault_ticks: sum(|r| r.model_fault_ticks),
-            over_budget_ticks: sum(|r| r.over_budget_ticks),
-            ticks: sum(|r| r.ticks),
-            errors: records.iter().filter(|r| r.error.is_some()).count() as u64,
-            tick_us_best: Percentiles::of(&h.tick_us_best),
-            solve_us_best: Percentiles::of(&h.solve_us_best),
-            tau_max: max(|r| r.tau_max),
-            effort_ratio_max: max(|r| r.effort_ratio_max),
-            tau_rate_max: max(|r| r.tau_rate_max),
-            // finite for JSON even without obstacles
-            clearance_min: records.iter().map(|r| r.clearance_min).fold(1e9, f64::min),
+            runs: 0,
+            violations: 0,
+            errors: 0,
+            counts: TickCounts::default(),
+            tick_us_best: Percentiles::default(),
+            solve_us_best: Percentiles::default(),
             timing_runs,
             failures,
-            histograms: h,
+            histograms: Histograms::default(),
+        };
+        for r in records {
+            out.runs += 1;
+            out.violations += u64::from(r.counts.violation_samples > 0);
+            out.errors += u64::from(r.error.is_some());
+            out.counts.add(&r.counts);
+            out.histograms.merge(&r.times);
         }
+        out.update_percentiles();
+        out
+    }
+
+    fn update_percentiles(&mut self) {
+        self.tick_us_best = Percentiles::of(&self.histograms.tick_us_best);
+        self.solve_us_best = Percentiles::of(&self.histograms.solve_us_best);
     }
 
     /// The totals of several shards of one campaign.
@@ -321,30 +358,14 @@ impl CampaignReport {
             out.shards.extend(p.shards.iter().cloned());
             out.runs += p.runs;
             out.violations += p.violations;
-            out.non_finite_outputs += p.non_finite_outputs;
-            out.non_solved_ticks += p.non_solved_ticks;
-            out.soft_solved_ticks += p.soft_solved_ticks;
-            out.max_iterations_ticks += p.max_iterations_ticks;
-            out.model_fault_ticks += p.model_fault_ticks;
-            out.over_budget_ticks += p.over_budget_ticks;
-            out.ticks += p.ticks;
             out.errors += p.errors;
-            out.tau_max = out.tau_max.max(p.tau_max);
-            out.effort_ratio_max = out.effort_ratio_max.max(p.effort_ratio_max);
-            out.tau_rate_max = out.tau_rate_max.max(p.tau_rate_max);
-            out.clearance_min = out.clearance_min.min(p.clearance_min);
+            out.counts.add(&p.counts);
             out.timing_runs = out.timing_runs.min(p.timing_runs);
             out.failures.extend(p.failures.iter().cloned());
-            out.histograms
-                .tick_us_best
-                .merge(&p.histograms.tick_us_best);
-            out.histograms
-                .solve_us_best
-                .merge(&p.histograms.solve_us_best);
+            out.histograms.merge(&p.histograms);
         }
         out.failures.sort_by_key(|f| f.index);
-        out.tick_us_best = Percentiles::of(&out.histograms.tick_us_best);
-        out.solve_us_best = Percentiles::of(&out.histograms.solve_us_best);
+        out.update_percentiles();
         Ok(out)
     }
 

@@ -51,6 +51,7 @@ pub enum MergeCommand {
 
 /// One paragraph on what a campaign found.
 pub fn summary(r: &CampaignReport) -> String {
+    let c = &r.counts;
     let status = if r.complete() {
         String::new()
     } else {
@@ -62,11 +63,11 @@ pub fn summary(r: &CampaignReport) -> String {
     };
     format!(
         "campaign seed {}: {} runs{status}, {} ticks; violations {}, non-finite outputs {}, ticks without a plan {}, soft-solved {}, at the iteration bound {}, model faults {}, errors {}; tick_us best-of-{} median {:.1} p99 {:.1} max {:.1} ({} over 100 us); solve_us median {:.1} p99 {:.1} max {:.1}; tau_max {:.1} N m (effort ratio {:.3}), tau_rate_max {:.0} N m/s, clearance_min {:.4} m; {} failing runs",
-        r.seed, r.runs, r.ticks, r.violations, r.non_finite_outputs, r.non_solved_ticks, r.soft_solved_ticks,
-        r.max_iterations_ticks, r.model_fault_ticks, r.errors, r.timing_runs, r.tick_us_best.median,
-        r.tick_us_best.p99, r.tick_us_best.max, r.over_budget_ticks, r.solve_us_best.median,
-        r.solve_us_best.p99, r.solve_us_best.max, r.tau_max, r.effort_ratio_max, r.tau_rate_max,
-        r.clearance_min, r.failures.len()
+        r.seed, r.runs, c.ticks, r.violations, c.non_finite_outputs, c.non_solved_ticks, c.soft_solved_ticks,
+        c.max_iterations_ticks, c.model_fault_ticks, r.errors, r.timing_runs, r.tick_us_best.median,
+        r.tick_us_best.p99, r.tick_us_best.max, c.over_budget_ticks, r.solve_us_best.median,
+        r.solve_us_best.p99, r.solve_us_best.max, c.tau_max, c.effort_ratio_max, c.tau_rate_max,
+        c.clearance_min, r.failures.len()
     )
 }
 
@@ -129,16 +130,24 @@ fn finish(report: &CampaignReport, out: &std::path::Path) -> Result<String, Stri
         ));
     }
     eprintln!("{text}");
-    let names: Vec<&str> = report
+    // the first few by name: the rest are in campaign.json
+    let shown: Vec<&str> = report
         .failures
         .iter()
+        .take(5)
         .map(|f| f.scenario.as_str())
         .collect();
+    let more = report.failures.len() - shown.len();
     Err(format!(
-        "{} of {} runs failed (each reproducible with `pvi simulate {}/<file>`): {}",
-        names.len(),
+        "{} of {} runs failed (each reproducible with `pvi simulate {}/<file>`): {}{}",
+        report.failures.len(),
         report.runs,
         out.display(),
-        names.join(", ")
+        shown.join(", "),
+        if more > 0 {
+            format!(" and {more} more, listed in campaign.json")
+        } else {
+            String::new()
+        }
     ))
 }

@@ -14,7 +14,7 @@ use crate::robot::{PandaController, RotationalGains};
 use crate::sim::pace::{Clock, Pace};
 use crate::sim::session::PandaSession;
 use crate::sim::Plant;
-use nalgebra::{Matrix2, SVector, Vector6};
+use nalgebra::{Matrix2, Matrix3, SVector, Vector3, Vector6};
 use std::time::Instant;
 
 /// One control period of a run (positions padded to 3-D for the 2-D case).
@@ -217,6 +217,26 @@ pub(crate) fn jumps_at<const D: usize>(
     })
 }
 
+/// The joint angles with the flange at `p0` pointing down as in Franka's
+/// ready pose, found from that pose, and the orientation (the one the
+/// rotational impedance holds): where every Panda scenario starts.
+pub fn start_pose(
+    model: &Panda<6>,
+    p0: &Vector3<f64>,
+) -> Result<(SVector<f64, 6>, Matrix3<f64>), ik::IkError> {
+    let ready = SVector::<f64, 6>::from([
+        0.0,
+        -std::f64::consts::FRAC_PI_4,
+        0.0,
+        -3.0 * std::f64::consts::FRAC_PI_4,
+        0.0,
+        std::f64::consts::FRAC_PI_2,
+    ]);
+    let (_, orientation) = model.flange_pose(&ready);
+    let q0 = ik::solve_locked(model, p0, &orientation, &ready)?;
+    Ok((q0, orientation))
+}
+
 /// The Panda controller a scenario describes, around solver `S`, and its
 /// start pose: the flange at the first waypoint, pointing down as in
 /// Franka's ready pose (the orientation the rotational impedance holds).
@@ -239,23 +259,12 @@ pub fn panda_controller<S: MpcQp + Default>(
                 source,
             })?;
     let controller_model = Panda::locked();
-    // Start: the flange at the first waypoint, pointing down as in Franka's ready pose.
-    let ready = SVector::<f64, 6>::from([
-        0.0,
-        -std::f64::consts::FRAC_PI_4,
-        0.0,
-        -3.0 * std::f64::consts::FRAC_PI_4,
-        0.0,
-        std::f64::consts::FRAC_PI_2,
-    ]);
-    let (_, orientation) = controller_model.flange_pose(&ready);
     let (p0, _) = reference.at(0.0);
-    let q0 = ik::solve_locked(&controller_model, &p0, &orientation, &ready).map_err(|source| {
-        SimError::StartPose {
+    let (q0, orientation) =
+        start_pose(&controller_model, &p0).map_err(|source| SimError::StartPose {
             scenario: s.id.clone(),
             source,
-        }
-    })?;
+        })?;
     let rotational = RotationalGains {
         stiffness: s.rotational_stiffness,
         damping: 2.0 * s.rotational_stiffness.sqrt(),

@@ -276,49 +276,44 @@ pub fn run(
     for index in 0..cases {
         let (kind, inst) = hostile_instance(p, &base, seed, index);
         let outcome = catch_unwind(AssertUnwindSafe(|| solver.solve_instance(&inst)));
-        let mut problems = Vec::new();
-        let (status, iterations) = match &outcome {
-            Err(_) => {
-                problems.push("panicked".to_owned());
-                ("panic", 0)
-            }
+        // (panicked, non-finite Solved solution, InvalidInput mismatch, over the bound)
+        let (status, iterations, failed) = match &outcome {
+            Err(_) => ("panic", 0, [true, false, false, false]),
             Ok(o) => {
-                if o.status == Some(Status::Solved) && !finite_solution(o) {
-                    problems.push("non-finite value in a Solved solution".to_owned());
-                }
-                if (o.status == Some(Status::InvalidInput)) != has_non_finite(&inst) {
-                    problems.push(format!(
-                        "status {:?} on parameters finite: {}",
-                        o.status,
-                        !has_non_finite(&inst)
-                    ));
-                }
-                if o.iterations > bound {
-                    problems.push(format!(
-                        "{} iterations over the bound {bound}",
-                        o.iterations
-                    ));
-                }
-                (status_name(o.status), o.iterations)
+                let non_finite_params = has_non_finite(&inst);
+                let failed = [
+                    false,
+                    o.status == Some(Status::Solved) && !finite_solution(o),
+                    (o.status == Some(Status::InvalidInput)) != non_finite_params,
+                    o.iterations > bound,
+                ];
+                (status_name(o.status), o.iterations, failed)
             }
         };
         for counts in [&mut report.total, report.kinds.entry(kind).or_default()] {
             counts.cases += 1;
             *counts.statuses.entry(status).or_default() += 1;
             counts.iterations_max = counts.iterations_max.max(iterations);
-            match &outcome {
-                Err(_) => counts.panics += 1,
-                Ok(o) => {
-                    counts.non_finite_solved +=
-                        u64::from(o.status == Some(Status::Solved) && !finite_solution(o));
-                    counts.invalid_input_mismatch += u64::from(
-                        (o.status == Some(Status::InvalidInput)) != has_non_finite(&inst),
-                    );
-                    counts.over_iteration_bound += u64::from(o.iterations > bound);
-                }
-            }
+            counts.panics += u64::from(failed[0]);
+            counts.non_finite_solved += u64::from(failed[1]);
+            counts.invalid_input_mismatch += u64::from(failed[2]);
+            counts.over_iteration_bound += u64::from(failed[3]);
         }
-        if !problems.is_empty() && report.first_failures.len() < 10 {
+        if failed.contains(&true) && report.first_failures.len() < 10 {
+            let what = [
+                "panicked".to_owned(),
+                "non-finite value in a Solved solution".to_owned(),
+                format!(
+                    "status {status} on parameters finite: {}",
+                    !has_non_finite(&inst)
+                ),
+                format!("{iterations} iterations over the bound {bound}"),
+            ];
+            let problems: Vec<String> = what
+                .into_iter()
+                .zip(failed)
+                .filter_map(|(w, f)| f.then_some(w))
+                .collect();
             report
                 .first_failures
                 .push((index, kind, problems.join("; ")));
