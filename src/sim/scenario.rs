@@ -580,6 +580,61 @@ mod tests {
         Scenario::parse(&text, "s.toml")
     }
 
+    /// The keys of the campaign and the soak refuse a bad value by name, in one line.
+    #[test]
+    fn lags_and_periods_are_checked_by_key() {
+        let (_, text) = BUILT_IN
+            .iter()
+            .find(|(id, _)| *id == "free-gamma-5")
+            .expect("built in");
+        let cases = [
+            (
+                "robot = \"panda\"",
+                "robot = \"panda\"\nplant_torque_lag = -0.001",
+                "plant_torque_lag:",
+            ),
+            (
+                "robot = \"panda\"",
+                "robot = \"panda\"\nplant_torque_lag = 2.0",
+                "plant_torque_lag:",
+            ),
+            (
+                "radius = 0.05",
+                "radius = 0.05\nperiod = -1.0",
+                "obstacles[0]:",
+            ),
+            (
+                "[reference]",
+                "[reference]\nperiod = -5.0",
+                "reference.period:",
+            ),
+        ];
+        for (from, to, key) in cases {
+            let e = Scenario::parse(&text.replace(from, to), "s.toml")
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with(&format!("s.toml: {key}")), "{to}: {e}");
+            assert!(!e.contains('\n'), "{e}");
+        }
+        let push = text.replace(
+            "[reference]",
+            "[push]\nprofile = \"half_sine\"\namplitude = 5.0\ndirection = [0.0, 0.0, 1.0]\nstart = 1.0\nduration = 1.0\nperiod = -2.0\n\n[reference]",
+        );
+        let e = Scenario::parse(&push, "s.toml").unwrap_err().to_string();
+        assert!(
+            e.starts_with("s.toml: push:") && e.contains("period -2"),
+            "{e}"
+        );
+        let ok = text.replace(
+            "robot = \"panda\"",
+            "robot = \"panda\"\nplant_torque_lag = 0.003",
+        );
+        assert_eq!(
+            Scenario::parse(&ok, "s.toml").unwrap().plant_torque_lag,
+            0.003
+        );
+    }
+
     #[test]
     fn plant_friction_takes_a_flag_or_a_model_name() {
         for (value, friction) in [
