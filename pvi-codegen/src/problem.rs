@@ -91,6 +91,15 @@ pub struct InputRate {
     pub first: Vec<f64>,
 }
 
+/// The iteration bounds a spec (and, at run time, `Solver::set_settings`)
+/// may set: a zero bound never solves anything, and past 1000 an
+/// interior point that has not converged will not.
+pub const MAX_ITERATIONS_RANGE: core::ops::RangeInclusive<u32> = 1..=1000;
+
+/// The open interval a tolerance must lie in: outside (0, 1) it is either
+/// unreachable or meaningless.
+pub const TOLERANCE_BOUNDS: (f64, f64) = (0.0, 1.0);
+
 /// How the emitted solver iterates.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {

@@ -6,6 +6,7 @@
 
 use crate::problem::{
     CodeChoice, InputBounds, InputRate, Matrix, OrderingChoice, Problem, Settings, SoftRows,
+    MAX_ITERATIONS_RANGE, TOLERANCE_BOUNDS,
 };
 use crate::spec::diagnostic::{Report, SpecErrors};
 use crate::spec::syntax::{self as spec, SpecFile};
@@ -492,23 +493,31 @@ fn check_settings(s: &spec::SolverSection, report: &mut Report) -> Settings {
     let mut settings = Settings::default();
     if let Some(v) = &s.max_iterations {
         match u32::try_from(*v.get_ref()) {
-            Ok(n) if (1..=1000).contains(&n) => settings.max_iterations = n,
+            Ok(n) if MAX_ITERATIONS_RANGE.contains(&n) => settings.max_iterations = n,
             _ => report.error(
                 "solver.max_iterations",
                 span(v),
-                format!("must be between 1 and 1000, found {}", v.get_ref()),
+                format!(
+                    "must be between {} and {}, found {}",
+                    MAX_ITERATIONS_RANGE.start(),
+                    MAX_ITERATIONS_RANGE.end(),
+                    v.get_ref()
+                ),
             ),
         }
     }
     if let Some(v) = &s.tolerance {
         let t = *v.get_ref();
-        if t.is_finite() && t > 0.0 && t < 1.0 {
+        if t.is_finite() && t > TOLERANCE_BOUNDS.0 && t < TOLERANCE_BOUNDS.1 {
             settings.tolerance = t;
         } else {
             report.error(
                 "solver.tolerance",
                 span(v),
-                format!("must be a number in (0, 1), found {t}"),
+                format!(
+                    "must be a number in ({}, {}), found {t}",
+                    TOLERANCE_BOUNDS.0, TOLERANCE_BOUNDS.1
+                ),
             );
         }
     }

@@ -19,6 +19,7 @@ mod report;
 mod targets;
 #[doc(hidden)]
 pub mod timing;
+mod warm;
 
 pub use crate::problem::{Matrix, Problem};
 pub use clarabel::algebra::CscMatrix;
@@ -36,6 +37,7 @@ pub use reference::{
 };
 pub use report::{harness_main, run, run_instances, solution_distance, targeted, Report, Verdict};
 pub use targets::{can_be_infeasible, target_for, targeted_instance, Target};
+pub use warm::{next_receding_instance, warm_start_check, WarmReport};
 
 /// One parameter set of a QP family, in the layout of the generated `Params`.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -110,6 +112,9 @@ pub trait GeneratedSolver {
     }
     /// The outcome and the time of `Solver::solve` alone (us), parameters copied before.
     fn solve_timed(&mut self, inst: &Instance) -> (Outcome, f64);
+    /// The same for `Solver::solve_warm_shifted(params, stages)`: the
+    /// finish tries the last solve's active set, shifted, first.
+    fn solve_warm_timed(&mut self, inst: &Instance, stages: usize) -> (Outcome, f64);
 }
 
 /// Implements [`GeneratedSolver`] for a new type wrapping a generated module's `Solver`.
@@ -162,18 +167,32 @@ macro_rules! adapt_solver {
         }
         impl $crate::verify::GeneratedSolver for $name {
             fn solve_timed(&mut self, inst: &$crate::verify::Instance) -> ($crate::verify::Outcome, f64) {
-                use $($m)::+ as m;
                 self.params(inst);
                 let start = ::std::time::Instant::now();
-                let sol = self.0.solve(&self.1);
+                self.0.solve(&self.1);
                 let elapsed = start.elapsed().as_secs_f64() * 1e6;
+                (self.outcome(), elapsed)
+            }
+            fn solve_warm_timed(&mut self, inst: &$crate::verify::Instance, stages: usize) -> ($crate::verify::Outcome, f64) {
+                self.params(inst);
+                let start = ::std::time::Instant::now();
+                self.0.solve_warm_shifted(&self.1, stages);
+                let elapsed = start.elapsed().as_secs_f64() * 1e6;
+                (self.outcome(), elapsed)
+            }
+        }
+        impl $name {
+            /// The last solution as an [`Outcome`]($crate::verify::Outcome).
+            fn outcome(&self) -> $crate::verify::Outcome {
+                use $($m)::+ as m;
+                let sol = self.0.solution();
                 let status = match sol.info.status {
                     m::Status::Solved => $crate::verify::Status::Solved,
                     m::Status::MaxIterations => $crate::verify::Status::MaxIterations,
                     m::Status::Infeasible => $crate::verify::Status::Infeasible,
                     m::Status::InvalidInput => $crate::verify::Status::InvalidInput,
                 };
-                ($crate::verify::Outcome {
+                $crate::verify::Outcome {
                     status: Some(status),
                     u: sol.u.iter().map(|v| v.to_vec()).collect(),
                     x: sol.x.iter().map(|v| v.to_vec()).collect(),
@@ -184,7 +203,7 @@ macro_rules! adapt_solver {
                     y_rate_upper: sol.rate_multipliers().map_or(::std::vec::Vec::new(), |(_, hi)| hi.iter().map(|v| v.to_vec()).collect()),
                     objective: sol.objective,
                     iterations: sol.info.iterations,
-                }, elapsed)
+                }
             }
         }
     };

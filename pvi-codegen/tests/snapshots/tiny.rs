@@ -225,6 +225,72 @@ pub mod tiny {
             None
         }
     }
+    /// The settings a built solver may change between solves.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct Settings {
+        /// Bound on the Newton steps of one solve (the finish counts as one).
+        pub max_iterations: u32,
+        /// Relative tolerance on the residuals and the gap.
+        pub tolerance: f64,
+    }
+    impl Settings {
+        /// The spec's settings: `MAX_ITERATIONS` and `TOLERANCE`.
+        pub const DEFAULT: Settings = Settings {
+            max_iterations: MAX_ITERATIONS,
+            tolerance: TOLERANCE,
+        };
+        /// The iteration bounds accepted, as in the spec.
+        pub const MAX_ITERATIONS_RANGE: (u32, u32) = (1u32, 1000u32);
+        /// The open interval a tolerance must lie in, as in the spec.
+        pub const TOLERANCE_BOUNDS: (f64, f64) = (0f64, 1f64);
+        /// The settings, or which of them is out of range: a bound of 0
+        /// never solves, one past the range is not real time, and a
+        /// tolerance outside the open interval (or not finite) is
+        /// unreachable or meaningless.
+        pub fn checked(self) -> Result<Settings, SettingsError> {
+            let (lo, hi) = Self::MAX_ITERATIONS_RANGE;
+            if self.max_iterations < lo || self.max_iterations > hi {
+                return Err(SettingsError::MaxIterations(self.max_iterations));
+            }
+            let (t_lo, t_hi) = Self::TOLERANCE_BOUNDS;
+            if !(self.tolerance > t_lo && self.tolerance < t_hi) {
+                return Err(SettingsError::Tolerance(self.tolerance));
+            }
+            Ok(self)
+        }
+    }
+    impl Default for Settings {
+        fn default() -> Self {
+            Self::DEFAULT
+        }
+    }
+    /// A setting `Solver::set_settings` refused, with the value given.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub enum SettingsError {
+        /// `max_iterations` outside `Settings::MAX_ITERATIONS_RANGE`.
+        MaxIterations(u32),
+        /// `tolerance` not inside `Settings::TOLERANCE_BOUNDS` (NaN included).
+        Tolerance(f64),
+    }
+    impl core::fmt::Display for SettingsError {
+        fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+            match *self {
+                SettingsError::MaxIterations(n) => {
+                    let (lo, hi) = Settings::MAX_ITERATIONS_RANGE;
+                    write!(
+                        f, "max_iterations must be between {} and {}, found {}", lo, hi,
+                        n
+                    )
+                }
+                SettingsError::Tolerance(t) => {
+                    let (lo, hi) = Settings::TOLERANCE_BOUNDS;
+                    write!(
+                        f, "tolerance must be a number in ({}, {}), found {}", lo, hi, t
+                    )
+                }
+            }
+        }
+    }
     /// Fixed-size workspace; build it once, solve many times.
     #[derive(Clone, Debug)]
     pub struct Solver {
@@ -256,6 +322,8 @@ pub mod tiny {
         /// 1 + max(|d|, |h|) and 1 + |q| (infinity norms), set by `setup`.
         primal_scale: f64,
         dual_scale: f64,
+        /// The iteration bound and tolerance of the next solve.
+        settings: Settings,
         /// The finish's right-hand side, swept over the static columns (`forward_static`).
         forward: [f64; NK],
         /// The full path's finish: failed attempts in a row, solves since it was last tried in full.
@@ -460,6 +528,7 @@ pub mod tiny {
                 rc: [0.0; NI],
                 primal_scale: 1.0,
                 dual_scale: 1.0,
+                settings: Settings::DEFAULT,
                 forward: [0.0; NK],
                 finish_misses: 0,
                 finish_skipped: 0,
@@ -484,12 +553,33 @@ pub mod tiny {
         pub fn solution(&self) -> &Solution {
             &self.solution
         }
+        /// A zeroed workspace with these settings, or the setting refused.
+        pub fn with_settings(settings: Settings) -> Result<Self, SettingsError> {
+            let mut solver = Self::new();
+            solver.set_settings(settings)?;
+            Ok(solver)
+        }
+        /// The settings the next solve uses.
+        pub fn settings(&self) -> Settings {
+            self.settings
+        }
+        /// Sets the iteration bound and the tolerance for the next solves.
+        /// A value out of range is refused, not clamped: the solver keeps
+        /// its settings and says which one.
+        pub fn set_settings(&mut self, settings: Settings) -> Result<(), SettingsError> {
+            self.settings = settings.checked()?;
+            Ok(())
+        }
         /// Solves one instance: infeasible-start primal-dual interior point
-        /// with Mehrotra's predictor-corrector, at most MAX_ITERATIONS Newton steps.
+        /// with Mehrotra's predictor-corrector, at most `settings().max_iterations` Newton steps.
         /// On the dual path (`DUAL`), an active-set finish is tried first and at
         /// each new predicted active set; it counts as one step. Never
         /// allocates, never panics.
         pub fn solve(&mut self, p: &Params) -> &Solution {
+            self.solve_from(p, None)
+        }
+        /// `solve`, the finish trying `warm` (an active set) before its cold attempt.
+        fn solve_from(&mut self, p: &Params, warm: Option<&[bool; NI]>) -> &Solution {
             if !params_finite(p) {
                 self.solution.u = [[0.0; NU]; N];
                 self.solution.x = [[0.0; NX]; N];
@@ -515,7 +605,10 @@ pub mod tiny {
             let mut e_z = [0.0; NE];
             dynamics_mul(p, &self.z, &mut e_z);
             let follows = (0..NE)
-                .all(|i| abs(e_z[i] - self.d[i]) <= TOLERANCE * self.primal_scale);
+                .all(|i| {
+                    abs(e_z[i] - self.d[i])
+                        <= self.settings.tolerance * self.primal_scale
+                });
             if follows {
                 self.nu = [0.0; NE];
                 self.lam = [0.0; NI];
@@ -552,17 +645,26 @@ pub mod tiny {
                 }
                 // the guess is the unconstrained optimum when stationarity and the dynamics hold at it; the finish's first solve would find it again, so the rows it violates are held from the start
                 let r = self.summarise(p);
-                if r.objective.is_finite() && r.dual <= TOLERANCE * self.dual_scale
-                    && norm_inf(&self.res[NZ..NZ + NE]) <= TOLERANCE * self.primal_scale
+                if r.objective.is_finite()
+                    && r.dual <= self.settings.tolerance * self.dual_scale
+                    && norm_inf(&self.res[NZ..NZ + NE])
+                        <= self.settings.tolerance * self.primal_scale
                 {
                     for i in 0..NI {
                         held_first[i] = self.res[NZ + NE + i]
-                            > TOLERANCE * self.primal_scale;
+                            > self.settings.tolerance * self.primal_scale;
                     }
                     first_solved = true;
                 }
             }
             self.factor_static(p);
+            if let Some(active) = warm {
+                // the warm guess first: where the active set has not moved, its one factorisation ends the solve
+                if let Some(r) = self.full_finish(p, active, ACTIVE_SET_STEPS + 1) {
+                    self.extract(p, Status::Solved, 1, &r);
+                    return &self.solution;
+                }
+            }
             // the active-set finish from the unconstrained optimum (no row held, unless the guess was that optimum), before any interior-point step: the rows it violates are held next
             let steps = self.finish_steps();
             let finished = self
@@ -591,7 +693,7 @@ pub mod tiny {
                     status = Status::Infeasible;
                     break;
                 }
-                if iterations >= MAX_ITERATIONS {
+                if iterations >= self.settings.max_iterations {
                     break;
                 }
                 self.newton_step(p, &r, true);
@@ -619,6 +721,46 @@ pub mod tiny {
             }
             self.extract(p, status, iterations, &r);
             &self.solution
+        }
+        /// `solve`, with the finish first trying the previous solve's active
+        /// set shifted by one stage (receding-horizon MPC, whose stage is
+        /// the control period). The answer passes the same convergence test
+        /// as a cold solve's; only the time and the iteration count change.
+        pub fn solve_warm(&mut self, p: &Params) -> &Solution {
+            self.solve_warm_shifted(p, 1)
+        }
+        /// `solve_warm` with the active set shifted by `stages`: 1 when a
+        /// stage is the control period, 0 for a controller that solves
+        /// again within one stage (its stages keep their times), and the
+        /// last stage keeps its row's previous side. After a solve that did
+        /// not end Solved, or one with no row active, it is `solve`.
+        pub fn solve_warm_shifted(&mut self, p: &Params, stages: usize) -> &Solution {
+            match self.warm_active_set(stages) {
+                Some(active) => self.solve_from(p, Some(&active)),
+                None => self.solve_from(p, None),
+            }
+        }
+        /// The last solve's active rows (lam_i > s_i), each block of G
+        /// shifted by `stages`; None when it did not end Solved or held no row.
+        fn warm_active_set(&self, stages: usize) -> Option<[bool; NI]> {
+            /// Rows per stage of each block of G, in their order in lam.
+            const ROW_BLOCK_WIDTHS: [usize; 3usize] = [1, 1, 1];
+            if self.solution.info.status != Status::Solved {
+                return None;
+            }
+            let mut active = [false; NI];
+            let mut start = 0;
+            for &width in ROW_BLOCK_WIDTHS.iter() {
+                for j in 0..N {
+                    let from = if j + stages < N { j + stages } else { N - 1 };
+                    for c in 0..width {
+                        let i = start + from * width + c;
+                        active[start + j * width + c] = self.lam[i] > self.s[i];
+                    }
+                }
+                start += N * width;
+            }
+            if active.iter().any(|&a| a) { Some(active) } else { None }
         }
         /// Linear cost, equality and inequality right-hand sides, and the row scaling.
         fn setup(&mut self, p: &Params) {
@@ -1008,7 +1150,7 @@ pub mod tiny {
                         let keeps = if active[i] {
                             self.step[NZ + NE + i] >= 0.0
                         } else {
-                            excess <= TOLERANCE * primal_scale
+                            excess <= self.settings.tolerance * primal_scale
                         };
                         if !keeps {
                             active[i] = !active[i];
@@ -1382,7 +1524,8 @@ pub mod tiny {
         /// A residual at which refinement stops: REFINED_FRACTION of the
         /// test's tolerance at the smaller of its two scales.
         fn refined_enough(&self) -> f64 {
-            REFINED_FRACTION * TOLERANCE * self.primal_scale.min(self.dual_scale)
+            REFINED_FRACTION * self.settings.tolerance
+                * self.primal_scale.min(self.dual_scale)
         }
         /// The full test: primal residual, dual residual and gap, each
         /// relative to its scale; the dual residual no tighter than
@@ -1390,7 +1533,7 @@ pub mod tiny {
         /// a finite objective (with parameters near overflow the scales,
         /// and so the bounds, can be huge while the objective is not a number).
         fn converged(&self, r: &Residuals) -> bool {
-            let tol = TOLERANCE;
+            let tol = self.settings.tolerance;
             r.objective.is_finite() && r.primal <= tol * self.primal_scale
                 && r.gap <= tol * (1.0f64).max(abs(r.objective))
                 && (r.dual <= tol * self.dual_scale || r.dual <= self.rounding_floor(r))
@@ -1408,7 +1551,7 @@ pub mod tiny {
             }
             let floor = ROUNDING_FLOOR * f64::EPSILON
                 * norm_inf(&self.lam).max(norm_inf(&self.nu));
-            floor.min(ROUNDING_CAP * TOLERANCE * self.dual_scale)
+            floor.min(ROUNDING_CAP * self.settings.tolerance * self.dual_scale)
         }
         /// Farkas certificate from the multipliers: lam >= 0 with
         /// ||E'nu + G'lam|| (1 + ||z||_1) <= eps (-(d'nu + h'lam)).

@@ -30,7 +30,7 @@ pub(crate) fn dual_dispatch(is_dual: bool) -> TokenStream {
                 let mut polish = 0;
                 loop {
                     if self.converged(&r) { status = Status::Solved; break; }
-                    if iterations >= MAX_ITERATIONS { break; }
+                    if iterations >= self.settings.max_iterations { break; }
                     self.newton_step(p, &r, polish > 0);
                     polish += 1;
                     iterations += 1;
@@ -49,16 +49,36 @@ pub(crate) fn solve_method(
     dual_dispatch: &TokenStream,
     full_guess: &TokenStream,
     full_first_finish: &TokenStream,
+    warm_attempt: &TokenStream,
     polish: &TokenStream,
 ) -> TokenStream {
     let rate_reset = RateRowTokens::of(p).solution_reset;
-    quote! {
+    let doc = quote! {
         /// Solves one instance: infeasible-start primal-dual interior point
-        /// with Mehrotra's predictor-corrector, at most MAX_ITERATIONS Newton steps.
+        /// with Mehrotra's predictor-corrector, at most `settings().max_iterations` Newton steps.
         /// On the dual path (`DUAL`), an active-set finish is tried first and at
         /// each new predicted active set; it counts as one step. Never
         /// allocates, never panics.
-        pub fn solve(&mut self, p: &Params) -> &Solution {
+    };
+    // with a warm attempt, `solve` is the cold call of the one body
+    let head = if warm_attempt.is_empty() {
+        quote! {
+            #doc
+            pub fn solve(&mut self, p: &Params) -> &Solution
+        }
+    } else {
+        quote! {
+            #doc
+            pub fn solve(&mut self, p: &Params) -> &Solution {
+                self.solve_from(p, None)
+            }
+
+            /// `solve`, the finish trying `warm` (an active set) before its cold attempt.
+            fn solve_from(&mut self, p: &Params, warm: Option<&[bool; NI]>) -> &Solution
+        }
+    };
+    quote! {
+        #head {
             if !params_finite(p) {
                 self.solution.u = [[0.0; NU]; N];
                 self.solution.x = [[0.0; NX]; N];
@@ -74,6 +94,7 @@ pub(crate) fn solve_method(
             #dual_dispatch
             #full_guess
             self.factor_static(p);
+            #warm_attempt
             #full_first_finish
             self.initialise(p);
             let mut status = Status::MaxIterations;
@@ -82,7 +103,7 @@ pub(crate) fn solve_method(
             loop {
                 if self.converged(&r) { status = Status::Solved; break; }
                 if iterations > 0 && self.infeasible() { status = Status::Infeasible; break; }
-                if iterations >= MAX_ITERATIONS { break; }
+                if iterations >= self.settings.max_iterations { break; }
                 self.newton_step(p, &r, true);
                 iterations += 1;
                 r = self.residuals(p);

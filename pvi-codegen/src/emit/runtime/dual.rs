@@ -195,7 +195,7 @@ fn active_set_finish_method() -> TokenStream {
                 Self::m_mul(&self.partial, &lam, &mut m_lam);
                 let mut changed = false;
                 for i in 0..NI {
-                    let keeps = if active[i] { lam[i] >= 0.0 } else { self.c_dual[i] + m_lam[i] >= -TOLERANCE * primal_scale };
+                    let keeps = if active[i] { lam[i] >= 0.0 } else { self.c_dual[i] + m_lam[i] >= -self.settings.tolerance * primal_scale };
                     if !keeps {
                         active[i] = !active[i];
                         changed = true;
@@ -226,7 +226,7 @@ fn active_set_finish_method() -> TokenStream {
                     }
                 }
                 __pvi_comment!("the active rows held to the full test's tolerances: the residual, and lam' |G z - h| (the gap the test will see, and by which much the objective moves); or no pass left");
-                let held = worst <= TOLERANCE * primal_scale && abs(complementarity) <= TOLERANCE * objective_floor;
+                let held = worst <= self.settings.tolerance * primal_scale && abs(complementarity) <= self.settings.tolerance * objective_floor;
                 if held || pass == 2 { break; }
                 __pvi_comment!("refinement on the active rows: M_AA dlam_A = G_A z - h_A, [z; nu] -= H^-1 [G' dlam; 0] (half an H-solve)");
                 let mut dlam = [0.0; NI];
@@ -452,7 +452,7 @@ fn dual_iteration() -> TokenStream {
                 for i in 0..NI { self.r_dual[i] = self.s[i] - self.c_dual[i] - m_lam[i]; }
                 let gap = dot(&self.s, &self.lam);
                 let curvature = dot(&self.lam, &m_lam);
-                if norm_inf(&self.r_dual) <= TOLERANCE * primal_scale && gap <= TOLERANCE * (1.0f64).max(abs(f_unc) + abs(curvature)) {
+                if norm_inf(&self.r_dual) <= self.settings.tolerance * primal_scale && gap <= self.settings.tolerance * (1.0f64).max(abs(f_unc) + abs(curvature)) {
                     status = Status::Solved;
                     break;
                 }
@@ -460,7 +460,7 @@ fn dual_iteration() -> TokenStream {
                     status = Status::Infeasible;
                     break;
                 }
-                if iterations >= MAX_ITERATIONS { break; }
+                if iterations >= self.settings.max_iterations { break; }
                 let mu = gap / NI as f64;
                 for i in 0..NI { self.w[i] = self.s[i] / self.lam[i]; }
                 self.factor_dynamic();

@@ -150,7 +150,7 @@ fn full_finish_method(held_row_weight: f64) -> TokenStream {
                     let mut changed = false;
                     for i in 0..NI {
                         let excess = gz[i] - self.h[i];
-                        let keeps = if active[i] { self.step[NZ + NE + i] >= 0.0 } else { excess <= TOLERANCE * primal_scale };
+                        let keeps = if active[i] { self.step[NZ + NE + i] >= 0.0 } else { excess <= self.settings.tolerance * primal_scale };
                         if !keeps {
                             active[i] = !active[i];
                             changed = true;

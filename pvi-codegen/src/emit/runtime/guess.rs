@@ -52,11 +52,11 @@ pub(crate) fn full_guess(guesses: bool, full_first_finish: &TokenStream) -> Toke
                 __pvi_comment!("the guess is the unconstrained optimum when stationarity and the dynamics hold at it; the finish's first solve would find it again, so the rows it violates are held from the start");
                 let r = self.summarise(p);
                 if r.objective.is_finite()
-                    && r.dual <= TOLERANCE * self.dual_scale
-                    && norm_inf(&self.res[NZ..NZ + NE]) <= TOLERANCE * self.primal_scale
+                    && r.dual <= self.settings.tolerance * self.dual_scale
+                    && norm_inf(&self.res[NZ..NZ + NE]) <= self.settings.tolerance * self.primal_scale
                 {
                     for i in 0..NI {
-                        held_first[i] = self.res[NZ + NE + i] > TOLERANCE * self.primal_scale;
+                        held_first[i] = self.res[NZ + NE + i] > self.settings.tolerance * self.primal_scale;
                     }
                     first_solved = true;
                 }
@@ -70,7 +70,7 @@ pub(crate) fn full_guess(guesses: bool, full_first_finish: &TokenStream) -> Toke
         __pvi_comment!("the dynamics first (E z = d, the product's equality block): references that do not follow them make the guess neither the optimum nor the unconstrained one, and the rest of the product is skipped");
         let mut e_z = [0.0; NE];
         dynamics_mul(p, &self.z, &mut e_z);
-        let follows = (0..NE).all(|i| abs(e_z[i] - self.d[i]) <= TOLERANCE * self.primal_scale);
+        let follows = (0..NE).all(|i| abs(e_z[i] - self.d[i]) <= self.settings.tolerance * self.primal_scale);
         if follows {
         self.nu = [0.0; NE];
         self.lam = [0.0; NI];

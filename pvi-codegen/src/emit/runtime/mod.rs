@@ -12,8 +12,10 @@ mod kernels;
 mod newton;
 mod params;
 mod rate_rows;
+mod settings;
 mod soft_rows;
 mod types;
+mod warm_start;
 
 use super::dual_kernels::DualKernels;
 use super::factor::Factor;
@@ -72,23 +74,28 @@ pub(crate) fn module(
         (quote!(), quote!(), quote!())
     };
     let primal_products = guess::primal_products(kernels, paths.guess);
+    let (warm_methods, warm_attempt) = warm_start::warm_start_code(p, paths.full_finish);
     let solve = driver::solve_method(
         p,
         &driver::dual_dispatch(paths.dual),
         &guess::full_guess(paths.guess, &full_first_finish),
         &full_first_finish,
+        &warm_attempt,
         &polish,
     );
     let items = [
         constants::constants(p, kkt, factor, paths),
         params::params(p),
         types::result_types(p),
+        settings::settings_types(),
         types::solver_struct(paths),
         kernels::free_functions(kernels, &primal_products),
     ];
     let methods = [
         types::solver_new(p, paths),
+        settings::settings_methods(),
         solve,
+        warm_methods,
         driver::setup_method(p),
         dual_code,
         full_code,

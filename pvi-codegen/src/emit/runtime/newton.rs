@@ -96,7 +96,7 @@ pub(crate) fn start_and_residuals(paths: Paths) -> TokenStream {
             /// A residual at which refinement stops: REFINED_FRACTION of the
             /// test's tolerance at the smaller of its two scales.
             fn refined_enough(&self) -> f64 {
-                REFINED_FRACTION * TOLERANCE * self.primal_scale.min(self.dual_scale)
+                REFINED_FRACTION * self.settings.tolerance * self.primal_scale.min(self.dual_scale)
             }
         }
     } else {
@@ -165,7 +165,7 @@ pub(crate) fn start_and_residuals(paths: Paths) -> TokenStream {
         /// a finite objective (with parameters near overflow the scales,
         /// and so the bounds, can be huge while the objective is not a number).
         fn converged(&self, r: &Residuals) -> bool {
-            let tol = TOLERANCE;
+            let tol = self.settings.tolerance;
             r.objective.is_finite()
                 && r.primal <= tol * self.primal_scale
                 && r.gap <= tol * (1.0f64).max(abs(r.objective))
@@ -186,7 +186,7 @@ pub(crate) fn start_and_residuals(paths: Paths) -> TokenStream {
                 return 0.0;
             }
             let floor = ROUNDING_FLOOR * f64::EPSILON * norm_inf(&self.lam).max(norm_inf(&self.nu));
-            floor.min(ROUNDING_CAP * TOLERANCE * self.dual_scale)
+            floor.min(ROUNDING_CAP * self.settings.tolerance * self.dual_scale)
         }
     }
 }

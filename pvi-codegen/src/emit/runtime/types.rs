@@ -105,6 +105,8 @@ pub(crate) fn solver_struct(paths: Paths) -> TokenStream {
             /// 1 + max(|d|, |h|) and 1 + |q| (infinity norms), set by `setup`.
             primal_scale: f64,
             dual_scale: f64,
+            /// The iteration bound and tolerance of the next solve.
+            settings: Settings,
             #path_fields
             solution: Solution,
         }
@@ -151,6 +153,7 @@ pub(crate) fn solver_new(p: &Problem, paths: Paths) -> TokenStream {
                     rc: [0.0; NI],
                     primal_scale: 1.0,
                     dual_scale: 1.0,
+                    settings: Settings::DEFAULT,
                     #path_zeros
                     solution: Solution {
                         u: [[0.0; NU]; N],
