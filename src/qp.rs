@@ -59,6 +59,11 @@ pub trait MpcQp {
     /// Entry i of the offset c_j (j = 0..N-1) of affine dynamics
     /// x_{j+1} = Phi x_j + Gamma u_j + c_j; solvers without offsets ignore it.
     fn set_offset(&mut self, _j: usize, _i: usize, _v: f64) {}
+    /// Warm start: with `Some(stages)` each solve first tries the last
+    /// solve's active set shifted by `stages` (the generated
+    /// `solve_warm_shifted`), with `None` it solves cold (the default).
+    /// The statuses are a cold solve's; only the time changes.
+    fn set_warm_start(&mut self, _stages: Option<usize>) {}
     /// Solves; the status and the Newton steps taken.
     fn solve(&mut self) -> (QpStatus, u32);
     /// The last solve, or a solver behind it (the hard QP of a
@@ -85,6 +90,8 @@ macro_rules! impl_mpc_qp {
         pub struct $name {
             solver: ::std::boxed::Box<$($m)::+::Solver>,
             params: ::std::boxed::Box<$($m)::+::Params>,
+            /// The stages a warm solve shifts the last active set by; None: cold.
+            warm: ::core::option::Option<usize>,
         }
         impl $name {
             /// The solver and zeroed parameters.
@@ -92,6 +99,7 @@ macro_rules! impl_mpc_qp {
                 $name {
                     solver: ::std::boxed::Box::new($($m)::+::Solver::new()),
                     params: ::std::boxed::Box::default(),
+                    warm: None,
                 }
             }
         }
@@ -129,9 +137,13 @@ macro_rules! impl_mpc_qp {
             fn set_offset(&mut self, j: usize, i: usize, v: f64) {
                 if let Some(c) = self.params.stage_offset_mut(j) { c[i] = v; }
             }
+            fn set_warm_start(&mut self, stages: ::core::option::Option<usize>) { self.warm = stages; }
             fn solve(&mut self) -> ($crate::qp::QpStatus, u32) {
                 use $($m)::+ as m;
-                let info = self.solver.solve(&self.params).info;
+                let info = match self.warm {
+                    Some(stages) => self.solver.solve_warm_shifted(&self.params, stages).info,
+                    None => self.solver.solve(&self.params).info,
+                };
                 let status = match info.status {
                     m::Status::Solved => $crate::qp::QpStatus::Solved,
                     m::Status::MaxIterations => $crate::qp::QpStatus::MaxIterations,
@@ -235,6 +247,10 @@ impl<H: MpcQp, S: MpcQp> MpcQp for SoftFallback<H, S> {
     fn set_offset(&mut self, j: usize, i: usize, v: f64) {
         self.hard.set_offset(j, i, v);
         self.soft.set_offset(j, i, v);
+    }
+    fn set_warm_start(&mut self, stages: Option<usize>) {
+        self.hard.set_warm_start(stages);
+        self.soft.set_warm_start(stages);
     }
     fn solve(&mut self) -> (QpStatus, u32) {
         let (status, iterations) = self.hard.solve();

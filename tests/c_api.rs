@@ -114,7 +114,30 @@ fn check_no_std(lib: &Path) {
     );
 }
 
+/// How the C driver solves: cold at the spec's settings, or with
+/// `Settings` (max_iterations, tolerance) set and, with `warm`, every solve warm.
+#[derive(Clone, Copy)]
+struct Driving {
+    settings: Option<(u32, f64)>,
+    warm: bool,
+}
+
+const COLD: Driving = Driving {
+    settings: None,
+    warm: false,
+};
+
 fn roundtrip(spec: &str, solver: &mut dyn GeneratedSolver, instances: usize) {
+    roundtrip_driven(spec, solver, instances, COLD)
+}
+
+/// The C driver against `solver` (its settings already those of `driving`).
+fn roundtrip_driven(
+    spec: &str,
+    solver: &mut dyn GeneratedSolver,
+    instances: usize,
+    driving: Driving,
+) {
     let (p, dir, lib) = build(spec);
     check_header(&dir, &p.name);
     check_no_std(&lib);
@@ -150,7 +173,16 @@ fn roundtrip(spec: &str, solver: &mut dyn GeneratedSolver, instances: usize) {
     // through a file: a pipe both ways would fill up and stall both sides
     let input_file = dir.join("instances.txt");
     std::fs::write(&input_file, input).unwrap();
-    let out = Command::new(&exe)
+    let mut command = Command::new(&exe);
+    if let Some((max_iterations, tolerance)) = driving.settings {
+        command
+            .arg(max_iterations.to_string())
+            .arg(format!("{tolerance:e}"));
+        if driving.warm {
+            command.arg("warm");
+        }
+    }
+    let out = command
         .stdin(Stdio::from(std::fs::File::open(&input_file).unwrap()))
         .output()
         .unwrap();
@@ -165,7 +197,11 @@ fn roundtrip(spec: &str, solver: &mut dyn GeneratedSolver, instances: usize) {
     let (mut solved, mut invalid) = (0, 0);
     for (inst, line) in cases.iter().zip(&lines) {
         let v: Vec<f64> = line.split(' ').map(|t| t.parse().unwrap()).collect();
-        let ours = solver.solve_instance(inst);
+        let ours = if driving.warm {
+            solver.solve_warm_timed(inst, 1).0
+        } else {
+            solver.solve_instance(inst)
+        };
         let status = match ours.status.unwrap() {
             verify::Status::Solved => 0.0,
             verify::Status::MaxIterations => 1.0,
@@ -199,6 +235,19 @@ fn roundtrip(spec: &str, solver: &mut dyn GeneratedSolver, instances: usize) {
 fn panda_pvi_from_c_is_the_rust_solver_and_the_example_runs() {
     pvi_codegen::adapt_solver!(PandaPvi, pvi_generated::panda_pvi);
     roundtrip("panda_pvi.toml", &mut PandaPvi::new(), 300);
+    // the settings and warm start through C: the same bits as in Rust
+    let (max_iterations, tolerance) = (12, 1e-7);
+    let mut warm = PandaPvi::new();
+    let settings = pvi_generated::panda_pvi::Settings {
+        max_iterations,
+        tolerance,
+    };
+    warm.solver().set_settings(settings).unwrap();
+    let driving = Driving {
+        settings: Some((max_iterations, tolerance)),
+        warm: true,
+    };
+    roundtrip_driven("panda_pvi.toml", &mut warm, 300, driving);
     let (_, dir, lib) = build("panda_pvi.toml");
     let exe = dir.join("example");
     run(

@@ -31,6 +31,7 @@ fn controller_step_does_not_allocate() {
         f_mod_rate_limit: 0.0,
         barrier: Default::default(),
         gain_variation: false,
+        warm_start: true,
     };
     let reference = Trajectory::line(
         Vector3::new(0.358, -0.2, 0.395),

@@ -6,6 +6,8 @@
 //! Panda solver's worst case over 10,000 instances with its iteration
 //! histogram, then criterion's measurements on the Panda family.
 //!
+//! A warm-start table follows: closed-loop sequences solved cold and warm.
+//!
 //! With `--features osqp` (OSQP 0.6, the C library built by cmake) a second
 //! table times OSQP at eps 1e-5 and 1e-7 on the same instances, cold-started,
 //! with its accuracy.
@@ -20,6 +22,7 @@ mod common;
 mod daqp;
 #[cfg(feature = "osqp")]
 mod osqp;
+mod warm;
 
 use common::{accuracy, best_of_three_us, check_reference, instances, spec};
 use criterion::{black_box, Criterion};
@@ -40,6 +43,7 @@ pvi_codegen::adapt_solver!(ExtremeWeights, pvi_generated::test_specs::extreme_we
 pvi_codegen::adapt_solver!(Looped, pvi_generated::test_specs::looped_stagewise);
 pvi_codegen::adapt_solver!(Unrolled, pvi_generated::test_specs::unrolled_stagewise);
 pvi_codegen::adapt_solver!(BoxOnly, pvi_generated::test_specs::box_only);
+pvi_codegen::adapt_solver!(PandaPviRate, pvi_generated::panda_pvi_rate);
 
 /// One Clarabel configuration on one family: solve-only and setup + solve
 /// times (best of three each) and its accuracy.
@@ -164,6 +168,34 @@ fn main() {
         let insts = instances(&spec(name), count, 77_000);
         family(name, &format!("{label}, mixed"), solver.as_mut(), &insts);
     }
+    warm::header();
+    warm::warm_family("panda_pvi.toml", &mut PandaPvi::new(), &mut PandaPvi::new());
+    warm::warm_family(
+        "panda_pvi_rate.toml",
+        &mut PandaPviRate::new(),
+        &mut PandaPviRate::new(),
+    );
+    warm::warm_family("di2d.toml", &mut Di2d::new(), &mut Di2d::new());
+    warm::warm_family(
+        "tests/bounded_rows.toml",
+        &mut BoundedRows::new(),
+        &mut BoundedRows::new(),
+    );
+    warm::warm_family(
+        "tests/time_varying_affine.toml",
+        &mut TimeVarying::new(),
+        &mut TimeVarying::new(),
+    );
+    warm::warm_family(
+        "tests/per_stage_bounded.toml",
+        &mut PerStage::new(),
+        &mut PerStage::new(),
+    );
+    warm::warm_family(
+        "tests/box_only.toml",
+        &mut BoxOnly::new(),
+        &mut BoxOnly::new(),
+    );
     #[cfg(feature = "osqp")]
     {
         println!("\n| family | OSQP eps | generated median / p99 [us] | its error objective / solution | OSQP solve median / p99 [us] | OSQP setup + solve median / p99 [us] | its error | OSQP solve / generated | not solved (of those checked) |");

@@ -37,9 +37,22 @@ int main(void) {
     for (int j = 0; j < PANDA_PVI_N; j++) {
         p.b[j][0] = 0.05;
     }
+    /* runtime settings: checked, never clamped */
+    if (panda_pvi_set_settings(solver, 0, 1e-9) != PANDA_PVI_SETTINGS_BAD_MAX_ITERATIONS
+        || panda_pvi_set_settings(solver, 50, 1e-8) != PANDA_PVI_SETTINGS_OK) {
+        fprintf(stderr, "settings not checked\n");
+        return 1;
+    }
     int32_t status = panda_pvi_solve(solver, &p, &s);
     if (status != PANDA_PVI_SOLVED) {
         fprintf(stderr, "status %d\n", (int)status);
+        return 1;
+    }
+    /* the next period: x_0 moved a little, the active set kept (stages 0) */
+    p.x0[0] += 0.001;
+    status = panda_pvi_solve_warm(solver, &p, &s, 0);
+    if (status != PANDA_PVI_SOLVED) {
+        fprintf(stderr, "warm status %d\n", (int)status);
         return 1;
     }
     printf("solved in %d iterations; u_0 = [%.6f, %.6f, %.6f]; x_1 = %.6f (row: x <= 0.05); objective %.6f\n",

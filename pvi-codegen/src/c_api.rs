@@ -223,8 +223,12 @@ path = "src/lib.rs"
 [profile.dev]
 panic = "abort"
 
+# one link-time-optimised object: the staticlib then holds only what the C
+# functions reach, and no object of core that refers to unwinding
 [profile.release]
 panic = "abort"
+lto = true
+codegen-units = 1
 
 # not part of an enclosing workspace
 [workspace]
@@ -357,6 +361,11 @@ extern "C" {{
 #define {upper}_INFEASIBLE 2
 #define {upper}_INVALID_INPUT 3
 
+/* {name}_set_settings: accepted, or which setting was refused */
+#define {upper}_SETTINGS_OK 0
+#define {upper}_SETTINGS_BAD_MAX_ITERATIONS 1
+#define {upper}_SETTINGS_BAD_TOLERANCE 2
+
 /** The runtime parameters of one QP instance. */
 typedef struct {{
 {params}}} {name}_params;
@@ -392,6 +401,16 @@ void {name}_params_default({name}_params *params);
 /** Solves; returns the status (also in solution->info.status). Never
  * allocates; a non-finite parameter gives {upper}_INVALID_INPUT. */
 int32_t {name}_solve({name}_solver *solver, const {name}_params *params, {name}_solution *solution);
+/** {name}_solve, the finish first trying the last solve's active set
+ * shifted by `stages` (1 when a stage is the control period, 0 to keep
+ * the stages). The same statuses; only the time changes. */
+int32_t {name}_solve_warm({name}_solver *solver, const {name}_params *params, {name}_solution *solution, uint32_t stages);
+/** Sets the iteration bound (1 to 1000) and the tolerance (in (0, 1)) of
+ * the next solves: {upper}_SETTINGS_OK, or the setting refused (the
+ * solver keeps its settings; 3 for a NULL solver). */
+int32_t {name}_set_settings({name}_solver *solver, uint32_t max_iterations, double tolerance);
+/** The settings the next solve uses (the spec's until set). */
+void {name}_get_settings(const {name}_solver *solver, uint32_t *max_iterations, double *tolerance);
 
 #ifdef __cplusplus
 }}
@@ -465,10 +484,55 @@ pub unsafe extern "C" fn {name}_solve(
     params: *const {name}_params,
     solution: *mut {name}_solution,
 ) -> i32 {{
+    solve_with(solver, params, solution, None)
+}}
+
+/// Solves warm, the active set shifted by `stages`; the status as `{name}_solve`.
+#[no_mangle]
+pub unsafe extern "C" fn {name}_solve_warm(
+    solver: *mut {name}_solver,
+    params: *const {name}_params,
+    solution: *mut {name}_solution,
+    stages: u32,
+) -> i32 {{
+    solve_with(solver, params, solution, Some(stages as usize))
+}}
+
+/// Sets the settings: 0, or 1 / 2 for the refused iteration bound /
+/// tolerance, 3 for a NULL solver.
+#[no_mangle]
+pub unsafe extern "C" fn {name}_set_settings(solver: *mut {name}_solver, max_iterations: u32, tolerance: f64) -> i32 {{
+    let Some(handle) = solver.as_mut() else {{ return 3 }};
+    match handle.solver.set_settings(m::Settings {{ max_iterations, tolerance }}) {{
+        Ok(()) => 0,
+        Err(m::SettingsError::MaxIterations(_)) => 1,
+        Err(m::SettingsError::Tolerance(_)) => 2,
+    }}
+}}
+
+/// The settings of the next solve, into the non-NULL pointers.
+#[no_mangle]
+pub unsafe extern "C" fn {name}_get_settings(solver: *const {name}_solver, max_iterations: *mut u32, tolerance: *mut f64) {{
+    let Some(handle) = solver.as_ref() else {{ return }};
+    let settings = handle.solver.settings();
+    if let Some(out) = max_iterations.as_mut() {{ *out = settings.max_iterations; }}
+    if let Some(out) = tolerance.as_mut() {{ *out = settings.tolerance; }}
+}}
+
+/// `{name}_solve` and `{name}_solve_warm` (with `warm` stages).
+unsafe fn solve_with(
+    solver: *mut {name}_solver,
+    params: *const {name}_params,
+    solution: *mut {name}_solution,
+    warm: Option<usize>,
+) -> i32 {{
     let (Some(handle), Some(params), Some(solution)) = (solver.as_mut(), params.as_ref(), solution.as_mut()) else {{
         return 3;
     }};
-{copy_in}    let s = handle.solver.solve(&handle.params);
+{copy_in}    let s = match warm {{
+        Some(stages) => handle.solver.solve_warm_shifted(&handle.params, stages),
+        None => handle.solver.solve(&handle.params),
+    }};
 {copy_out}    solution.objective = s.objective;
     solution.info = {name}_info {{
         status: status_code(s.info.status),

@@ -45,7 +45,27 @@ class Solver:
         self.name = name
         self.shapes = {field: tuple(shape) for field, shape in self._native.shapes()}
 
-    def solve(self, params):
+    @property
+    def settings(self):
+        """{"max_iterations": ..., "tolerance": ...} of the next solve (the spec's until set)."""
+        max_iterations, tolerance = self._native.settings()
+        return {"max_iterations": max_iterations, "tolerance": tolerance}
+
+    def set_settings(self, max_iterations=None, tolerance=None):
+        """Sets either setting (the other kept); ValueError, naming it, for
+        a value out of range, and the settings stay as they were."""
+        current = self.settings
+        max_iterations = current["max_iterations"] if max_iterations is None else max_iterations
+        if not isinstance(max_iterations, int) or isinstance(max_iterations, bool) or not 0 <= max_iterations < 2**32:
+            raise ValueError(f"max_iterations must be an integer between 1 and 1000, found {max_iterations!r}")
+        tolerance = current["tolerance"] if tolerance is None else float(tolerance)
+        self._native.set_settings(max_iterations, tolerance)
+
+    def solve(self, params, warm=None):
+        """Solves; with ``warm`` (stages, 0 or more) the finish first tries
+        the last solve's active set shifted by that many stages."""
+        if warm is not None and (not isinstance(warm, int) or isinstance(warm, bool) or warm < 0):
+            raise ValueError(f"warm must be a number of stages (an integer >= 0), found {warm!r}")
         fields = []
         for field, value in params.items():
             if field not in self.shapes:
@@ -56,7 +76,7 @@ class Solver:
                     f"{self.name}: field `{field}` has shape {array.shape}, expected {self.shapes[field]}"
                 )
             fields.append((field, array.ravel().tolist()))
-        return Result(*self._native.solve(fields))
+        return Result(*self._native.solve(fields, warm))
 
 
 def _solver_class(name):

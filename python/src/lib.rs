@@ -25,7 +25,12 @@ type Array = (String, Vec<usize>, Vec<f64>);
 /// One generated module behind a common face.
 trait AnySolver: Send + Sync {
     fn params_shapes(&self) -> Vec<Shape>;
-    fn solve(&mut self, fields: &[(String, Vec<f64>)]) -> Outcome;
+    /// Solves cold, or warm with the last active set shifted by `warm` stages.
+    fn solve(&mut self, fields: &[(String, Vec<f64>)], warm: Option<usize>) -> Outcome;
+    /// (max_iterations, tolerance) of the next solve.
+    fn settings(&self) -> (u32, f64);
+    /// Sets them, or the generated module's message for the refused one.
+    fn set_settings(&mut self, max_iterations: u32, tolerance: f64) -> Result<(), String>;
 }
 
 /// A solve's result: status name, iterations, objective, arrays.
@@ -71,7 +76,15 @@ macro_rules! solver {
                 }
                 out
             }
-            fn solve(&mut self, fields: &[(String, Vec<f64>)]) -> Outcome {
+            fn settings(&self) -> (u32, f64) {
+                let s = self.0.settings();
+                (s.max_iterations, s.tolerance)
+            }
+            fn set_settings(&mut self, max_iterations: u32, tolerance: f64) -> Result<(), String> {
+                use $($m)::+ as m;
+                self.0.set_settings(m::Settings { max_iterations, tolerance }).map_err(|e| e.to_string())
+            }
+            fn solve(&mut self, fields: &[(String, Vec<f64>)], warm: Option<usize>) -> Outcome {
                 use $($m)::+ as m;
                 let p = &mut *self.1;
                 *p = m::Params::default();
@@ -92,7 +105,10 @@ macro_rules! solver {
                         _ => {}
                     }
                 }
-                let s = self.0.solve(&self.1);
+                let s = match warm {
+                    Some(stages) => self.0.solve_warm_shifted(&self.1, stages),
+                    None => self.0.solve(&self.1),
+                };
                 let flat = |rows: &[[f64; m::NU]]| rows.iter().flatten().copied().collect::<Vec<f64>>();
                 let mut arrays = vec![
                     ("u".to_owned(), vec![m::N, m::NU], flat(&s.u)),
@@ -178,11 +194,26 @@ impl NativeSolver {
         self.inner.params_shapes()
     }
 
-    /// Solves with the given fields (flat, row-major; missing ones zero):
+    /// Solves with the given fields (flat, row-major; missing ones zero),
+    /// warm when `warm` gives the stages to shift the last active set by:
     /// (status, iterations, objective, [(name, shape, flat values)]).
-    fn solve(&mut self, fields: Vec<(String, Vec<f64>)>) -> (String, u32, f64, Vec<Array>) {
-        let o = self.inner.solve(&fields);
+    #[pyo3(signature = (fields, warm=None))]
+    fn solve(&mut self, fields: Vec<(String, Vec<f64>)>, warm: Option<usize>) -> (String, u32, f64, Vec<Array>) {
+        let o = self.inner.solve(&fields, warm);
         (o.status.to_owned(), o.iterations, o.objective, o.arrays)
+    }
+
+    /// (max_iterations, tolerance) of the next solve.
+    fn settings(&self) -> (u32, f64) {
+        self.inner.settings()
+    }
+
+    /// Sets the iteration bound and the tolerance; ValueError, naming the
+    /// setting, for a value out of range (the settings stay as they were).
+    fn set_settings(&mut self, max_iterations: u32, tolerance: f64) -> PyResult<()> {
+        self.inner
+            .set_settings(max_iterations, tolerance)
+            .map_err(pyo3::exceptions::PyValueError::new_err)
     }
 }
 

@@ -51,6 +51,29 @@ def test_rate_rows_bound_the_first_change():
     assert r.y_rate_lower.shape == r.u.shape
 
 
+def test_settings_are_checked_and_warm_start_keeps_the_answer():
+    phi, gamma = double_integrator(3)
+    cold, warm = pvi.solvers.panda_pvi.Solver(), pvi.solvers.panda_pvi.Solver()
+    assert cold.settings["max_iterations"] == 30
+    for bad in [{"max_iterations": 0}, {"max_iterations": 1001}, {"tolerance": 0.0}, {"tolerance": float("nan")}, {"max_iterations": 2.5}]:
+        with pytest.raises(ValueError, match="max_iterations|tolerance"):
+            cold.set_settings(**bad)
+    assert cold.settings == {"max_iterations": 30, "tolerance": 1e-9}
+    cold.set_settings(tolerance=1e-8)
+    warm.set_settings(tolerance=1e-8)
+    assert warm.settings["tolerance"] == 1e-8
+    n = cold.shapes["b"][0]
+    a = np.zeros((1, 6))
+    a[0, 0] = 1.0
+    for k in range(5):
+        params = {"phi": phi, "gamma": gamma, "x0": [0.1 + 0.002 * k, 0, 0, 0, 0, 0], "a": a, "b": np.full((n, 1), 0.05)}
+        c, w = cold.solve(params), warm.solve(params, warm=0)
+        assert c.status == w.status == "Solved"
+        assert np.allclose(c.u, w.u, atol=1e-8) and w.y.max() > 0
+    with pytest.raises(ValueError, match="warm"):
+        warm.solve(params, warm=-1)
+
+
 def test_non_finite_input_is_a_status_and_a_wrong_shape_a_value_error():
     s = pvi.solvers.di2d.Solver()
     phi, gamma = double_integrator(2)

@@ -213,6 +213,10 @@ pub struct Settings<const D: usize> {
     /// The QP's inputs are the relative changes of the 2D impedance gains
     /// instead of a force (a solver with NU = 2D; see [`gain_variation`]).
     pub gain_variation: bool,
+    /// Each tick's QP starts its finish from the last tick's active set,
+    /// unshifted: a tick is far shorter than a stage, so the stages keep
+    /// their times (`MpcQp::set_warm_start(Some(0))`).
+    pub warm_start: bool,
 }
 
 /// What went wrong in one control period (bit flags; empty when all is well).
@@ -390,6 +394,8 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
                 step: settings.prediction_step,
             });
         }
+        let mut qp = qp;
+        qp.set_warm_start(settings.warm_start.then_some(0));
         let mut mpc = CartesianMpc {
             qp,
             settings,

@@ -18,6 +18,7 @@ fn mpc_with(absolute_damping: bool, acceleration_metric: bool) -> CartesianMpc<D
         f_mod_rate_limit: 0.0,
         barrier: Default::default(),
         gain_variation: false,
+        warm_start: true,
     };
     let reference = Trajectory::line(Vector2::zeros(), Vector2::new(4.0, 2.0), 0.0, 10.0);
     CartesianMpc::new(Di2dQp::default(), settings, reference, &[]).unwrap()
@@ -166,6 +167,7 @@ fn recording(
         f_mod_rate_limit: 0.0,
         barrier: Default::default(),
         gain_variation: false,
+        warm_start: true,
     };
     let reference = Trajectory::new(&[
         (0.0, Vector2::new(0.0, 0.0)),

@@ -112,6 +112,9 @@ pub struct Metrics {
     pub solve_us_best: Stats,
     /// (see `solve_us_best`)
     pub tick_us_best: Stats,
+    /// `solve_us_best` over the constrained solves alone: the periods
+    /// whose solve held a row or stepped (at least one iteration).
+    pub constrained_solve_us_best: Stats,
     /// Controlled runs behind the best-of times.
     pub timing_runs: usize,
     /// How the controlled runs spaced their ticks (`sim::pace`).
@@ -209,6 +212,11 @@ pub fn compute(id: &str, run: &RunResult, dt: f64) -> Metrics {
     let tick: Vec<f64> = samples.iter().map(|s| s.tick_us).collect();
     let solve_best: Vec<f64> = samples.iter().map(|s| s.solve_us_best).collect();
     let tick_best: Vec<f64> = samples.iter().map(|s| s.tick_us_best).collect();
+    let constrained_best: Vec<f64> = samples
+        .iter()
+        .filter(|s| s.iterations > 0)
+        .map(|s| s.solve_us_best)
+        .collect();
     Metrics {
         id: id.to_owned(),
         d_min,
@@ -229,6 +237,7 @@ pub fn compute(id: &str, run: &RunResult, dt: f64) -> Metrics {
         tick_us: Stats::of(&tick),
         solve_us_best: Stats::of(&solve_best),
         tick_us_best: Stats::of(&tick_best),
+        constrained_solve_us_best: Stats::of(&constrained_best),
         timing_runs: run.timing_runs,
         pace: run.pace.name(),
         iterations_max: samples.iter().map(|s| s.iterations).max().unwrap_or(0),

@@ -175,6 +175,7 @@ fn settings<const D: usize>(s: &Scenario) -> Settings<D> {
         f_mod_rate_limit: 0.0,
         barrier: s.barrier,
         gain_variation: s.gain_variation,
+        warm_start: s.warm_start,
     }
 }
 

@@ -182,6 +182,9 @@ struct File {
     linearisation: Option<String>,
     /// The barrier rows keep their n' pdot / gamma term (default true).
     barrier_velocity_term: Option<bool>,
+    /// Each tick's QP is warm-started from the last tick's active set
+    /// (default true; false solves every QP cold).
+    warm_start: Option<bool>,
     /// Time constant of a first-order filter on the measured joint
     /// velocities (s; default 0, unfiltered).
     velocity_filter: Option<f64>,
@@ -246,6 +249,8 @@ pub struct Scenario {
     pub acceleration_metric: bool,
     /// The 1-step QP varies the impedance gains instead of adding a force.
     pub gain_variation: bool,
+    /// Each tick's QP is warm-started from the last tick's active set.
+    pub warm_start: bool,
     /// Where the barrier is linearised, and whether its rows keep the velocity term.
     pub barrier: BarrierForm,
     /// Time constant of the joint-velocity measurement's filter (s; 0: none).
@@ -483,6 +488,7 @@ impl Scenario {
             absolute_damping,
             acceleration_metric,
             gain_variation,
+            warm_start: f.warm_start.unwrap_or(true),
             barrier: BarrierForm {
                 linearisation,
                 velocity_term: f.barrier_velocity_term.unwrap_or(true),

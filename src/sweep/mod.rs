@@ -245,7 +245,7 @@ pub fn run_points(
 pub type MetricOf = fn(&Metrics) -> f64;
 
 /// The metrics in sweep.csv, after the axes' columns: (column, value of a run).
-pub const COLUMNS: [(&str, MetricOf); 17] = [
+pub const COLUMNS: [(&str, MetricOf); 18] = [
     ("d_min_m", |m| m.d_min),
     ("t_dur_s", |m| m.t_dur),
     ("mae_position_m", |m| m.mae_position),
@@ -267,6 +267,9 @@ pub const COLUMNS: [(&str, MetricOf); 17] = [
     ("solve_us_median", |m| m.solve_us.median),
     ("solve_us_p99", |m| m.solve_us.p99),
     ("tick_us_p99", |m| m.tick_us.p99),
+    ("constrained_solve_us_best_median", |m| {
+        m.constrained_solve_us_best.median
+    }),
 ];
 
 /// sweep.csv: one line per point, the axes' values then [`COLUMNS`] and

@@ -201,8 +201,8 @@ fn workspace_bytes(p: &Problem, kkt: &Kkt, factor: &Factor, paths: Paths) -> usi
         0
     };
     // a_s, row_scale; q, z; d, nu; nine NI arrays; l, partial; eight NK
-    // arrays; the two scales
-    let mut words = na * nc * nx + na * nc + 2 * nz + 2 * ne + 9 * ni + nl + np + 8 * nk + 2;
+    // arrays; the two scales; the settings (an f64 and a u32, padded)
+    let mut words = na * nc * nx + na * nc + 2 * nz + 2 * ne + 9 * ni + nl + np + 8 * nk + 2 + 2;
     let mut small = 0;
     if paths.full_finish {
         // forward; finish_misses, finish_skipped
