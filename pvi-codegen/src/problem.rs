@@ -259,6 +259,15 @@ impl Problem {
     pub fn rate_row_offset(&self) -> usize {
         self.horizon * self.state_rows + self.num_bound_rows() + self.num_slacks()
     }
+    /// Whether every instance has a feasible point, whatever its
+    /// parameters: no hard state row (none, or all soft: a slack meets any
+    /// row), and not both input bounds and rate rows (bounds alone are met
+    /// inside the box, rate rows alone by u_j = u_prev; together they miss
+    /// each other when u_prev is far outside the box).
+    pub fn always_feasible(&self) -> bool {
+        (self.state_rows == 0 || self.soft_rows.is_some())
+            && !(self.input_bounds.is_some() && self.input_rate.is_some())
+    }
     /// Upper plus lower input-bound rows.
     pub fn num_bound_rows(&self) -> usize {
         if self.input_bounds.is_some() {

@@ -198,7 +198,11 @@ impl NativeSolver {
     /// warm when `warm` gives the stages to shift the last active set by:
     /// (status, iterations, objective, [(name, shape, flat values)]).
     #[pyo3(signature = (fields, warm=None))]
-    fn solve(&mut self, fields: Vec<(String, Vec<f64>)>, warm: Option<usize>) -> (String, u32, f64, Vec<Array>) {
+    fn solve(
+        &mut self,
+        fields: Vec<(String, Vec<f64>)>,
+        warm: Option<usize>,
+    ) -> (String, u32, f64, Vec<Array>) {
         let o = self.inner.solve(&fields, warm);
         (o.status.to_owned(), o.iterations, o.objective, o.arrays)
     }

@@ -63,6 +63,10 @@ pub mod tiny {
     const REFINEMENT_STEPS: u32 = 0u32;
     const DELTA: f64 = 0.0000000000001;
     const INFEASIBILITY_TOLERANCE: f64 = 1e-3;
+    /// Every instance of the family has a feasible point
+    /// (`Problem::always_feasible`): an infeasibility certificate would be
+    /// false, so none is looked for.
+    const ALWAYS_FEASIBLE: bool = false;
     const STEP_FRACTION: f64 = 0.99;
     /// The dual residual sums G'lam and E'nu, each rounded to about eps
     /// times its size: with multipliers so large that this rounding
@@ -1561,7 +1565,7 @@ pub mod tiny {
         /// multipliers grow along a certificate and it does.
         /// Uses the residuals of the current iterate: E'nu + G'lam = r_z - q - P z.
         fn infeasible(&mut self) -> bool {
-            if NI == 0 {
+            if NI == 0 || ALWAYS_FEASIBLE {
                 return false;
             }
             let mut pz = [0.0; NZ];

@@ -28,6 +28,7 @@ pub(crate) fn constants(p: &Problem, kkt: &Kkt, factor: &Factor, paths: Paths) -
     let max_iter = p.settings.max_iterations;
     let tol = lit(p.settings.tolerance);
     let refine = p.settings.refinement_steps;
+    let always_feasible = p.always_feasible();
     let delta = lit(DYNAMIC_REGULARISATION);
     let q_w = matrix_tokens(&p.state_weight);
     let r_w = matrix_tokens(&p.input_weight);
@@ -89,6 +90,10 @@ pub(crate) fn constants(p: &Problem, kkt: &Kkt, factor: &Factor, paths: Paths) -
         const REFINEMENT_STEPS: u32 = #refine;
         const DELTA: f64 = #delta;
         const INFEASIBILITY_TOLERANCE: f64 = 1e-3;
+        /// Every instance of the family has a feasible point
+        /// (`Problem::always_feasible`): an infeasibility certificate would be
+        /// false, so none is looked for.
+        const ALWAYS_FEASIBLE: bool = #always_feasible;
         const STEP_FRACTION: f64 = 0.99;
         /// The dual residual sums G'lam and E'nu, each rounded to about eps
         /// times its size: with multipliers so large that this rounding

@@ -318,6 +318,7 @@ fn lagrangian_methods() -> TokenStream {
         /// The Farkas test of the full method at (z(lam), nu(lam), lam), where
         /// E'nu + G'lam = -(P z + q): checked every tenth iteration, as it costs an H-solve.
         fn dual_infeasible(&mut self, p: &Params) -> bool {
+            if ALWAYS_FEASIBLE { return false; }
             self.recover(p, false);
             let mut pz = [0.0; NZ];
             hessian_mul(&self.z, &mut pz);

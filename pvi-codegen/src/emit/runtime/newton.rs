@@ -235,7 +235,7 @@ pub(crate) fn step_methods(p: &Problem) -> TokenStream {
         /// multipliers grow along a certificate and it does.
         /// Uses the residuals of the current iterate: E'nu + G'lam = r_z - q - P z.
         fn infeasible(&mut self) -> bool {
-            if NI == 0 { return false; }
+            if NI == 0 || ALWAYS_FEASIBLE { return false; }
             let mut pz = [0.0; NZ];
             hessian_mul(&self.z, &mut pz);
             for i in 0..NZ { self.kres[i] = self.res[i] - self.q[i] - pz[i]; }
