@@ -204,6 +204,11 @@ fn workspace_bytes(p: &Problem, kkt: &Kkt, factor: &Factor, paths: Paths) -> usi
     // arrays; the two scales; the settings (an f64 and a u32, padded)
     let mut words = na * nc * nx + na * nc + 2 * nz + 2 * ne + 9 * ni + nl + np + 8 * nk + 2 + 2;
     let mut small = 0;
+    if !paths.dual {
+        // the static-factor cache: its key, and its flag
+        words += runtime::static_cache_words(p);
+        small += 1;
+    }
     if paths.full_finish {
         // forward; finish_misses, finish_skipped
         words += nk;

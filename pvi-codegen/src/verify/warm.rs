@@ -4,10 +4,16 @@
 //! both are kept for the benchmarks.
 
 use super::instances::{draw, Knobs};
+use super::{reference_solve, Outcome, Status};
 use super::{solution_distance, Activity, Bars, GeneratedSolver, Instance};
-use super::{Outcome, Status};
 use crate::problem::Problem;
 use pvi_stats::{Rng, Summary};
+
+/// The objective bar against Clarabel along sequences: the check is for
+/// answers a reused solver gets wrong (a stale factor is off by far more),
+/// and interior-point solves whose polish missed sit near the default
+/// 1e-7 bar of the equivalence suites (docs/performance.md).
+const REFERENCE_OBJECTIVE: f64 = 1e-6;
 
 /// Relative size of the disturbance added to each step's new x_0: the
 /// plant never follows the prediction exactly, so the active set moves.
@@ -72,6 +78,15 @@ pub struct WarmReport {
     pub worst_solution: f64,
     /// Steps after a solved step with a row active: the warm guess was tried.
     pub guessed: usize,
+    /// Steps where the cold solve claimed an answer (Solved or Infeasible)
+    /// that is not Clarabel's (its status, or the objective and solution
+    /// beyond `bars`), over the steps Clarabel settled: a solver reused
+    /// along a sequence (its static factor kept, its finish's memory) must
+    /// answer as a fresh one would.
+    pub reference_disagreements: usize,
+    /// Steps Clarabel settled and the cold solve did not (MaxIterations):
+    /// a stall, not a wrong answer.
+    pub unsettled: usize,
     /// `solve` times (us, one solve each), over every step.
     pub cold_us: Summary,
     /// `solve_warm` times over every step.
@@ -86,6 +101,7 @@ impl WarmReport {
     /// No status changed and every pair of answers agrees to `bars`.
     pub fn agrees(&self, bars: &Bars) -> bool {
         self.status_changes == 0
+            && self.reference_disagreements == 0
             && self.worst_objective <= bars.objective
             && self.worst_solution <= bars.solution
     }
@@ -95,9 +111,10 @@ impl std::fmt::Display for WarmReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(
             f,
-            "warm start: {} sequences, {} steps, {} status changes, {} both solved (worst objective {:.1e}, solution {:.1e}), warm guess tried on {}",
+            "warm start: {} sequences, {} steps, {} status changes, {} both solved (worst objective {:.1e}, solution {:.1e}), warm guess tried on {}, {} wrong and {} unsettled against Clarabel",
             self.sequences, self.steps, self.status_changes, self.both_solved,
-            self.worst_objective, self.worst_solution, self.guessed
+            self.worst_objective, self.worst_solution, self.guessed, self.reference_disagreements,
+            self.unsettled
         )?;
         let line = |c: &Summary, w: &Summary| {
             format!(
@@ -139,6 +156,12 @@ pub fn warm_start_check(
     length: usize,
     seed: u64,
 ) -> WarmReport {
+    let bars = Bars {
+        objective: REFERENCE_OBJECTIVE,
+        ..Bars::for_family(p)
+    };
+    let (mut reference_disagreements, mut unsettled) = (0, 0);
+    let mut checked: Vec<(Instance, Outcome)> = Vec::new();
     let mut rng = Rng::new(seed ^ 0x5741_524d);
     let (mut status_changes, mut both_solved, mut guessed, mut steps) = (0, 0, 0, 0);
     let (mut worst_objective, mut worst_solution) = (0.0f64, 0.0f64);
@@ -172,10 +195,20 @@ pub fn warm_start_check(
                 worst_solution = worst_solution.max(solution_distance(&w, &c));
             }
             if c.status != Some(Status::Solved) {
+                checked.push((inst.clone(), c));
                 break;
             }
-            inst = next_receding_instance(p, &inst, &c.u[0], &mut rng);
+            let next = next_receding_instance(p, &inst, &c.u[0], &mut rng);
+            // checked after the timed loop, which Clarabel's solves would disturb
+            checked.push((std::mem::replace(&mut inst, next), c));
             previous_warm = Some(w);
+        }
+    }
+    for (inst, c) in &checked {
+        match against_reference(p, inst, c, &bars) {
+            Against::Agrees => {}
+            Against::Wrong => reference_disagreements += 1,
+            Against::Unsettled => unsettled += 1,
         }
     }
     WarmReport {
@@ -186,9 +219,48 @@ pub fn warm_start_check(
         worst_objective,
         worst_solution,
         guessed,
+        reference_disagreements,
+        unsettled,
         cold_us: Summary::of(&cold_t),
         warm_us: Summary::of(&warm_t),
         cold_guessed_us: Summary::of(&cold_g),
         warm_guessed_us: Summary::of(&warm_g),
+    }
+}
+
+/// How a solve compares with Clarabel's on the same instance.
+enum Against {
+    /// The same answer, or Clarabel did not settle the instance.
+    Agrees,
+    /// Ours claimed an answer (Solved or Infeasible) that is not Clarabel's.
+    Wrong,
+    /// Clarabel settled it and ours stopped at its iteration bound.
+    Unsettled,
+}
+
+/// `ours` against Clarabel on `inst`: solved, the objective and solution
+/// within `bars`; infeasible, the same certificate.
+fn against_reference(p: &Problem, inst: &Instance, ours: &Outcome, bars: &Bars) -> Against {
+    let reference = reference_solve(p, inst);
+    let settled = matches!(reference.status, Some(Status::Solved | Status::Infeasible));
+    if !settled {
+        return Against::Agrees;
+    }
+    if ours.status == Some(Status::MaxIterations) {
+        return Against::Unsettled;
+    }
+    let same = match reference.status {
+        Some(Status::Solved) => {
+            ours.status == Some(Status::Solved)
+                && (ours.objective - reference.objective).abs()
+                    <= bars.objective * reference.objective.abs().max(1.0)
+                && solution_distance(ours, &reference) <= bars.solution
+        }
+        _ => ours.status == reference.status,
+    };
+    if same {
+        Against::Agrees
+    } else {
+        Against::Wrong
     }
 }

@@ -50,6 +50,7 @@ pub(crate) fn solve_method(
     full_guess: &TokenStream,
     full_first_finish: &TokenStream,
     warm_attempt: &TokenStream,
+    factor_static: &TokenStream,
     polish: &TokenStream,
 ) -> TokenStream {
     let rate_reset = RateRowTokens::of(p).solution_reset;
@@ -93,7 +94,7 @@ pub(crate) fn solve_method(
             self.setup(p);
             #dual_dispatch
             #full_guess
-            self.factor_static(p);
+            #factor_static
             #warm_attempt
             #full_first_finish
             self.initialise(p);

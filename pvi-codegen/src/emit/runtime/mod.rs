@@ -14,6 +14,7 @@ mod params;
 mod rate_rows;
 mod settings;
 mod soft_rows;
+mod static_cache;
 mod types;
 mod warm_start;
 
@@ -25,6 +26,11 @@ use crate::paths::Paths;
 use crate::problem::Problem;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
+
+/// Words the static-factor cache adds to the workspace (full path only).
+pub(crate) fn static_cache_words(p: &Problem) -> usize {
+    static_cache::cache_words(p)
+}
 
 /// The workspace a dynamic factorisation (`factor_dynamic`,
 /// `factor_rows_deleted`) may name, bound where `body` names it.
@@ -75,12 +81,20 @@ pub(crate) fn module(
     };
     let primal_products = guess::primal_products(kernels, paths.guess);
     let (warm_methods, warm_attempt) = warm_start::warm_start_code(p, paths.full_finish);
+    // the dual path factorises its leading block within its own iteration
+    let (cache_methods, factor_static) = if paths.dual {
+        (quote!(), quote!(self.factor_static(p);))
+    } else {
+        let cache = static_cache::StaticCache::of(p);
+        (cache.methods, cache.factor)
+    };
     let solve = driver::solve_method(
         p,
         &driver::dual_dispatch(paths.dual),
         &guess::full_guess(paths.guess, &full_first_finish),
         &full_first_finish,
         &warm_attempt,
+        &factor_static,
         &polish,
     );
     let items = [
@@ -88,7 +102,7 @@ pub(crate) fn module(
         params::params(p),
         types::result_types(p),
         settings::settings_types(),
-        types::solver_struct(paths),
+        types::solver_struct(p, paths),
         kernels::free_functions(kernels, &primal_products),
     ];
     let methods = [
@@ -96,6 +110,7 @@ pub(crate) fn module(
         settings::settings_methods(),
         solve,
         warm_methods,
+        cache_methods,
         driver::setup_method(p),
         dual_code,
         full_code,

@@ -3,6 +3,7 @@
 
 use super::rate_rows::RateRowTokens;
 use super::soft_rows::SoftRowTokens;
+use super::static_cache::StaticCache;
 use crate::paths::Paths;
 use crate::problem::Problem;
 use proc_macro2::TokenStream;
@@ -71,8 +72,8 @@ pub(crate) fn result_types(p: &Problem) -> TokenStream {
 }
 
 /// The `Solver` struct: a fixed-size workspace.
-pub(crate) fn solver_struct(paths: Paths) -> TokenStream {
-    let path_fields = path_fields(paths).0;
+pub(crate) fn solver_struct(p: &Problem, paths: Paths) -> TokenStream {
+    let path_fields = path_fields(p, paths).0;
     quote! {
         /// Fixed-size workspace; build it once, solve many times.
         #[derive(Clone, Debug)]
@@ -121,7 +122,7 @@ pub(crate) fn solver_struct(paths: Paths) -> TokenStream {
 pub(crate) fn solver_new(p: &Problem, paths: Paths) -> TokenStream {
     let slack_zero = SoftRowTokens::of(p).zero;
     let rate_zero = RateRowTokens::of(p).solution_zero;
-    let path_zeros = path_fields(paths).1;
+    let path_zeros = path_fields(p, paths).1;
     quote! {
             /// A zeroed workspace.
             pub fn new() -> Self {
@@ -175,9 +176,14 @@ pub(crate) fn solver_new(p: &Problem, paths: Paths) -> TokenStream {
 }
 
 /// The workspace of the parts a module has, and its zero values: the full
-/// path's finish and the dual path.
-fn path_fields(paths: Paths) -> (TokenStream, TokenStream) {
+/// path's static-factor cache and finish, and the dual path.
+fn path_fields(p: &Problem, paths: Paths) -> (TokenStream, TokenStream) {
     let (mut fields, mut zeros) = (TokenStream::new(), TokenStream::new());
+    if !paths.dual {
+        let cache = StaticCache::of(p);
+        fields.extend(cache.fields);
+        zeros.extend(cache.zeros);
+    }
     if paths.full_finish {
         fields.extend(quote! {
             /// The finish's right-hand side, swept over the static columns (`forward_static`).
