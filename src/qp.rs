@@ -161,7 +161,8 @@ macro_rules! impl_mpc_qp {
 /// A hard QP with its soft-row twin (same family, `soft_penalty` in the
 /// spec): every setter writes both, `solve` solves the hard one and, when it
 /// is infeasible or stalls at the iteration bound, the soft one, whose
-/// answer is then the plan (status [`QpStatus::SoftSolved`]). The soft QP is
+/// answer is then the plan (status [`QpStatus::SoftSolved`]); when the soft
+/// one does not solve either, its status is the solve's. The soft QP is
 /// feasible for any parameters, so a finite input always gives a plan; its
 /// exact penalty makes it the hard solution whenever that exists.
 pub struct SoftFallback<H: MpcQp, S: MpcQp> {
@@ -262,6 +263,8 @@ impl<H: MpcQp, S: MpcQp> MpcQp for SoftFallback<H, S> {
                 self.soft_in_use = true;
                 return (QpStatus::SoftSolved, iterations + soft_iterations);
             }
+            // the soft QP had the last word: its status says why there is no plan
+            return (soft_status, iterations + soft_iterations);
         }
         (status, iterations)
     }
@@ -341,3 +344,60 @@ pub type PandaPviRateN20SafeQp = SoftFallback<PandaPviRateN20Qp, PandaPviRateSof
 pub type PandaPviRateN40SafeQp = SoftFallback<PandaPviRateN40Qp, PandaPviRateSoftN40Qp>;
 
 impl_mpc_qp!(Di2dQp, pvi_generated::di2d);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A solver that answers every solve with one status and one count.
+    struct Fixed(QpStatus, u32);
+
+    impl MpcQp for Fixed {
+        fn dims(&self) -> (usize, usize, usize, usize) {
+            (1, 2, 1, 1)
+        }
+        fn set_phi(&mut self, _: usize, _: usize, _: f64) {}
+        fn set_gamma(&mut self, _: usize, _: usize, _: f64) {}
+        fn set_x0(&mut self, _: usize, _: f64) {}
+        fn set_x_ref(&mut self, _: usize, _: usize, _: f64) {}
+        fn set_u_ref(&mut self, _: usize, _: usize, _: f64) {}
+        fn set_row(&mut self, _: usize, _: usize, _: f64) {}
+        fn set_rhs(&mut self, _: usize, _: usize, _: f64) {}
+        fn solve(&mut self) -> (QpStatus, u32) {
+            (self.0, self.1)
+        }
+        fn input(&self, _: usize, _: usize) -> f64 {
+            0.0
+        }
+        fn state(&self, _: usize, _: usize) -> f64 {
+            0.0
+        }
+    }
+
+    fn fallback(hard: QpStatus, soft: QpStatus) -> (QpStatus, u32) {
+        SoftFallback::new(Fixed(hard, 6), Fixed(soft, 30))
+            .expect("same shape")
+            .solve()
+    }
+
+    #[test]
+    fn the_status_is_the_last_solver_that_had_its_say() {
+        assert_eq!(
+            fallback(QpStatus::Solved, QpStatus::Solved),
+            (QpStatus::Solved, 6)
+        );
+        assert_eq!(
+            fallback(QpStatus::Infeasible, QpStatus::Solved),
+            (QpStatus::SoftSolved, 36)
+        );
+        // the soft QP stalled too: the tick has no plan because of its bound
+        assert_eq!(
+            fallback(QpStatus::Infeasible, QpStatus::MaxIterations),
+            (QpStatus::MaxIterations, 36)
+        );
+        assert_eq!(
+            fallback(QpStatus::MaxIterations, QpStatus::Infeasible),
+            (QpStatus::Infeasible, 36)
+        );
+    }
+}
