@@ -74,6 +74,31 @@ pub(crate) fn emit_module(p: &Problem) -> (proc_macro2::TokenStream, Summary) {
         flops_per_iteration: stats.iteration_flops(&kkt, p.settings.refinement_steps),
         max_iterations: p.settings.max_iterations,
         workspace_bytes: code.emitted.workspace_bytes,
+        between_solves: between_solves(p, crate::paths::Paths::of(p, sym)),
     };
     (code.emitted.tokens, summary)
+}
+
+/// What a solver keeps from one solve to the next, for `check`.
+fn between_solves(p: &Problem, paths: crate::paths::Paths) -> String {
+    let warm = if paths.full_finish {
+        "solve_warm starts the finish from the last active set"
+    } else if paths.dual {
+        "solve_warm is solve (the dual path has no full finish to guess for)"
+    } else if p.soft_rows.is_some() {
+        "solve_warm is solve (soft rows: no active-set finish)"
+    } else {
+        "solve_warm is solve (no rows)"
+    };
+    let kept = if paths.dual {
+        ""
+    } else {
+        "; the static factor is kept while Phi_j, Gamma_j and the rows are unchanged"
+    };
+    let feasible = if p.always_feasible() {
+        "; feasible for any parameters, so no infeasibility test"
+    } else {
+        ""
+    };
+    format!("{warm}{kept}{feasible}")
 }

@@ -53,6 +53,8 @@ pub struct Summary {
     pub max_iterations: u32,
     /// Size of the solver's workspace.
     pub workspace_bytes: usize,
+    /// What the solver keeps between solves (warm start, the static factor).
+    pub between_solves: String,
 }
 
 impl std::fmt::Display for Summary {
@@ -100,6 +102,7 @@ impl std::fmt::Display for Summary {
             self.flops_solve,
             self.flops_product
         )?;
+        writeln!(f, "between solves: {}", self.between_solves)?;
         write!(
             f,
             "iteration bound: {}; workspace: {} bytes",
