@@ -1,4 +1,5 @@
-//! `solve` never allocates: a counting global allocator around repeated solves.
+//! `solve` and `solve_warm` never allocate: a counting global allocator
+//! around repeated solves.
 
 mod common;
 
@@ -26,8 +27,14 @@ fn panda_solve_does_not_allocate() {
     let mut solved = 0;
     let before = common::allocations();
     for p in &instances {
-        for _ in 0..20 {
-            if solver.solve(p).info.status == pvi_generated::panda_pvi::Status::Solved {
+        for k in 0..20 {
+            // cold, warm, and warm with a shift past the horizon
+            let solution = match k % 3 {
+                0 => solver.solve(p),
+                1 => solver.solve_warm(p),
+                _ => solver.solve_warm_shifted(p, usize::MAX),
+            };
+            if solution.info.status == pvi_generated::panda_pvi::Status::Solved {
                 solved += 1;
             }
         }

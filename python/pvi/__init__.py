@@ -58,7 +58,10 @@ class Solver:
         max_iterations = current["max_iterations"] if max_iterations is None else max_iterations
         if not isinstance(max_iterations, int) or isinstance(max_iterations, bool) or not 0 <= max_iterations < 2**32:
             raise ValueError(f"max_iterations must be an integer between 1 and 1000, found {max_iterations!r}")
-        tolerance = current["tolerance"] if tolerance is None else float(tolerance)
+        try:
+            tolerance = current["tolerance"] if tolerance is None else float(tolerance)
+        except (TypeError, ValueError):
+            raise ValueError(f"tolerance must be a number in (0, 1), found {tolerance!r}") from None
         self._native.set_settings(max_iterations, tolerance)
 
     def solve(self, params, warm=None):

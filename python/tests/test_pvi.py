@@ -55,7 +55,7 @@ def test_settings_are_checked_and_warm_start_keeps_the_answer():
     phi, gamma = double_integrator(3)
     cold, warm = pvi.solvers.panda_pvi.Solver(), pvi.solvers.panda_pvi.Solver()
     assert cold.settings["max_iterations"] == 30
-    for bad in [{"max_iterations": 0}, {"max_iterations": 1001}, {"tolerance": 0.0}, {"tolerance": float("nan")}, {"max_iterations": 2.5}]:
+    for bad in [{"max_iterations": 0}, {"max_iterations": 1001}, {"tolerance": 0.0}, {"tolerance": float("nan")}, {"max_iterations": 2.5}, {"tolerance": "small"}]:
         with pytest.raises(ValueError, match="max_iterations|tolerance"):
             cold.set_settings(**bad)
     assert cold.settings == {"max_iterations": 30, "tolerance": 1e-9}

@@ -754,10 +754,8 @@ pub mod tiny {
         /// last stage keeps its row's previous side. After a solve that did
         /// not end Solved, or one with no row active, it is `solve`.
         pub fn solve_warm_shifted(&mut self, p: &Params, stages: usize) -> &Solution {
-            match self.warm_active_set(stages) {
-                Some(active) => self.solve_from(p, Some(&active)),
-                None => self.solve_from(p, None),
-            }
+            let active = self.warm_active_set(stages);
+            self.solve_from(p, active.as_ref())
         }
         /// The last solve's active rows (lam_i > s_i), each block of G
         /// shifted by `stages`; None when it did not end Solved or held no row.
@@ -771,7 +769,8 @@ pub mod tiny {
             let mut start = 0;
             for &width in ROW_BLOCK_WIDTHS.iter() {
                 for j in 0..N {
-                    let from = if j + stages < N { j + stages } else { N - 1 };
+                    // saturating: any shift, however large, is a valid call
+                    let from = j.saturating_add(stages).min(N - 1);
                     for c in 0..width {
                         let i = start + from * width + c;
                         active[start + j * width + c] = self.lam[i] > self.s[i];
