@@ -51,8 +51,13 @@ warm_test!(
     panda_pvi_rate_n20,
     "panda_pvi_rate_n20.toml"
 );
-// soft rows: no finish to guess for, and solve_warm is solve
+// soft rows: the finish guesses the slacks' sides too (sigma >= 0 held or not)
 warm_test!(warm_panda_pvi_soft, panda_pvi_soft, "panda_pvi_soft.toml");
+warm_test!(
+    warm_soft_rows,
+    test_specs::soft_rows,
+    "tests/soft_rows.toml"
+);
 warm_test!(
     warm_bounded_rows,
     test_specs::bounded_rows,

@@ -18,6 +18,11 @@ pub const FINISH_FACTORISATIONS_ESTIMATE: u64 = 2;
 /// rows are factorised with W > 0.
 pub const FINISH_REFINEMENT_PASSES: u64 = 3;
 
+/// Refinement passes of the polish after an interior-point solve
+/// (POLISH_REFINEMENT_STEPS): it runs once per such solve, where large
+/// multipliers make the refinement against W_A = 0 contract slowly.
+pub const POLISH_REFINEMENT_PASSES: u64 = 12;
+
 /// H-solves per solve on the dual path: the unconstrained optimum, the
 /// recovery of z and its refinement.
 pub const DUAL_H_SOLVES_ESTIMATE: u64 = 3;

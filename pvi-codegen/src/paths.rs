@@ -6,10 +6,9 @@ use crate::problem::Problem;
 use crate::symbolic::Symbolic;
 
 /// Whether the active-set finish ends most solves of `p`'s family: it has
-/// hard rows (state rows, input bounds or input-rate rows) and no soft rows.
+/// rows (state rows, hard or soft, input bounds or input-rate rows).
 pub fn finishes(p: &Problem) -> bool {
-    (p.state_rows > 0 || p.input_bounds.is_some() || p.input_rate.is_some())
-        && p.soft_rows.is_none()
+    p.state_rows > 0 || p.input_bounds.is_some() || p.input_rate.is_some()
 }
 
 /// Which parts of the interior-point solver a module has.
@@ -19,9 +18,9 @@ pub struct Paths {
     /// the cost-and-dynamics block: [`Symbolic::dual`]).
     pub dual: bool,
     /// The full path's active-set finish: not on the dual path (it has its
-    /// own), not without rows, and not with soft rows (from the
-    /// unconstrained optimum, a slack with a linear cost and no row is
-    /// unbounded).
+    /// own) and not without rows. With soft rows it starts with every slack
+    /// held at 0 (sigma >= 0 active): a slack's optimum without its rows is
+    /// -rho_1 / (2 rho_2), below its bound.
     pub full_finish: bool,
     /// The reference guess checked before any factorisation, on the full
     /// path (the dual path starts from it too); not with soft rows, whose

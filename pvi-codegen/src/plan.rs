@@ -114,7 +114,7 @@ fn strategy_reason(p: &Problem) -> String {
         )
     } else {
         format!(
-            "no active-set finish (no rows, or soft rows), so {ITERATIONS_ESTIMATE} interior-point iterations"
+            "no active-set finish (no rows), so {ITERATIONS_ESTIMATE} interior-point iterations"
         )
     };
     let spread = p.weight_spread();

@@ -233,6 +233,12 @@ impl Problem {
     pub fn slack_index(&self, j: usize, i: usize) -> usize {
         self.horizon * (self.inputs + self.states) + (j - 1) * self.state_rows + i
     }
+    /// The rows sigma >= 0 of the slacks in lam (empty without soft rows):
+    /// after the state rows and the input bounds.
+    pub fn slack_rows(&self) -> core::ops::Range<usize> {
+        let start = self.horizon * self.state_rows + self.num_bound_rows();
+        start..start + self.num_slacks()
+    }
     /// Number of equality rows (dynamics).
     pub fn num_equalities(&self) -> usize {
         self.horizon * self.states

@@ -73,15 +73,22 @@ fn ill_conditioned_weights_keep_auto_off_the_range_space_order() {
     assert_eq!(forced.strategy_reason, "the spec's `ordering`");
 }
 
-/// Soft rows: no active-set finish, so the estimates count interior-point
-/// iterations, and `check` says that model applied.
+/// Soft rows: the active-set finish ends most solves (it holds the slacks
+/// at 0 first), so the estimates count its factorisations; without any row
+/// they count interior-point iterations. `check` says which model applied.
 #[test]
-fn soft_rows_are_estimated_by_interior_point_iterations() {
+fn soft_rows_are_estimated_by_the_finish_and_no_rows_by_iterations() {
     let s = summary("panda_pvi_soft.toml", |t| t);
     assert!(
-        s.strategy_reason.contains("interior-point iterations"),
+        s.strategy_reason.contains("2 factorisations"),
         "{}",
         s.strategy_reason
+    );
+    let free = summary("di2d.toml", |t| t.replace("state_rows = 1", ""));
+    assert!(
+        free.strategy_reason.contains("interior-point iterations"),
+        "{}",
+        free.strategy_reason
     );
 }
 

@@ -162,6 +162,16 @@ fn feasibility_and_complementarity(
     (violation, complementarity)
 }
 
+/// Clarabel at 1e-12 on `inst`, where it solves it: the second reference
+/// for a difference beyond a bar, which the 1e-11 reference's own error can
+/// cause.
+pub(crate) fn tight_reference_solve(p: &Problem, inst: &Instance) -> Option<Outcome> {
+    use super::reference::{prepare_clarabel, ClarabelSettings};
+    prepare_clarabel(p, inst, ClarabelSettings::Check)
+        .map(|mut q| q.solve())
+        .filter(|t| t.status == Some(Status::Solved))
+}
+
 /// Compare a generated solver's outcome with the reference on one instance
 /// of `p`'s family. `reference` is ignored for non-finite instances
 /// (InvalidInput is expected).
@@ -220,16 +230,43 @@ pub fn compare(
     if our_status != Status::Solved {
         return c;
     }
-    c.objective_error = (ours.objective - r.objective).abs() / r.objective.abs().max(1.0);
+    let objective_error =
+        |r: &Outcome| (ours.objective - r.objective).abs() / r.objective.abs().max(1.0);
+    c.objective_error = objective_error(r);
+    // Clarabel at 1e-12, solved only where a difference would count: the
+    // reference's own error can pass a bar (an exact penalty's multipliers of
+    // 1e5 times a violation inside its 1e-11 tolerance move its objective by
+    // more than 1e-7 of itself)
+    let mut tight_reference: Option<Option<Outcome>> = None;
+    let mut tight = || {
+        tight_reference
+            .get_or_insert_with(|| tight_reference_solve(p, inst))
+            .clone()
+    };
+    if c.objective_error > bars.objective {
+        if let Some(t) = tight() {
+            c.objective_error = c.objective_error.min(objective_error(&t));
+        }
+    }
     let scale = flat(&r.u)
         .chain(flat(&r.x))
         .fold(0.0f64, |m, v| m.max(v.abs()))
         .max(1.0);
-    c.solution_error = flat(&ours.u)
-        .chain(flat(&ours.x))
-        .zip(flat(&r.u).chain(flat(&r.x)))
-        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
-        / scale;
+    let solution_error = |r: &Outcome| {
+        flat(&ours.u)
+            .chain(flat(&ours.x))
+            .zip(flat(&r.u).chain(flat(&r.x)))
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+            / scale
+    };
+    c.solution_error = solution_error(r);
+    // a weakly determined solution (objective flat to 1e-8 over 1e-4 of it)
+    // can be the reference's error as well (same scale)
+    if c.solution_error > bars.solution {
+        if let Some(t) = tight() {
+            c.solution_error = c.solution_error.min(solution_error(&t));
+        }
+    }
     let yscale = multipliers(r).fold(0.0f64, |m, v| m.max(v.abs())).max(1.0);
     // every row and bound: a multiplier where the reference has none is as
     // wrong as a missing one
@@ -244,13 +281,8 @@ pub fn compare(
     // an ill-determined multiplier can be the reference's error: re-solved
     // at 1e-12 before the difference counts (same yscale)
     if c.multiplier_error > bars.multiplier && c.multiplier_error.is_finite() {
-        use super::reference::{prepare_clarabel, ClarabelSettings};
-        if let Some(tight) =
-            prepare_clarabel(p, inst, ClarabelSettings::Check).map(|mut q| q.solve())
-        {
-            if tight.status == Some(Status::Solved)
-                && multipliers(&tight).count() == multipliers(ours).count()
-            {
+        if let Some(tight) = tight() {
+            if multipliers(&tight).count() == multipliers(ours).count() {
                 let error = multipliers(ours)
                     .zip(multipliers(&tight))
                     .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))

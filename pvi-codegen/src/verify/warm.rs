@@ -249,12 +249,17 @@ fn against_reference(p: &Problem, inst: &Instance, ours: &Outcome, bars: &Bars) 
     if ours.status == Some(Status::MaxIterations) {
         return Against::Unsettled;
     }
+    let agrees_with = |r: &Outcome| {
+        ours.status == Some(Status::Solved)
+            && (ours.objective - r.objective).abs() <= bars.objective * r.objective.abs().max(1.0)
+            && solution_distance(ours, r) <= bars.solution
+    };
+    // a difference beyond the bars is judged again against Clarabel at
+    // 1e-12, as in `compare`: the 1e-11 reference can be the one that is off
     let same = match reference.status {
         Some(Status::Solved) => {
-            ours.status == Some(Status::Solved)
-                && (ours.objective - reference.objective).abs()
-                    <= bars.objective * reference.objective.abs().max(1.0)
-                && solution_distance(ours, &reference) <= bars.solution
+            agrees_with(&reference)
+                || super::compare::tight_reference_solve(p, inst).is_some_and(|t| agrees_with(&t))
         }
         _ => ours.status == reference.status,
     };

@@ -85,6 +85,11 @@ pub mod tiny {
     /// attempt (each one a factorisation of the KKT matrix): enough for
     /// the active sets of the project's families to settle.
     const ACTIVE_SET_STEPS: usize = 6;
+    /// Refinement passes per solve of the finish's attempts, and of the
+    /// polish after an interior-point solve, at most (they stop at
+    /// `refined_enough`).
+    const FINISH_REFINEMENT_STEPS: u32 = 3;
+    const POLISH_REFINEMENT_STEPS: u32 = 12;
     /// The runtime parameters of one QP instance. `Default` is all zeros.
     #[derive(Clone, Debug)]
     pub struct Params {
@@ -679,7 +684,14 @@ pub mod tiny {
             }
             if let Some(active) = warm {
                 // the warm guess first: where the active set has not moved, its one factorisation ends the solve
-                if let Some(r) = self.full_finish(p, active, ACTIVE_SET_STEPS + 1) {
+                if let Some(r) = self
+                    .full_finish(
+                        p,
+                        active,
+                        ACTIVE_SET_STEPS + 1,
+                        FINISH_REFINEMENT_STEPS,
+                    )
+                {
                     self.extract(p, Status::Solved, 1, &r);
                     return &self.solution;
                 }
@@ -687,7 +699,12 @@ pub mod tiny {
             // the active-set finish from the unconstrained optimum (no row held, unless the guess was that optimum), before any interior-point step: the rows it violates are held next
             let steps = self.finish_steps();
             let finished = self
-                .full_finish(p, &held_first, steps - first_solved as usize);
+                .full_finish(
+                    p,
+                    &held_first,
+                    steps - first_solved as usize,
+                    FINISH_REFINEMENT_STEPS,
+                );
             let held = self.lam.iter().any(|&v| v != 0.0);
             if let Some(r) = finished {
                 if held {
@@ -726,11 +743,16 @@ pub mod tiny {
                 }
                 let (z, nu, s, lam) = (self.z, self.nu, self.s, self.lam);
                 if let Some(polished) = self
-                    .full_finish(p, &predicted, ACTIVE_SET_STEPS + 1)
+                    .full_finish(
+                        p,
+                        &predicted,
+                        ACTIVE_SET_STEPS + 1,
+                        POLISH_REFINEMENT_STEPS,
+                    )
                 {
                     r = polished;
                 } else {
-                    // the finish left its own point: the iterate's, and its residuals, stand
+                    // the finish missed: the iterate's point, and its residuals, stand
                     self.z = z;
                     self.nu = nu;
                     self.s = s;
@@ -1122,21 +1144,26 @@ pub mod tiny {
         /// break it change sides and the solve is repeated (primal-dual
         /// active-set steps), at most `steps` solves. Each costs one
         /// factorisation and a refined solve, linear in the horizon in the
-        /// stage-wise order. Returns the residuals when the full test passes;
-        /// otherwise None, and `initialise` sets the iterate afresh.
+        /// stage-wise order. Returns the residuals when the full test passes
+        /// and the objective's first-order error is within
+        /// FINISH_OBJECTIVE_ALLOWANCE gap bounds (with multipliers of 1e5, a
+        /// primal residual of 1e-9 inside the test moves the objective by
+        /// 1e-4); otherwise None, and `initialise` sets the iterate afresh.
         fn full_finish(
             &mut self,
             p: &Params,
             guess: &[bool; NI],
             steps: usize,
+            refinement: u32,
         ) -> Option<Residuals> {
+            /// The objective error the finish's point may have, in gap bounds
+            /// (tol max(1, |f|)), to first order (`objective_error_estimate`).
+            const FINISH_OBJECTIVE_ALLOWANCE: f64 = 10.0;
             /// W of a dropped row: lam_i = (G_i z - h_i) / W_i.
             const DROPPED_ROW_WEIGHT: f64 = 1e12;
             /// W of a held row in the factorisation (the refinement is against W = 0):
             /// 0 when every row is pivoted after its variables (its pivot is then nonzero).
             const HELD_ROW_WEIGHT: f64 = 0.0;
-            /// Refinement passes per solve, at most (they stop at `refined_enough`).
-            const FINISH_REFINEMENT_STEPS: u32 = 3;
             let primal_scale = self.primal_scale;
             let mut active = *guess;
             // the right-hand side does not change with W: its sweep over the static columns is shared by every step
@@ -1181,7 +1208,7 @@ pub mod tiny {
                 // with W_A = 0 in the factor the plain solve is exact but for rounding: it judges the rows, and only the last active set's solve is refined (then judged again)
                 let mut refined = HELD_ROW_WEIGHT != 0.0;
                 if refined {
-                    self.refine(p, FINISH_REFINEMENT_STEPS, self.refined_enough());
+                    self.refine(p, refinement, self.refined_enough());
                 }
                 let mut gz = [0.0; NI];
                 let changed = loop {
@@ -1210,7 +1237,7 @@ pub mod tiny {
                                 / DROPPED_ROW_WEIGHT;
                         }
                     }
-                    self.refine(p, FINISH_REFINEMENT_STEPS, self.refined_enough());
+                    self.refine(p, refinement, self.refined_enough());
                     refined = true;
                 };
                 if changed {
@@ -1227,7 +1254,12 @@ pub mod tiny {
                     && all_finite(self.lam.iter())
                 {
                     let r = self.residuals(p);
-                    if self.converged(&r) {
+                    // and the objective as accurate as the gap test makes it, within FINISH_OBJECTIVE_ALLOWANCE: large multipliers times a primal residual inside the test can move it further
+                    let objective_bound = FINISH_OBJECTIVE_ALLOWANCE
+                        * self.settings.tolerance * (1.0f64).max(abs(r.objective));
+                    if self.converged(&r)
+                        && self.objective_error_estimate(&r) <= objective_bound
+                    {
                         return Some(r);
                     }
                 }
@@ -1580,6 +1612,25 @@ pub mod tiny {
             r.objective.is_finite() && r.primal <= tol * self.primal_scale
                 && r.gap <= tol * (1.0f64).max(abs(r.objective))
                 && (r.dual <= tol * self.dual_scale || r.dual <= self.rounding_floor(r))
+        }
+        /// The objective's error at the current point to first order, whose
+        /// residuals `res` and `r` hold: the gap plus |nu' r_nu + lam' r_lam|,
+        /// what the primal residuals move the objective by through their
+        /// multipliers. It compares two points that both pass the full test:
+        /// where the multipliers are large (an exact penalty's rho_1), a
+        /// primal residual inside the test moves the objective by far more
+        /// than the gap. Rounding's residuals have mixed signs and mostly
+        /// cancel in the sum; a refinement stopped short leaves them aligned
+        /// with the multipliers (W lam on every held row), and they add up.
+        fn objective_error_estimate(&self, r: &Residuals) -> f64 {
+            let mut moved = 0.0;
+            for i in 0..NE {
+                moved += self.nu[i] * self.res[NZ + i];
+            }
+            for i in 0..NI {
+                moved += self.lam[i] * self.res[NZ + NE + i];
+            }
+            r.gap + abs(moved)
         }
         /// ROUNDING_FLOOR eps max(|lam|, |nu|), at most ROUNDING_CAP times
         /// the plain bound; 0 unless z, nu, lam and the objective are all

@@ -9,7 +9,7 @@ use super::soft_rows::SoftRowTokens;
 use crate::kkt::Kkt;
 use crate::paths::Paths;
 use crate::problem::Problem;
-use proc_macro2::TokenStream;
+use proc_macro2::{Literal, TokenStream};
 use quote::quote;
 
 /// Every `const` of the module.
@@ -120,11 +120,19 @@ fn path_constants(paths: Paths) -> TokenStream {
         });
     }
     if paths.full_finish {
+        // the generator's estimates count the same bound
+        let finish_passes = Literal::u64_unsuffixed(crate::cost_model::FINISH_REFINEMENT_PASSES);
+        let polish_passes = Literal::u64_unsuffixed(crate::cost_model::POLISH_REFINEMENT_PASSES);
         out.extend(quote! {
             /// Primal-dual active-set steps of the full path's finish, per
             /// attempt (each one a factorisation of the KKT matrix): enough for
             /// the active sets of the project's families to settle.
             const ACTIVE_SET_STEPS: usize = 6;
+            /// Refinement passes per solve of the finish's attempts, and of the
+            /// polish after an interior-point solve, at most (they stop at
+            /// `refined_enough`).
+            const FINISH_REFINEMENT_STEPS: u32 = #finish_passes;
+            const POLISH_REFINEMENT_STEPS: u32 = #polish_passes;
         });
     }
     if paths.dual {

@@ -2,8 +2,10 @@
 //! practice): the rows of a guessed active set held as equalities, the rest
 //! dropped, one factorisation and solve per primal-dual active-set step.
 
+use super::super::tokens::param;
 use super::super::Kernels;
 use super::dynamic_slots;
+use crate::problem::Problem;
 use proc_macro2::TokenStream;
 use quote::quote;
 
@@ -27,34 +29,67 @@ use quote::quote;
 /// ([`crate::symbolic::Symbolic::rows_follow_their_variables`]), so that the factor is
 /// exact and the refinement usually stops at its first residual; else a
 /// small positive weight, refined away.
-pub(crate) fn full_finish_code(kernels: &Kernels) -> (TokenStream, TokenStream, TokenStream) {
+pub(crate) fn full_finish_code(
+    p: &Problem,
+    kernels: &Kernels,
+) -> (TokenStream, TokenStream, TokenStream) {
     let mut methods = finish_kernels(kernels);
-    methods.extend(full_finish_method(kernels.held_row_weight));
+    methods.extend(full_finish_method(
+        kernels.held_row_weight,
+        &project_held_slacks(p),
+    ));
     methods.extend(finish_steps_method());
-    (methods, first_attempt(), polish())
+    (methods, first_attempt(p), polish())
 }
 
 /// After an interior-point solve that converged, the finish from the active
 /// set the iterate predicts (lam_i > s_i): the interior point's answer is
 /// accurate to its tolerance, the finish's to rounding, which matters where
 /// input bounds and rows bind together over a long horizon. Where the
-/// finish does not pass the full test, the iterate stands. It counts as
-/// part of the last iteration.
+/// finish does not pass its test, the iterate stands. It counts as part of
+/// the last iteration.
+///
+/// Its solves may refine longer than the finish's attempts: with W_A > 0 in
+/// the factor the refinement contracts by about W over the smallest
+/// eigenvalue of the held rows' Schur complement, which is slow where the
+/// multipliers are large (an exact penalty's rho_1), and a polish runs once
+/// after a whole interior-point solve.
 fn polish() -> TokenStream {
     quote! {
         if status == Status::Solved && iterations > 0 {
             let mut predicted = [false; NI];
             for i in 0..NI { predicted[i] = self.lam[i] > self.s[i]; }
             let (z, nu, s, lam) = (self.z, self.nu, self.s, self.lam);
-            if let Some(polished) = self.full_finish(p, &predicted, ACTIVE_SET_STEPS + 1) {
+            if let Some(polished) = self.full_finish(p, &predicted, ACTIVE_SET_STEPS + 1, POLISH_REFINEMENT_STEPS) {
                 r = polished;
             } else {
-                __pvi_comment!("the finish left its own point: the iterate's, and its residuals, stand");
+                __pvi_comment!("the finish missed: the iterate's point, and its residuals, stand");
                 self.z = z;
                 self.nu = nu;
                 self.s = s;
                 self.lam = lam;
                 r = self.residuals(p);
+            }
+        }
+    }
+}
+
+/// With soft rows: each slack whose sigma >= 0 is held set to exactly 0.
+/// The solve leaves it at rounding level, maybe below 0, and rho_1 times
+/// such a slack moves the objective by more than the tolerance allows.
+fn project_held_slacks(p: &Problem) -> TokenStream {
+    let slacks = p.slack_rows();
+    if slacks.is_empty() {
+        return quote!();
+    }
+    let start = proc_macro2::Literal::usize_unsuffixed(slacks.start);
+    let count = proc_macro2::Literal::usize_unsuffixed(slacks.len());
+    quote! {
+        __pvi_comment!("a held slack bound holds exactly: rho_1 times its rounding would move the objective");
+        for k in 0..#count {
+            if active[#start + k] {
+                self.z[N * (NU + NX) + k] = 0.0;
+                gz[#start + k] = 0.0;
             }
         }
     }
@@ -67,11 +102,13 @@ fn finish_kernels(kernels: &Kernels) -> TokenStream {
     let (factor_rows_deleted, solve_rows_deleted) =
         (&kernels.factor_rows_deleted, &kernels.solve_rows_deleted);
     let slots = dynamic_slots(factor_rows_deleted);
+    // with no static column the sweep copies b and reads no L
+    let forward_l = param("l", forward_static);
     quote! {
         /// The forward sweep of b over the static columns, which the
         /// finish's factorisations share: cache_k = y_k for a static k, and
         /// b_{perm k} - sum_{j static} L_kj y_j for the others (by permuted position).
-        fn forward_static(l: &[f64; NL], b: &[f64; NK], cache: &mut [f64; NK]) {
+        fn forward_static(#forward_l: &[f64; NL], b: &[f64; NK], cache: &mut [f64; NK]) {
             #forward_static
         }
 
@@ -99,9 +136,7 @@ fn finish_kernels(kernels: &Kernels) -> TokenStream {
 }
 
 /// `full_finish`: the primal-dual active-set steps on the full KKT system.
-fn full_finish_method(held_row_weight: f64) -> TokenStream {
-    // the generator's estimates count the same bound (`cost_model::FINISH_REFINEMENT_PASSES`)
-    let passes = proc_macro2::Literal::u64_unsuffixed(crate::cost_model::FINISH_REFINEMENT_PASSES);
+fn full_finish_method(held_row_weight: f64, project_held_slacks: &TokenStream) -> TokenStream {
     // Debug writes 0.0 and 1e-8 where Display would write 0.00000001
     let held_row_weight: proc_macro2::Literal = format!("{held_row_weight:?}")
         .parse()
@@ -117,16 +152,20 @@ fn full_finish_method(held_row_weight: f64) -> TokenStream {
         /// break it change sides and the solve is repeated (primal-dual
         /// active-set steps), at most `steps` solves. Each costs one
         /// factorisation and a refined solve, linear in the horizon in the
-        /// stage-wise order. Returns the residuals when the full test passes;
-        /// otherwise None, and `initialise` sets the iterate afresh.
-        fn full_finish(&mut self, p: &Params, guess: &[bool; NI], steps: usize) -> Option<Residuals> {
+        /// stage-wise order. Returns the residuals when the full test passes
+        /// and the objective's first-order error is within
+        /// FINISH_OBJECTIVE_ALLOWANCE gap bounds (with multipliers of 1e5, a
+        /// primal residual of 1e-9 inside the test moves the objective by
+        /// 1e-4); otherwise None, and `initialise` sets the iterate afresh.
+        fn full_finish(&mut self, p: &Params, guess: &[bool; NI], steps: usize, refinement: u32) -> Option<Residuals> {
+            /// The objective error the finish's point may have, in gap bounds
+            /// (tol max(1, |f|)), to first order (`objective_error_estimate`).
+            const FINISH_OBJECTIVE_ALLOWANCE: f64 = 10.0;
             /// W of a dropped row: lam_i = (G_i z - h_i) / W_i.
             const DROPPED_ROW_WEIGHT: f64 = 1e12;
             /// W of a held row in the factorisation (the refinement is against W = 0):
             /// 0 when every row is pivoted after its variables (its pivot is then nonzero).
             const HELD_ROW_WEIGHT: f64 = #held_row_weight;
-            /// Refinement passes per solve, at most (they stop at `refined_enough`).
-            const FINISH_REFINEMENT_STEPS: u32 = #passes;
             let primal_scale = self.primal_scale;
             let mut active = *guess;
             __pvi_comment!("the right-hand side does not change with W: its sweep over the static columns is shared by every step");
@@ -142,7 +181,7 @@ fn full_finish_method(held_row_weight: f64) -> TokenStream {
                 if holds { Self::solve_cached(&self.l, &self.dinv, &self.forward, &mut self.step); } else { Self::solve_rows_deleted(&self.l, &self.dinv, &self.forward, &mut self.step); }
                 __pvi_comment!("with W_A = 0 in the factor the plain solve is exact but for rounding: it judges the rows, and only the last active set's solve is refined (then judged again)");
                 let mut refined = HELD_ROW_WEIGHT != 0.0;
-                if refined { self.refine(p, FINISH_REFINEMENT_STEPS, self.refined_enough()); }
+                if refined { self.refine(p, refinement, self.refined_enough()); }
                 let mut gz = [0.0; NI];
                 let changed = loop {
                     __pvi_comment!("G z: the rows' block of K_struct alone");
@@ -161,11 +200,12 @@ fn full_finish_method(held_row_weight: f64) -> TokenStream {
                         __pvi_comment!("the dropped rows' multipliers of the system the refinement measures (W = DROPPED_ROW_WEIGHT), which the deleted rows' solve leaves at 0");
                         for i in 0..NI { self.step[NZ + NE + i] = (gz[i] - self.h[i]) / DROPPED_ROW_WEIGHT; }
                     }
-                    self.refine(p, FINISH_REFINEMENT_STEPS, self.refined_enough());
+                    self.refine(p, refinement, self.refined_enough());
                     refined = true;
                 };
                 if changed { continue; }
                 self.z.copy_from_slice(&self.step[..NZ]);
+                #project_held_slacks
                 self.nu.copy_from_slice(&self.step[NZ..NZ + NE]);
                 for i in 0..NI {
                     self.lam[i] = if active[i] { self.step[NZ + NE + i] } else { 0.0 };
@@ -174,7 +214,9 @@ fn full_finish_method(held_row_weight: f64) -> TokenStream {
                 __pvi_comment!("finite, too: with hostile parameters the scales of the test can be infinite");
                 if all_finite(self.z.iter()) && all_finite(self.nu.iter()) && all_finite(self.lam.iter()) {
                     let r = self.residuals(p);
-                    if self.converged(&r) { return Some(r); }
+                    __pvi_comment!("and the objective as accurate as the gap test makes it, within FINISH_OBJECTIVE_ALLOWANCE: large multipliers times a primal residual inside the test can move it further");
+                    let objective_bound = FINISH_OBJECTIVE_ALLOWANCE * self.settings.tolerance * (1.0f64).max(abs(r.objective));
+                    if self.converged(&r) && self.objective_error_estimate(&r) <= objective_bound { return Some(r); }
                 }
                 return None;
             }
@@ -204,12 +246,24 @@ fn finish_steps_method() -> TokenStream {
 }
 
 /// The finish's one attempt in `solve`, from the unconstrained optimum.
-fn first_attempt() -> TokenStream {
+/// A solve "held rows" when a row other than a slack's sigma >= 0 is active:
+/// the slacks at 0 are the unconstrained optimum of the hard problem.
+fn first_attempt(p: &Problem) -> TokenStream {
+    let slacks = p.slack_rows();
+    let held = if slacks.is_empty() {
+        quote!(self.lam.iter().any(|&v| v != 0.0))
+    } else {
+        let (start, end) = (
+            proc_macro2::Literal::usize_unsuffixed(slacks.start),
+            proc_macro2::Literal::usize_unsuffixed(slacks.end),
+        );
+        quote!(self.lam[..#start].iter().chain(&self.lam[#end..]).any(|&v| v != 0.0))
+    };
     quote! {
         __pvi_comment!("the active-set finish from the unconstrained optimum (no row held, unless the guess was that optimum), before any interior-point step: the rows it violates are held next");
         let steps = self.finish_steps();
-        let finished = self.full_finish(p, &held_first, steps - first_solved as usize);
-        let held = self.lam.iter().any(|&v| v != 0.0);
+        let finished = self.full_finish(p, &held_first, steps - first_solved as usize, FINISH_REFINEMENT_STEPS);
+        let held = #held;
         if let Some(r) = finished {
             if held { self.finish_misses = 0; }
             self.extract(p, Status::Solved, if held { 1 } else { 0 }, &r);

@@ -5,10 +5,11 @@
 use super::super::tokens::param;
 use super::super::Kernels;
 use crate::paths::Paths;
+use crate::problem::Problem;
 use proc_macro2::TokenStream;
 use quote::quote;
 
-/// `rows_mul` and `dynamics_mul`, where the guess is emitted.
+/// `rows_mul` and `dynamics_mul`, where the guess or the finish is emitted.
 pub(crate) fn primal_products(kernels: &Kernels, guesses: bool) -> TokenStream {
     if !guesses {
         return quote!();
@@ -34,9 +35,14 @@ pub(crate) fn primal_products(kernels: &Kernels, guesses: bool) -> TokenStream {
 
 /// The guess's part of `solve`; `full_first_finish` is the finish's first
 /// attempt, which the guess primes when it finds the unconstrained optimum.
-pub(crate) fn full_guess(guesses: bool, full_first_finish: &TokenStream) -> TokenStream {
+/// Without the guess (soft rows) the finish starts from its own first set.
+pub(crate) fn full_guess(
+    p: &Problem,
+    guesses: bool,
+    full_first_finish: &TokenStream,
+) -> TokenStream {
     if !guesses {
-        return quote!();
+        return finish_start_without_guess(p, full_first_finish);
     }
     // a solve the guess ends counts for the finish's memory as one its first solve would have ended
     let (declare, counted, start) = if full_first_finish.is_empty() {
@@ -122,5 +128,27 @@ pub(crate) fn reference_guess(paths: Paths) -> TokenStream {
             }
             z
         }
+    }
+}
+
+/// The finish's first set where there is no guess: with soft rows, every
+/// slack's sigma >= 0 held (the slacks at 0), so that the first solve is the
+/// hard problem's unconstrained optimum; a slack is released only where its
+/// row's multiplier passes the penalty's rho_1 (the row is violated at the
+/// optimum).
+fn finish_start_without_guess(p: &Problem, full_first_finish: &TokenStream) -> TokenStream {
+    if full_first_finish.is_empty() {
+        return quote!();
+    }
+    let slacks = p.slack_rows();
+    let (start, end) = (
+        proc_macro2::Literal::usize_unsuffixed(slacks.start),
+        proc_macro2::Literal::usize_unsuffixed(slacks.end),
+    );
+    quote! {
+        __pvi_comment!("the slacks at 0 (sigma >= 0 held): the first solve is the hard problem's unconstrained optimum");
+        let mut held_first = [false; NI];
+        for held in held_first[#start..#end].iter_mut() { *held = true; }
+        let first_solved = false;
     }
 }

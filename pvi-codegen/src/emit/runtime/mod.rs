@@ -75,11 +75,11 @@ pub(crate) fn module(
         .map(|d| dual::dual_solver_code(d, &kernels.rows))
         .unwrap_or_default();
     let (full_code, full_first_finish, polish) = if paths.full_finish {
-        finish::full_finish_code(kernels)
+        finish::full_finish_code(p, kernels)
     } else {
         (quote!(), quote!(), quote!())
     };
-    let primal_products = guess::primal_products(kernels, paths.guess);
+    let primal_products = guess::primal_products(kernels, paths.guess || paths.full_finish);
     let (warm_methods, warm_attempt) = warm_start::warm_start_code(p, paths.full_finish);
     // the dual path factorises its leading block within its own iteration
     let (cache_methods, factor_static) = if paths.dual {
@@ -91,7 +91,7 @@ pub(crate) fn module(
     let solve = driver::solve_method(
         p,
         &driver::dual_dispatch(paths.dual),
-        &guess::full_guess(paths.guess, &full_first_finish),
+        &guess::full_guess(p, paths.guess, &full_first_finish),
         &full_first_finish,
         &warm_attempt,
         &factor_static,
@@ -115,7 +115,7 @@ pub(crate) fn module(
         dual_code,
         full_code,
         newton::factor_methods(p, factor),
-        newton::start_and_residuals(paths),
+        newton::start_and_residuals(p, paths),
         newton::step_methods(p),
     ];
     let free_after = [

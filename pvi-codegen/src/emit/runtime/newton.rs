@@ -89,7 +89,8 @@ pub(crate) fn factor_methods(p: &Problem, factor: &Factor) -> TokenStream {
 }
 
 /// The starting point, the residuals and the convergence test.
-pub(crate) fn start_and_residuals(paths: Paths) -> TokenStream {
+pub(crate) fn start_and_residuals(p: &Problem, paths: Paths) -> TokenStream {
+    let soft_start = SoftRowTokens::of(p).start;
     // the finishes' refinement stop
     let refined_enough = if paths.full_finish || paths.dual {
         quote! {
@@ -129,6 +130,7 @@ pub(crate) fn start_and_residuals(paths: Paths) -> TokenStream {
                 self.s[i] = -v + shift_s;
                 self.lam[i] = v + shift_lam;
             }
+            #soft_start
         }
 
         /// res = (r_z, r_nu, r_lam) = (Pz + q + E'nu + G'lam, Ez - d, Gz + s - h),
@@ -170,6 +172,22 @@ pub(crate) fn start_and_residuals(paths: Paths) -> TokenStream {
                 && r.primal <= tol * self.primal_scale
                 && r.gap <= tol * (1.0f64).max(abs(r.objective))
                 && (r.dual <= tol * self.dual_scale || r.dual <= self.rounding_floor(r))
+        }
+
+        /// The objective's error at the current point to first order, whose
+        /// residuals `res` and `r` hold: the gap plus |nu' r_nu + lam' r_lam|,
+        /// what the primal residuals move the objective by through their
+        /// multipliers. It compares two points that both pass the full test:
+        /// where the multipliers are large (an exact penalty's rho_1), a
+        /// primal residual inside the test moves the objective by far more
+        /// than the gap. Rounding's residuals have mixed signs and mostly
+        /// cancel in the sum; a refinement stopped short leaves them aligned
+        /// with the multipliers (W lam on every held row), and they add up.
+        fn objective_error_estimate(&self, r: &Residuals) -> f64 {
+            let mut moved = 0.0;
+            for i in 0..NE { moved += self.nu[i] * self.res[NZ + i]; }
+            for i in 0..NI { moved += self.lam[i] * self.res[NZ + NE + i]; }
+            r.gap + abs(moved)
         }
 
         /// ROUNDING_FLOOR eps max(|lam|, |nu|), at most ROUNDING_CAP times

@@ -21,6 +21,9 @@ pub(crate) struct SoftRowTokens {
     pub(crate) field: TokenStream,
     pub(crate) zero: TokenStream,
     pub(crate) extract: TokenStream,
+    /// The interior point's start: each slack's sigma >= 0 multiplier at
+    /// least rho_1 (in `initialise`).
+    pub(crate) start: TokenStream,
 }
 
 impl SoftRowTokens {
@@ -53,6 +56,17 @@ impl SoftRowTokens {
                 pub slack: [[f64; NC]; N],
             },
             zero: quote!(slack: [[0.0; NC]; N],),
+            start: {
+                let slacks = p.slack_rows();
+                let (start, end) = (
+                    proc_macro2::Literal::usize_unsuffixed(slacks.start),
+                    proc_macro2::Literal::usize_unsuffixed(slacks.end),
+                );
+                quote! {
+                    __pvi_comment!("sigma >= 0's multiplier is rho_1 at every optimum where its row holds (rho_1 - lam_row): from the generic start's O(1) it takes the first iterations many steps to grow that far");
+                    for lam in self.lam[#start..#end].iter_mut() { *lam = lam.max(SOFT_LINEAR); }
+                }
+            },
             extract: quote! {
                 for j in 0..N {
                     sol.slack[j].copy_from_slice(&self.z[N * (NU + NX) + j * NC..N * (NU + NX) + (j + 1) * NC]);

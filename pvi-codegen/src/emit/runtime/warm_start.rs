@@ -30,7 +30,7 @@ fn row_block_widths(p: &Problem) -> Vec<usize> {
 
 /// The public warm-start methods, the private `warm_active_set`, and the
 /// warm attempt that `solve_from` makes before the cold finish. Without the
-/// full path's finish (the dual path, soft rows, no rows) the warm methods
+/// full path's finish (the dual path, no rows) the warm methods
 /// are the cold solve, so that code calling them does not depend on the spec.
 pub(crate) fn warm_start_code(p: &Problem, has_finish: bool) -> (TokenStream, TokenStream) {
     let public = quote! {
@@ -48,7 +48,7 @@ pub(crate) fn warm_start_code(p: &Problem, has_finish: bool) -> (TokenStream, To
 
             /// `solve_warm` with the active set shifted by `stages`; this
             /// module has no active-set finish to guess for (its path is the
-            /// dual one, or its rows are soft, or it has none), so it is `solve`.
+            /// dual one, or it has no rows), so it is `solve`.
             pub fn solve_warm_shifted(&mut self, p: &Params, stages: usize) -> &Solution {
                 let _ = stages;
                 self.solve(p)
@@ -99,7 +99,7 @@ pub(crate) fn warm_start_code(p: &Problem, has_finish: bool) -> (TokenStream, To
     let attempt = quote! {
         if let Some(active) = warm {
             __pvi_comment!("the warm guess first: where the active set has not moved, its one factorisation ends the solve");
-            if let Some(r) = self.full_finish(p, active, ACTIVE_SET_STEPS + 1) {
+            if let Some(r) = self.full_finish(p, active, ACTIVE_SET_STEPS + 1, FINISH_REFINEMENT_STEPS) {
                 self.extract(p, Status::Solved, 1, &r);
                 return &self.solution;
             }
