@@ -44,6 +44,8 @@ pvi_codegen::adapt_solver!(Looped, pvi_generated::test_specs::looped_stagewise);
 pvi_codegen::adapt_solver!(Unrolled, pvi_generated::test_specs::unrolled_stagewise);
 pvi_codegen::adapt_solver!(BoxOnly, pvi_generated::test_specs::box_only);
 pvi_codegen::adapt_solver!(PandaPviRate, pvi_generated::panda_pvi_rate);
+pvi_codegen::adapt_solver!(PandaPviSoft, pvi_generated::panda_pvi_soft);
+pvi_codegen::adapt_solver!(PandaPviRate4Soft, pvi_generated::panda_pvi_rate4_soft);
 
 /// One Clarabel configuration on one family: solve-only and setup + solve
 /// times (best of three each) and its accuracy.
@@ -129,7 +131,7 @@ fn main() {
         &mut PandaPvi::new(),
         &active,
     );
-    let table: [(&str, Box<dyn GeneratedSolver>, usize); 11] = [
+    let table: [(&str, Box<dyn GeneratedSolver>, usize); 13] = [
         ("panda_pvi.toml", Box::new(PandaPvi::new()), 600),
         ("di2d.toml", Box::new(Di2d::new()), 300),
         ("tests/bounded_rows.toml", Box::new(BoundedRows::new()), 300),
@@ -149,6 +151,13 @@ fn main() {
             300,
         ),
         ("tests/soft_rows.toml", Box::new(SoftRows::new()), 300),
+        // the PVI controller's fallbacks: one and four soft barrier rows
+        ("panda_pvi_soft.toml", Box::new(PandaPviSoft::new()), 300),
+        (
+            "panda_pvi_rate4_soft.toml",
+            Box::new(PandaPviRate4Soft::new()),
+            300,
+        ),
         (
             "tests/extreme_weights.toml",
             Box::new(ExtremeWeights::new()),
