@@ -1158,7 +1158,7 @@ pub mod tiny {
         ) -> Option<Residuals> {
             /// The objective error the finish's point may have, in gap bounds
             /// (tol max(1, |f|)), to first order (`objective_error_estimate`).
-            const FINISH_OBJECTIVE_ALLOWANCE: f64 = 10.0;
+            const FINISH_OBJECTIVE_ALLOWANCE: f64 = 100.0;
             /// W of a dropped row: lam_i = (G_i z - h_i) / W_i.
             const DROPPED_ROW_WEIGHT: f64 = 1e12;
             /// W of a held row in the factorisation (the refinement is against W = 0):
@@ -1254,12 +1254,12 @@ pub mod tiny {
                     && all_finite(self.lam.iter())
                 {
                     let r = self.residuals(p);
-                    // and the objective as accurate as the gap test makes it, within FINISH_OBJECTIVE_ALLOWANCE: large multipliers times a primal residual inside the test can move it further
+                    // and the objective as accurate as the gap test makes it, within FINISH_OBJECTIVE_ALLOWANCE and rounding: large multipliers times a primal residual inside the test can move it further
+                    let (objective_error, rounding) = self.objective_error_estimate(&r);
                     let objective_bound = FINISH_OBJECTIVE_ALLOWANCE
-                        * self.settings.tolerance * (1.0f64).max(abs(r.objective));
-                    if self.converged(&r)
-                        && self.objective_error_estimate(&r) <= objective_bound
-                    {
+                        * self.settings.tolerance * (1.0f64).max(abs(r.objective))
+                        + rounding;
+                    if self.converged(&r) && objective_error <= objective_bound {
                         return Some(r);
                     }
                 }
@@ -1616,21 +1616,27 @@ pub mod tiny {
         /// The objective's error at the current point to first order, whose
         /// residuals `res` and `r` hold: the gap plus |nu' r_nu + lam' r_lam|,
         /// what the primal residuals move the objective by through their
-        /// multipliers. It compares two points that both pass the full test:
-        /// where the multipliers are large (an exact penalty's rho_1), a
-        /// primal residual inside the test moves the objective by far more
-        /// than the gap. Rounding's residuals have mixed signs and mostly
-        /// cancel in the sum; a refinement stopped short leaves them aligned
-        /// with the multipliers (W lam on every held row), and they add up.
-        fn objective_error_estimate(&self, r: &Residuals) -> f64 {
-            let mut moved = 0.0;
+        /// multipliers; and the part of that sum rounding can make,
+        /// ROUNDING_FLOOR eps primal_scale (||nu||_1 + ||lam||_1). It judges
+        /// a point that passes the full test: where the multipliers are large
+        /// (an exact penalty's rho_1), a primal residual inside the test
+        /// moves the objective by far more than the gap. A refinement
+        /// stopped short leaves residuals aligned with the multipliers (W lam
+        /// on every held row), which add up; rounding's have mixed signs.
+        fn objective_error_estimate(&self, r: &Residuals) -> (f64, f64) {
+            let (mut moved, mut weights) = (0.0, 0.0);
             for i in 0..NE {
                 moved += self.nu[i] * self.res[NZ + i];
+                weights += abs(self.nu[i]);
             }
             for i in 0..NI {
                 moved += self.lam[i] * self.res[NZ + NE + i];
+                weights += abs(self.lam[i]);
             }
-            r.gap + abs(moved)
+            (
+                r.gap + abs(moved),
+                ROUNDING_FLOOR * f64::EPSILON * self.primal_scale * weights,
+            )
         }
         /// ROUNDING_FLOOR eps max(|lam|, |nu|), at most ROUNDING_CAP times
         /// the plain bound; 0 unless z, nu, lam and the objective are all

@@ -160,7 +160,7 @@ fn full_finish_method(held_row_weight: f64, project_held_slacks: &TokenStream) -
         fn full_finish(&mut self, p: &Params, guess: &[bool; NI], steps: usize, refinement: u32) -> Option<Residuals> {
             /// The objective error the finish's point may have, in gap bounds
             /// (tol max(1, |f|)), to first order (`objective_error_estimate`).
-            const FINISH_OBJECTIVE_ALLOWANCE: f64 = 10.0;
+            const FINISH_OBJECTIVE_ALLOWANCE: f64 = 100.0;
             /// W of a dropped row: lam_i = (G_i z - h_i) / W_i.
             const DROPPED_ROW_WEIGHT: f64 = 1e12;
             /// W of a held row in the factorisation (the refinement is against W = 0):
@@ -214,9 +214,10 @@ fn full_finish_method(held_row_weight: f64, project_held_slacks: &TokenStream) -
                 __pvi_comment!("finite, too: with hostile parameters the scales of the test can be infinite");
                 if all_finite(self.z.iter()) && all_finite(self.nu.iter()) && all_finite(self.lam.iter()) {
                     let r = self.residuals(p);
-                    __pvi_comment!("and the objective as accurate as the gap test makes it, within FINISH_OBJECTIVE_ALLOWANCE: large multipliers times a primal residual inside the test can move it further");
-                    let objective_bound = FINISH_OBJECTIVE_ALLOWANCE * self.settings.tolerance * (1.0f64).max(abs(r.objective));
-                    if self.converged(&r) && self.objective_error_estimate(&r) <= objective_bound { return Some(r); }
+                    __pvi_comment!("and the objective as accurate as the gap test makes it, within FINISH_OBJECTIVE_ALLOWANCE and rounding: large multipliers times a primal residual inside the test can move it further");
+                    let (objective_error, rounding) = self.objective_error_estimate(&r);
+                    let objective_bound = FINISH_OBJECTIVE_ALLOWANCE * self.settings.tolerance * (1.0f64).max(abs(r.objective)) + rounding;
+                    if self.converged(&r) && objective_error <= objective_bound { return Some(r); }
                 }
                 return None;
             }

@@ -177,17 +177,24 @@ pub(crate) fn start_and_residuals(p: &Problem, paths: Paths) -> TokenStream {
         /// The objective's error at the current point to first order, whose
         /// residuals `res` and `r` hold: the gap plus |nu' r_nu + lam' r_lam|,
         /// what the primal residuals move the objective by through their
-        /// multipliers. It compares two points that both pass the full test:
-        /// where the multipliers are large (an exact penalty's rho_1), a
-        /// primal residual inside the test moves the objective by far more
-        /// than the gap. Rounding's residuals have mixed signs and mostly
-        /// cancel in the sum; a refinement stopped short leaves them aligned
-        /// with the multipliers (W lam on every held row), and they add up.
-        fn objective_error_estimate(&self, r: &Residuals) -> f64 {
-            let mut moved = 0.0;
-            for i in 0..NE { moved += self.nu[i] * self.res[NZ + i]; }
-            for i in 0..NI { moved += self.lam[i] * self.res[NZ + NE + i]; }
-            r.gap + abs(moved)
+        /// multipliers; and the part of that sum rounding can make,
+        /// ROUNDING_FLOOR eps primal_scale (||nu||_1 + ||lam||_1). It judges
+        /// a point that passes the full test: where the multipliers are large
+        /// (an exact penalty's rho_1), a primal residual inside the test
+        /// moves the objective by far more than the gap. A refinement
+        /// stopped short leaves residuals aligned with the multipliers (W lam
+        /// on every held row), which add up; rounding's have mixed signs.
+        fn objective_error_estimate(&self, r: &Residuals) -> (f64, f64) {
+            let (mut moved, mut weights) = (0.0, 0.0);
+            for i in 0..NE {
+                moved += self.nu[i] * self.res[NZ + i];
+                weights += abs(self.nu[i]);
+            }
+            for i in 0..NI {
+                moved += self.lam[i] * self.res[NZ + NE + i];
+                weights += abs(self.lam[i]);
+            }
+            (r.gap + abs(moved), ROUNDING_FLOOR * f64::EPSILON * self.primal_scale * weights)
         }
 
         /// ROUNDING_FLOOR eps max(|lam|, |nu|), at most ROUNDING_CAP times
