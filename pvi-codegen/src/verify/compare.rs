@@ -304,7 +304,17 @@ pub fn compare(
     (c.violation, c.complementarity_error) = feasibility_and_complementarity(p, inst, ours, yscale);
     let nan =
         !ours.objective.is_finite() || flat(&ours.u).chain(flat(&ours.x)).any(|v| !v.is_finite());
-    // in order: the first measure beyond its bar is the reason
+    c.disagreement = if nan {
+        Some("non-finite value in a Solved solution".into())
+    } else {
+        first_beyond_its_bar(&c, negative, bars)
+    };
+    c
+}
+
+/// The first measure of a solved instance beyond its bar, in order, as the
+/// reason for the disagreement.
+fn first_beyond_its_bar(c: &Comparison, negative: f64, bars: &Bars) -> Option<String> {
     let checks = [
         (negative, bars.multiplier, "a multiplier is negative by"),
         (c.violation, bars.solution, "a row or bound is violated by"),
@@ -317,15 +327,10 @@ pub fn compare(
         (c.solution_error, bars.solution, "solution differs by"),
         (c.multiplier_error, bars.multiplier, "multipliers differ by"),
     ];
-    c.disagreement = if nan {
-        Some("non-finite value in a Solved solution".into())
-    } else {
-        checks
-            .iter()
-            .find(|(measured, bar, _)| measured > bar)
-            .map(|(measured, _, what)| format!("{what} {measured:.2e} (relative)"))
-    };
-    c
+    checks
+        .iter()
+        .find(|(measured, bar, _)| measured > bar)
+        .map(|(measured, _, what)| format!("{what} {measured:.2e} (relative)"))
 }
 
 #[cfg(test)]
