@@ -211,7 +211,7 @@ impl Kkt {
         }
         // Soft rows: A_j x_j - sigma_j <= b_j, and -sigma_j <= 0 after the bounds.
         if p.soft_rows.is_some() {
-            let sigma0 = lam0 + n * nc + p.num_bound_rows();
+            let sigma0 = lam0 + p.slack_rows().start;
             for j in 1..=n {
                 for i in 0..nc {
                     let (row, slack) = ((j - 1) * nc + i, p.slack_index(j, i));

@@ -5,7 +5,7 @@
 use super::expr::{ix, lit, Mono, Sum};
 use crate::kkt::{Coef, ParamSource};
 use crate::problem::Problem;
-use proc_macro2::{Ident, TokenStream};
+use proc_macro2::{Ident, Literal, TokenStream};
 use quote::quote;
 
 /// `e' W e` with the spec's weights folded in: one term per nonzero entry of
@@ -148,4 +148,12 @@ pub(crate) fn param(name: &str, body: &TokenStream) -> Ident {
     } else {
         quote::format_ident!("_{name}")
     }
+}
+
+/// A range of indices as two literals, start and end, for emitted slices.
+pub(crate) fn range_literals(r: &core::ops::Range<usize>) -> (Literal, Literal) {
+    (
+        Literal::usize_unsuffixed(r.start),
+        Literal::usize_unsuffixed(r.end),
+    )
 }

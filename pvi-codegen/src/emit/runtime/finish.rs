@@ -2,7 +2,7 @@
 //! practice): the rows of a guessed active set held as equalities, the rest
 //! dropped, one factorisation and solve per primal-dual active-set step.
 
-use super::super::tokens::param;
+use super::super::tokens::{param, range_literals};
 use super::super::Kernels;
 use super::dynamic_slots;
 use crate::problem::Problem;
@@ -254,10 +254,7 @@ fn first_attempt(p: &Problem) -> TokenStream {
     let held = if slacks.is_empty() {
         quote!(self.lam.iter().any(|&v| v != 0.0))
     } else {
-        let (start, end) = (
-            proc_macro2::Literal::usize_unsuffixed(slacks.start),
-            proc_macro2::Literal::usize_unsuffixed(slacks.end),
-        );
+        let (start, end) = range_literals(&slacks);
         quote!(self.lam[..#start].iter().chain(&self.lam[#end..]).any(|&v| v != 0.0))
     };
     quote! {

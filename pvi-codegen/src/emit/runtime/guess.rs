@@ -2,7 +2,7 @@
 //! and lam = 0, checked by block products before any factorisation; and the
 //! block products it (and the finish) multiply by.
 
-use super::super::tokens::param;
+use super::super::tokens::{param, range_literals};
 use super::super::Kernels;
 use crate::paths::Paths;
 use crate::problem::Problem;
@@ -141,10 +141,7 @@ fn finish_start_without_guess(p: &Problem, full_first_finish: &TokenStream) -> T
         return quote!();
     }
     let slacks = p.slack_rows();
-    let (start, end) = (
-        proc_macro2::Literal::usize_unsuffixed(slacks.start),
-        proc_macro2::Literal::usize_unsuffixed(slacks.end),
-    );
+    let (start, end) = range_literals(&slacks);
     quote! {
         __pvi_comment!("the slacks at 0 (sigma >= 0 held): the first solve is the hard problem's unconstrained optimum");
         let mut held_first = [false; NI];

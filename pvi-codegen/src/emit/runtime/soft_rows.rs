@@ -2,6 +2,7 @@
 //! and the objective, the `slack` field of `Solution`, and the constants.
 
 use super::super::expr::lit;
+use super::super::tokens::range_literals;
 use crate::problem::Problem;
 use proc_macro2::TokenStream;
 use quote::quote;
@@ -58,10 +59,7 @@ impl SoftRowTokens {
             zero: quote!(slack: [[0.0; NC]; N],),
             start: {
                 let slacks = p.slack_rows();
-                let (start, end) = (
-                    proc_macro2::Literal::usize_unsuffixed(slacks.start),
-                    proc_macro2::Literal::usize_unsuffixed(slacks.end),
-                );
+                let (start, end) = range_literals(&slacks);
                 quote! {
                     __pvi_comment!("sigma >= 0's multiplier is rho_1 at every optimum where its row holds (rho_1 - lam_row): from the generic start's O(1) it takes the first iterations many steps to grow that far");
                     for lam in self.lam[#start..#end].iter_mut() { *lam = lam.max(SOFT_LINEAR); }
