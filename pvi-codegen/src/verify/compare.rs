@@ -28,11 +28,11 @@ impl Default for Bars {
 }
 
 impl Bars {
-    /// The default bars, but for the multipliers of soft rows: those
-    /// families are solved by the interior point alone (no active-set
-    /// finish), whose multipliers are accurate to about the square root of
-    /// the tolerance, so they are held to 1e-2, as the degenerate suites
-    /// hold ill-determined multipliers.
+    /// The default bars, but for the multipliers of soft rows: an exact
+    /// penalty's multiplier sits on rho_1 wherever its slack is positive and
+    /// is ill-determined where the slack is zero (two correct solvers, and
+    /// Clarabel at 1e-11 and 1e-12, differ there by 1e-3), so they are held
+    /// to 1e-2, as the degenerate suites hold ill-determined multipliers.
     pub fn for_family(p: &crate::Problem) -> Bars {
         let default = Bars::default();
         if p.soft_rows.is_some() {
@@ -75,6 +75,11 @@ pub struct Comparison {
     /// differed: `multiplier_error` is then the stationarity gap of ours at
     /// the reference's (see `degeneracy.rs`).
     pub degenerate: bool,
+    /// Our multipliers differed from both references' and were accepted on
+    /// their own optimality conditions, tighter than the references' (see
+    /// [`super::certificate::optimality_beyond_the_references`]): `multiplier_error` is then
+    /// our stationarity residual.
+    pub certified: bool,
 }
 
 pub(crate) fn flat(v: &[Vec<f64>]) -> impl Iterator<Item = f64> + '_ {
@@ -196,6 +201,7 @@ pub fn compare(
         disagreement: None,
         inconclusive: false,
         degenerate: false,
+        certified: false,
     };
     if activity == Activity::NonFinite {
         c.reference = Status::InvalidInput;
@@ -248,6 +254,11 @@ pub fn compare(
             c.objective_error = c.objective_error.min(objective_error(&t));
         }
     }
+    if c.objective_error > bars.objective && p.soft_rows.is_some() {
+        if let Some(gap) = super::certificate::objective_excess_at_least_slacks(p, inst, ours, r) {
+            c.objective_error = c.objective_error.min(gap);
+        }
+    }
     let scale = flat(&r.u)
         .chain(flat(&r.x))
         .fold(0.0f64, |m, v| m.max(v.abs()))
@@ -294,10 +305,18 @@ pub fn compare(
     if c.multiplier_error > bars.multiplier && c.multiplier_error.is_finite() {
         let data = super::reference::qp_data(p, inst);
         if super::degeneracy::is_degenerate(p, &data, r) {
-            if let Some(gap) = super::degeneracy::stationarity_gap(&data, ours, r) {
+            if let Some(gap) = super::degeneracy::stationarity_gap(p, &data, ours, r) {
                 c.degenerate = true;
                 c.multiplier_error = gap / yscale;
             }
+        }
+    }
+    if c.multiplier_error > bars.multiplier && c.multiplier_error.is_finite() {
+        if let Some(own) =
+            super::certificate::optimality_beyond_the_references(p, inst, ours, &tight(), yscale)
+        {
+            c.certified = true;
+            c.multiplier_error = own;
         }
     }
     let negative = multipliers(ours).fold(0.0f64, |m, v| m.max(-v)) / yscale;

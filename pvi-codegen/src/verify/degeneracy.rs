@@ -17,7 +17,7 @@ use crate::problem::Problem;
 const ACTIVE: f64 = 1e-7;
 
 /// Dense rows of the constraint matrix [E; G] (Clarabel's A).
-fn dense_rows(data: &QpData) -> Vec<Vec<f64>> {
+pub(super) fn dense_rows(data: &QpData) -> Vec<Vec<f64>> {
     let a = &data.a;
     let mut rows = vec![vec![0.0; a.n]; a.m];
     for col in 0..a.n {
@@ -28,16 +28,31 @@ fn dense_rows(data: &QpData) -> Vec<Vec<f64>> {
     rows
 }
 
-/// The primal vector z of an outcome (u_0, x_1, ..., u_{N-1}, x_N); None
-/// when the family has slack variables, which the outcome does not carry.
-fn primal(p: &Problem, o: &Outcome) -> Option<Vec<f64>> {
-    if p.soft_rows.is_some() || o.u.len() != p.horizon || o.x.len() != p.horizon {
+/// The primal vector z of an outcome in Clarabel's column order (u_0, x_1,
+/// ..., u_{N-1}, x_N, then the slacks). A soft row's slack, which the
+/// outcome does not carry, is the row's violation max(0, a'x - b): the
+/// minimiser of rho_1 sigma + rho_2 sigma^2 over sigma >= max(0, a'x - b).
+/// None when the outcome has the wrong size.
+pub(super) fn primal(p: &Problem, data: &QpData, o: &Outcome) -> Option<Vec<f64>> {
+    if o.u.len() != p.horizon || o.x.len() != p.horizon {
         return None;
     }
     let mut z = Vec::with_capacity(p.num_primal());
     for (u, x) in o.u.iter().zip(&o.x) {
         z.extend_from_slice(u);
         z.extend_from_slice(x);
+    }
+    z.resize(p.num_primal(), 0.0);
+    if p.soft_rows.is_some() {
+        let rows = dense_rows(data);
+        for j in 1..=p.horizon {
+            for i in 0..p.state_rows {
+                let row = data.equalities + (j - 1) * p.state_rows + i;
+                // the slack's own entry is still 0 here: this is a'x
+                let ax: f64 = rows[row].iter().zip(&z).map(|(a, z)| a * z).sum();
+                z[p.slack_index(j, i)] = (ax - data.b[row]).max(0.0);
+            }
+        }
     }
     Some(z)
 }
@@ -78,21 +93,36 @@ fn rank(mut rows: Vec<Vec<f64>>, tol: f64) -> usize {
 }
 
 /// The inequality multipliers of an outcome in Clarabel's row order:
-/// state rows, upper then lower bounds, upper then lower rate rows.
-fn inequality_multipliers(o: &Outcome) -> Vec<f64> {
+/// state rows, upper then lower bounds, the slacks' sigma >= 0, upper then
+/// lower rate rows. A slack's multiplier, which the outcome does not carry,
+/// follows from stationarity in sigma: rho_1 + 2 rho_2 sigma - y.
+pub(super) fn inequality_multipliers(p: &Problem, o: &Outcome, z: &[f64]) -> Vec<f64> {
     let flat = |v: &[Vec<f64>]| v.iter().flatten().copied().collect::<Vec<_>>();
     let mut out = flat(&o.y);
     out.extend(flat(&o.y_upper));
     out.extend(flat(&o.y_lower));
+    if let Some(soft) = &p.soft_rows {
+        for j in 1..=p.horizon {
+            for i in 0..p.state_rows {
+                let sigma = z[p.slack_index(j, i)];
+                let y =
+                    o.y.get(j - 1)
+                        .and_then(|y| y.get(i))
+                        .copied()
+                        .unwrap_or(0.0);
+                out.push(soft.linear + 2.0 * soft.quadratic * sigma - y);
+            }
+        }
+    }
     out.extend(flat(&o.y_rate_upper));
     out.extend(flat(&o.y_rate_lower));
     out
 }
 
 /// Whether the reference's optimum is degenerate: its active rows and the
-/// dynamics are linearly dependent. False for soft families.
+/// dynamics are linearly dependent.
 pub(crate) fn is_degenerate(p: &Problem, data: &QpData, reference: &Outcome) -> bool {
-    let Some(z) = primal(p, reference) else {
+    let Some(z) = primal(p, data, reference) else {
         return false;
     };
     let rows = dense_rows(data);
@@ -114,19 +144,26 @@ pub(crate) fn is_degenerate(p: &Problem, data: &QpData, reference: &Outcome) -> 
 /// ||G'(lam - lam_ref) - E'nu||_inf for the best nu (least squares): zero
 /// when both outcomes' multipliers satisfy stationarity at the same z.
 /// None when the layouts differ.
-pub(crate) fn stationarity_gap(data: &QpData, ours: &Outcome, reference: &Outcome) -> Option<f64> {
+pub(crate) fn stationarity_gap(
+    p: &Problem,
+    data: &QpData,
+    ours: &Outcome,
+    reference: &Outcome,
+) -> Option<f64> {
+    let (Some(z), Some(z_ref)) = (primal(p, data, ours), primal(p, data, reference)) else {
+        return None;
+    };
     let (a, b) = (
-        inequality_multipliers(ours),
-        inequality_multipliers(reference),
+        inequality_multipliers(p, ours, &z),
+        inequality_multipliers(p, reference, &z_ref),
     );
     let rows = dense_rows(data);
     let ne = data.equalities;
     if a.len() != b.len() || a.len() != rows.len() - ne {
         return None;
     }
-    let nz = data.a.n;
     // v = G'(lam - lam_ref)
-    let mut v = vec![0.0; nz];
+    let mut v = vec![0.0; data.a.n];
     for (k, row) in rows[ne..].iter().enumerate() {
         let d = a[k] - b[k];
         if d != 0.0 {
@@ -135,8 +172,13 @@ pub(crate) fn stationarity_gap(data: &QpData, ours: &Outcome, reference: &Outcom
             }
         }
     }
-    // nu from E E' nu = E v (E has full row rank: the identity on each x_{j+1})
-    let e = &rows[..ne];
+    Some(outside_range(&rows[..ne], &v))
+}
+
+/// ||v - E'nu||_inf for the nu of least squares, E E' nu = E v (E, the
+/// dynamics, has full row rank: the identity on each x_{j+1}).
+pub(super) fn outside_range(e: &[Vec<f64>], v: &[f64]) -> f64 {
+    let ne = e.len();
     let mut m: Vec<Vec<f64>> = (0..ne)
         .map(|i| {
             (0..ne)
@@ -146,7 +188,7 @@ pub(crate) fn stationarity_gap(data: &QpData, ours: &Outcome, reference: &Outcom
         .collect();
     let mut rhs: Vec<f64> = e
         .iter()
-        .map(|r| r.iter().zip(&v).map(|(x, y)| x * y).sum())
+        .map(|r| r.iter().zip(v).map(|(x, y)| x * y).sum())
         .collect();
     // Cholesky in place, then the two triangular solves
     for c in 0..ne {
@@ -177,7 +219,7 @@ pub(crate) fn stationarity_gap(data: &QpData, ours: &Outcome, reference: &Outcom
         let en: f64 = (0..ne).map(|i| e[i][c] * rhs[i]).sum();
         gap = gap.max((vc - en).abs());
     }
-    Some(gap)
+    gap
 }
 
 #[cfg(test)]

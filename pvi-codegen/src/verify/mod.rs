@@ -7,6 +7,7 @@
 //! [`adapt_solver!`](crate::adapt_solver); [`Instance`] is the parameter set
 //! in the contract's layout, with dense `Vec`s.
 
+mod certificate;
 mod compare;
 mod coverage;
 mod degeneracy;

@@ -40,6 +40,9 @@ pub struct Report {
     /// Solved instances whose optimum is degenerate and whose multipliers
     /// differed from the reference's: compared through stationarity instead.
     pub degenerate: usize,
+    /// Solved instances whose multipliers differed from both references'
+    /// and were accepted on their own optimality conditions.
+    pub certified: usize,
     /// Generated solver time per instance (us, `solve` alone).
     pub ours_us: Vec<f64>,
     /// Clarabel setup + solve time per instance at the reference's tolerances (us).
@@ -83,6 +86,7 @@ impl Report {
             self.max_iterations_solved = self.max_iterations_solved.max(c.iterations);
             self.iteration_histogram.add(c.iterations);
             self.degenerate += usize::from(c.degenerate);
+            self.certified += usize::from(c.certified);
         }
     }
 
@@ -130,6 +134,13 @@ impl std::fmt::Display for Report {
                 f,
                 "degenerate optima (dependent active rows, multipliers not unique): {}, their multipliers compared through stationarity",
                 self.degenerate
+            )?;
+        }
+        if self.certified > 0 {
+            writeln!(
+                f,
+                "ill-determined multipliers (both references differ from ours, and ours as stationary, complementary and non-negative as the 1e-12 reference or better): {}",
+                self.certified
             )?;
         }
         writeln!(f, "{}", self.coverage)?;
