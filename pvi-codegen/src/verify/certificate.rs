@@ -15,11 +15,12 @@ use crate::problem::Problem;
 /// references': the default tolerance of Clarabel and of our specs.
 pub(super) const OPTIMALITY_CAP: f64 = 1e-8;
 
-/// Our stationarity residual, where our multipliers are at least as optimal
-/// as the tight reference's: stationary, complementary and non-negative to
-/// its measures or better, and each within [`OPTIMALITY_CAP`]. An
-/// ill-determined multiplier (a row weakly active) differs between two correct solvers, and between
-/// Clarabel at 1e-11 and at 1e-12; (z, lam) that satisfy the optimality
+/// Our KKT residual, where our multipliers are at least as optimal as the
+/// tight reference's: the largest of our stationarity, complementarity and
+/// negativity no more than the largest of its, and within
+/// [`OPTIMALITY_CAP`]. An ill-determined multiplier (a row weakly active)
+/// differs between two correct solvers, and between Clarabel at 1e-11 and
+/// at 1e-12; (z, lam) that satisfy the optimality
 /// conditions this well are the optimum, whatever the references say (a
 /// convex QP's KKT conditions are sufficient), so long as z passed its bar.
 pub(super) fn optimality_beyond_the_references(
@@ -32,11 +33,7 @@ pub(super) fn optimality_beyond_the_references(
     let data = qp_data(p, inst);
     let own = own_optimality(p, &data, ours, yscale)?;
     let theirs = own_optimality(p, &data, tight.as_ref()?, yscale)?;
-    (own.stationarity <= theirs.stationarity
-        && own.complementarity <= theirs.complementarity
-        && own.negative <= theirs.negative
-        && own.stationarity.max(own.complementarity).max(own.negative) <= OPTIMALITY_CAP)
-        .then_some(own.stationarity)
+    (own.largest() <= theirs.largest() && own.largest() <= OPTIMALITY_CAP).then_some(own.largest())
 }
 
 /// The relative amount by which our cost exceeds the reference's, each
@@ -73,6 +70,15 @@ pub(super) struct OwnOptimality {
     pub stationarity: f64,
     pub complementarity: f64,
     pub negative: f64,
+}
+
+impl OwnOptimality {
+    /// The KKT residual: the largest of the three measures.
+    fn largest(&self) -> f64 {
+        self.stationarity
+            .max(self.complementarity)
+            .max(self.negative)
+    }
 }
 
 /// The [`OwnOptimality`] of an outcome; None when its layout differs.

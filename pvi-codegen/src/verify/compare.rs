@@ -78,7 +78,7 @@ pub struct Comparison {
     /// Our multipliers differed from both references' and were accepted on
     /// their own optimality conditions, tighter than the references' (see
     /// [`super::certificate::optimality_beyond_the_references`]): `multiplier_error` is then
-    /// our stationarity residual.
+    /// our KKT residual.
     pub certified: bool,
 }
 

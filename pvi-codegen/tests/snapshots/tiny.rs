@@ -737,9 +737,16 @@ pub mod tiny {
                 r = self.residuals(p);
             }
             if status == Status::Solved && iterations > 0 {
+                /// A row is predicted active when its multiplier is this many times its
+                /// slack. At the end lam_i s_i is about mu: a strongly active row's ratio
+                /// is lam_i^2 / mu, far above it, while a weakly active row (lam_i and s_i
+                /// both near sqrt(mu)) is left out, and the active-set steps hold it if
+                /// it is violated. Held together, weakly active rows can be nearly
+                /// dependent on the others, and their multipliers then run to -1e6.
+                const POLISH_ACTIVE_RATIO: f64 = 100.0;
                 let mut predicted = [false; NI];
                 for i in 0..NI {
-                    predicted[i] = self.lam[i] > self.s[i];
+                    predicted[i] = self.lam[i] > POLISH_ACTIVE_RATIO * self.s[i];
                 }
                 let (z, nu, s, lam) = (self.z, self.nu, self.s, self.lam);
                 if let Some(polished) = self

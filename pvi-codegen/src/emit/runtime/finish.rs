@@ -43,7 +43,7 @@ pub(crate) fn full_finish_code(
 }
 
 /// After an interior-point solve that converged, the finish from the active
-/// set the iterate predicts (lam_i > s_i): the interior point's answer is
+/// set the iterate predicts (lam_i > POLISH_ACTIVE_RATIO s_i): the interior point's answer is
 /// accurate to its tolerance, the finish's to rounding, which matters where
 /// input bounds and rows bind together over a long horizon. Where the
 /// finish does not pass its test, the iterate stands. It counts as part of
@@ -57,8 +57,15 @@ pub(crate) fn full_finish_code(
 fn polish() -> TokenStream {
     quote! {
         if status == Status::Solved && iterations > 0 {
+            /// A row is predicted active when its multiplier is this many times its
+            /// slack. At the end lam_i s_i is about mu: a strongly active row's ratio
+            /// is lam_i^2 / mu, far above it, while a weakly active row (lam_i and s_i
+            /// both near sqrt(mu)) is left out, and the active-set steps hold it if
+            /// it is violated. Held together, weakly active rows can be nearly
+            /// dependent on the others, and their multipliers then run to -1e6.
+            const POLISH_ACTIVE_RATIO: f64 = 100.0;
             let mut predicted = [false; NI];
-            for i in 0..NI { predicted[i] = self.lam[i] > self.s[i]; }
+            for i in 0..NI { predicted[i] = self.lam[i] > POLISH_ACTIVE_RATIO * self.s[i]; }
             let (z, nu, s, lam) = (self.z, self.nu, self.s, self.lam);
             if let Some(polished) = self.full_finish(p, &predicted, ACTIVE_SET_STEPS + 1, POLISH_REFINEMENT_STEPS) {
                 r = polished;
