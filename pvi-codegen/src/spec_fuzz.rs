@@ -47,38 +47,84 @@ pub const VALUES: [&str; 24] = [
     "[[]]",
 ];
 
-/// One to three mutations of `text`: a line removed, duplicated, swapped or
-/// cut, a value replaced, junk inserted, a key added.
+/// What a fuzzed input is: random bytes, or a seed spec changed by one kind
+/// of mutation (1 to 3 of them).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum Kind {
+    /// Up to 300 random bytes.
+    Bytes,
+    /// A line removed.
+    RemoveLine,
+    /// A line duplicated elsewhere.
+    DuplicateLine,
+    /// A key's value replaced by a hostile one (0, 1e308, nan, inf, "", [], {}, ...).
+    NewValue,
+    /// Two lines swapped.
+    SwapLines,
+    /// A line cut short.
+    CutLine,
+    /// Junk (brackets, quotes, NUL, a table) inserted in a line.
+    InsertJunk,
+    /// A key (known or not) added with such a value.
+    AddKey,
+}
+
+impl Kind {
+    /// The mutation kinds, every kind but [`Kind::Bytes`].
+    pub const MUTATIONS: [Kind; 7] = [
+        Kind::RemoveLine,
+        Kind::DuplicateLine,
+        Kind::NewValue,
+        Kind::SwapLines,
+        Kind::CutLine,
+        Kind::InsertJunk,
+        Kind::AddKey,
+    ];
+}
+
+/// One to three mutations of `text`, each of a kind drawn from
+/// [`Kind::MUTATIONS`].
 pub fn mutate(text: &str, rng: &mut Rng) -> String {
+    mutate_with(text, rng, &Kind::MUTATIONS)
+}
+
+/// One to three mutations of `text`, each of a kind drawn from `kinds`
+/// ([`Kind::Bytes`] among them changes nothing).
+pub fn mutate_with(text: &str, rng: &mut Rng, kinds: &[Kind]) -> String {
     let mut lines: Vec<String> = text.lines().map(str::to_owned).collect();
     for _ in 0..1 + rng.below(3) {
-        if lines.is_empty() {
+        if lines.is_empty() || kinds.is_empty() {
             break;
         }
         let i = rng.below(lines.len());
-        match rng.below(7) {
-            0 => {
+        match *rng.pick(kinds) {
+            Kind::Bytes => {}
+            Kind::RemoveLine => {
                 lines.remove(i);
             }
-            1 => {
+            Kind::DuplicateLine => {
                 let line = lines[i].clone();
                 lines.insert(rng.below(lines.len() + 1), line);
             }
-            2 => {
-                // a new value for a key
+            Kind::NewValue => {
                 if let Some((key, _)) = lines[i].clone().split_once('=') {
                     lines[i] = format!("{key}= {}", rng.pick(&VALUES));
                 }
             }
-            3 => {
+            Kind::SwapLines => {
                 let j = rng.below(lines.len());
                 lines.swap(i, j);
             }
-            4 => {
-                let cut = rng.below(lines[i].len() + 1);
+            Kind::CutLine => {
+                // back to a character's boundary: a line may hold non-ASCII text
+                let mut cut = rng.below(lines[i].len() + 1);
+                while !lines[i].is_char_boundary(cut) {
+                    cut -= 1;
+                }
                 lines[i].truncate(cut);
             }
-            5 => {
+            Kind::InsertJunk => {
                 let junk = *rng.pick(&[
                     "[", "]", "=", "\"", "#", "{", ",", "\u{0}", "é", "[[x]]", "a.b = 1",
                 ]);
@@ -87,7 +133,7 @@ pub fn mutate(text: &str, rng: &mut Rng) -> String {
                     lines[i].insert_str(at, junk);
                 }
             }
-            _ => {
+            Kind::AddKey => {
                 let key = *rng.pick(&[
                     "horizon",
                     "states",
@@ -185,13 +231,16 @@ impl std::fmt::Display for Report {
     }
 }
 
-/// `cases` inputs from `seed`: every other one random bytes, the others
-/// mutations of `seeds` in turn (the built-in seeds when empty).
+/// `cases` inputs from `seed`: with no `kind`, every other one random bytes
+/// and the others mutations of every kind; with a `kind`, only inputs of
+/// that kind. Mutations take `seeds` in turn (the built-in seeds when
+/// empty).
 /// `progress(done, report)` is called after each input.
 pub fn campaign(
     seeds: &[String],
     cases: usize,
     seed: u64,
+    kind: Option<Kind>,
     progress: &mut dyn FnMut(usize, &Report),
 ) -> Report {
     let built_in: Vec<String> = BUILT_IN_SEEDS.iter().map(|s| (*s).to_owned()).collect();
@@ -199,12 +248,22 @@ pub fn campaign(
     let mut rng = Rng::new(seed);
     let mut report = Report::default();
     for k in 0..cases {
-        let text = if k % 2 == 0 {
+        let bytes = match kind {
+            None => k % 2 == 0,
+            Some(kind) => kind == Kind::Bytes,
+        };
+        let text = if bytes {
             report.byte_cases += 1;
             random_bytes(&mut rng)
         } else {
             report.mutated_cases += 1;
-            mutate(&seeds[(k / 2) % seeds.len()], &mut rng)
+            let only = kind.map(|k| [k]);
+            let kinds = only.as_ref().map_or(&Kind::MUTATIONS[..], |k| &k[..]);
+            mutate_with(
+                &seeds[(report.mutated_cases - 1) % seeds.len()],
+                &mut rng,
+                kinds,
+            )
         };
         let outcome = run_one(&text);
         report.add(text, outcome);

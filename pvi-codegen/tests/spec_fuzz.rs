@@ -3,7 +3,7 @@
 //! panic. And a property test over random valid specs: every one generates,
 //! compiles (all in one release harness crate) and agrees with Clarabel.
 
-use pvi_codegen::spec_fuzz::{mutate, random_bytes, run_one, Outcome};
+use pvi_codegen::spec_fuzz::{mutate, mutate_with, random_bytes, run_one, Kind, Outcome};
 use pvi_stats::Rng;
 use std::process::Command;
 
@@ -45,6 +45,27 @@ fn arbitrary_bytes_and_mutated_specs_never_panic() {
     // Some mutations keep the spec valid (a swapped line, a duplicate of an
     // equal value...): those must generate, and do.
     assert!(generated > 50, "only {generated} valid mutants");
+}
+
+/// Each kind alone on a seed with non-ASCII text: a cut inside a
+/// multi-byte character panicked in the mutator itself (the fuzzer, not
+/// the pipeline), which `pvi-codegen fuzz-spec` then ended on with exit 101.
+#[test]
+fn every_mutation_kind_runs_alone_on_non_ascii_text() {
+    let seed = format!(
+        "# é, ü and 漢字 in a comment\n{}name_note = \"é\"\n",
+        SEEDS[0]
+    );
+    let mut rng = Rng::new(0xc0de);
+    for kind in Kind::MUTATIONS {
+        let mut changed = 0;
+        for _ in 0..300 {
+            let text = mutate_with(&seed, &mut rng, &[kind]);
+            changed += usize::from(text != seed.trim_end());
+            must_not_panic(&text);
+        }
+        assert!(changed > 0, "{kind:?} never changed the seed");
+    }
 }
 
 fn random_matrix_spd(rng: &mut Rng, n: usize) -> String {

@@ -67,12 +67,15 @@ pub struct FuzzArgs {
 pub struct FuzzSpecArgs {
     /// Specs to mutate (default: three built-in seeds with rows, bounds, soft rows and per-stage data).
     pub specs: Vec<PathBuf>,
-    /// Inputs to run: half random bytes, half mutated specs.
+    /// Inputs to run: half random bytes, half mutated specs (all of one kind with --kind).
     #[arg(long, default_value_t = 10_000, value_parser = clap::value_parser!(u64).range(1..))]
     pub cases: u64,
     /// The random stream's seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Only inputs of this kind: random bytes or one kind of mutation.
+    #[arg(long, value_enum)]
+    pub kind: Option<crate::spec_fuzz::Kind>,
 }
 
 /// `pvi-codegen verify`'s arguments.

@@ -97,14 +97,15 @@ fn fuzz_spec(args: pvi_codegen::command_line::FuzzSpecArgs) -> Result<ExitCode, 
     std::panic::set_hook(Box::new(|_| {}));
     let cases = usize::try_from(args.cases).map_err(|e| e.to_string())?;
     let step = cases.div_ceil(10).max(1);
-    let total = pvi_codegen::spec_fuzz::campaign(&seeds, cases, args.seed, &mut |done, r| {
-        if done % step == 0 || done == cases {
-            progress(&format!(
-                "fuzz-spec: {done} / {cases} inputs, {} panics",
-                r.panics.len()
-            ));
-        }
-    });
+    let total =
+        pvi_codegen::spec_fuzz::campaign(&seeds, cases, args.seed, args.kind, &mut |done, r| {
+            if done % step == 0 || done == cases {
+                progress(&format!(
+                    "fuzz-spec: {done} / {cases} inputs, {} panics",
+                    r.panics.len()
+                ));
+            }
+        });
     let _ = std::panic::take_hook();
     print_out(&format!("{total}\n"));
     if total.panics.is_empty() {
