@@ -138,6 +138,16 @@ fn weights_are_diagonals_or_full_symmetric_positive_definite_matrices() {
         &state("[1, 1e-15]"),
         "line 6: `cost.state`: not positive definite",
     );
+    // folded into 2 Q, 1e308 overflowed, and the generator panicked (fuzz-spec)
+    refused(
+        &state("[1e308, 1]"),
+        "line 6: `cost.state[0]`: 1e308 is beyond 1e150 in magnitude",
+    );
+    refused(
+        &state("[[1, 0], [0, -2e200]]"),
+        "line 6: `cost.state[1][1]`: -2e200 is beyond 1e150 in magnitude",
+    );
+    accepted(&state("[1e150, 1]"));
     refused(
         &state("[[1, 0.5], [0.5001, 1]]"),
         "line 6: `cost.state`: not symmetric: entry [1][0] = 0.5001 but [0][1] = 0.5",
@@ -273,6 +283,14 @@ fn soft_weights_are_positive_and_finite() {
             "line 10: `constraints.soft_penalty`: must be positive and finite",
         );
     }
+    refused(
+        &soft("soft_penalty = 10\nsoft_quadratic = 1e308\n"),
+        "line 11: `constraints.soft_quadratic`: 1e308 is beyond 1e150 in magnitude",
+    );
+    refused(
+        &soft("soft_penalty = 1e200\n"),
+        "line 10: `constraints.soft_penalty`: 1e200 is beyond 1e150 in magnitude",
+    );
     refused(
         &soft("soft_penalty = 10\nsoft_quadratic = 0\n"),
         "line 11: `constraints.soft_quadratic`: must be positive and finite, found 0",

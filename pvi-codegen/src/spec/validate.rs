@@ -246,6 +246,25 @@ fn vector_items(
     ok.then_some(out)
 }
 
+/// The largest magnitude of a number the generated code multiplies into its
+/// constants (a weight, rho_1, rho_2): 2 Q and the static factor's entries
+/// are folded at generation time, and 1e308 doubled is no number. 1e150
+/// leaves room for a product of two.
+pub(crate) const LARGEST_FOLDED: f64 = 1e150;
+
+/// An error for a number beyond [`LARGEST_FOLDED`]; true when it was.
+fn beyond_folded(x: f64, key: &str, at: Option<Range<usize>>, report: &mut Report) -> bool {
+    let beyond = x.abs() > LARGEST_FOLDED;
+    if beyond {
+        report.error(
+            key,
+            at,
+            format!("{x:e} is beyond 1e150 in magnitude: the generated code folds it into constants, where it would overflow"),
+        );
+    }
+    beyond
+}
+
 /// A weight: a diagonal (n numbers) or n rows of n numbers, symmetric positive
 /// definite. Without positive definiteness the QP is not strictly convex and
 /// the fixed elimination order can meet a zero pivot.
@@ -294,6 +313,20 @@ fn check_weight(
             .map(|r| (0..n).map(|c| if r == c { diag[r] } else { 0.0 }).collect())
             .collect()
     };
+    let mut beyond = false;
+    for (r, row) in matrix.iter().enumerate() {
+        for (c, &x) in row.iter().enumerate() {
+            let at = if full {
+                format!("{key}[{r}][{c}]")
+            } else {
+                format!("{key}[{r}]")
+            };
+            beyond |= (full || r == c) && beyond_folded(x, &at, span(v), report);
+        }
+    }
+    if beyond {
+        return None;
+    }
     for r in 0..n {
         for c in 0..r {
             let (a, b) = (matrix[r][c], matrix[c][r]);
@@ -436,9 +469,12 @@ fn check_soft(c: &spec::ConstraintsSection, nc: usize, report: &mut Report) -> O
         );
         return None;
     }
-    let linear = check_positive(penalty, "constraints.soft_penalty", report);
+    let folded = |v: &Spanned<toml::Value>, key: &str, report: &mut Report| {
+        check_positive(v, key, report).filter(|&x| !beyond_folded(x, key, span(v), report))
+    };
+    let linear = folded(penalty, "constraints.soft_penalty", report);
     let quadratic = match &c.soft_quadratic {
-        Some(q) => check_positive(q, "constraints.soft_quadratic", report),
+        Some(q) => folded(q, "constraints.soft_quadratic", report),
         None => Some(1.0),
     };
     Some(SoftRows {
