@@ -167,6 +167,35 @@ fn feasibility_and_complementarity(
     (violation, complementarity)
 }
 
+/// The relative objective difference from the reference, judged again
+/// where it is beyond its bar: against Clarabel at 1e-12 (`tight`), then,
+/// on a soft family, at each solution's least slacks
+/// ([`super::certificate::objective_excess_at_least_slacks`]); the smallest
+/// counts.
+fn judged_objective_error(
+    p: &Problem,
+    inst: &Instance,
+    ours: &Outcome,
+    r: &Outcome,
+    bars: &Bars,
+    tight: &mut dyn FnMut() -> Option<Outcome>,
+) -> f64 {
+    let objective_error =
+        |r: &Outcome| (ours.objective - r.objective).abs() / r.objective.abs().max(1.0);
+    let mut error = objective_error(r);
+    if error > bars.objective {
+        if let Some(t) = tight() {
+            error = error.min(objective_error(&t));
+        }
+    }
+    if error > bars.objective && p.soft_rows.is_some() {
+        if let Some(gap) = super::certificate::objective_excess_at_least_slacks(p, inst, ours, r) {
+            error = error.min(gap);
+        }
+    }
+    error
+}
+
 /// Clarabel at 1e-12 on `inst`, where it solves it: the second reference
 /// for a difference beyond a bar, which the 1e-11 reference's own error can
 /// cause.
@@ -236,9 +265,6 @@ pub fn compare(
     if our_status != Status::Solved {
         return c;
     }
-    let objective_error =
-        |r: &Outcome| (ours.objective - r.objective).abs() / r.objective.abs().max(1.0);
-    c.objective_error = objective_error(r);
     // Clarabel at 1e-12, solved only where a difference would count: the
     // reference's own error can pass a bar (an exact penalty's multipliers of
     // 1e5 times a violation inside its 1e-11 tolerance move its objective by
@@ -249,16 +275,7 @@ pub fn compare(
             .get_or_insert_with(|| tight_reference_solve(p, inst))
             .clone()
     };
-    if c.objective_error > bars.objective {
-        if let Some(t) = tight() {
-            c.objective_error = c.objective_error.min(objective_error(&t));
-        }
-    }
-    if c.objective_error > bars.objective && p.soft_rows.is_some() {
-        if let Some(gap) = super::certificate::objective_excess_at_least_slacks(p, inst, ours, r) {
-            c.objective_error = c.objective_error.min(gap);
-        }
-    }
+    c.objective_error = judged_objective_error(p, inst, ours, r, bars, &mut tight);
     let scale = flat(&r.u)
         .chain(flat(&r.x))
         .fold(0.0f64, |m, v| m.max(v.abs()))
