@@ -139,7 +139,7 @@ impl std::fmt::Display for Report {
         if self.certified > 0 {
             writeln!(
                 f,
-                "ill-determined multipliers (both references differ from ours, and ours as stationary, complementary and non-negative as the 1e-12 reference or better): {}",
+                "ill-determined multipliers (both references differ from ours; our KKT residual at most the 1e-12 reference's): {}",
                 self.certified
             )?;
         }
