@@ -253,11 +253,17 @@ fn vector_items(
 pub(crate) const LARGEST_FOLDED: f64 = 1e150;
 
 /// An error for a number beyond [`LARGEST_FOLDED`]; true when it was.
-fn beyond_folded(x: f64, key: &str, at: Option<Range<usize>>, report: &mut Report) -> bool {
+/// `key` is called only then.
+fn beyond_folded(
+    x: f64,
+    key: impl FnOnce() -> String,
+    at: Option<Range<usize>>,
+    report: &mut Report,
+) -> bool {
     let beyond = x.abs() > LARGEST_FOLDED;
     if beyond {
         report.error(
-            key,
+            key(),
             at,
             format!("{x:e} is beyond 1e150 in magnitude: the generated code folds it into constants, where it would overflow"),
         );
@@ -315,13 +321,15 @@ fn check_weight(
     };
     let mut beyond = false;
     for (r, row) in matrix.iter().enumerate() {
-        for (c, &x) in row.iter().enumerate() {
-            let at = if full {
-                format!("{key}[{r}][{c}]")
-            } else {
-                format!("{key}[{r}]")
+        for (c, &x) in row.iter().enumerate().filter(|&(c, _)| full || c == r) {
+            let at = || {
+                if full {
+                    format!("{key}[{r}][{c}]")
+                } else {
+                    format!("{key}[{r}]")
+                }
             };
-            beyond |= (full || r == c) && beyond_folded(x, &at, span(v), report);
+            beyond |= beyond_folded(x, at, span(v), report);
         }
     }
     if beyond {
@@ -470,7 +478,8 @@ fn check_soft(c: &spec::ConstraintsSection, nc: usize, report: &mut Report) -> O
         return None;
     }
     let folded = |v: &Spanned<toml::Value>, key: &str, report: &mut Report| {
-        check_positive(v, key, report).filter(|&x| !beyond_folded(x, key, span(v), report))
+        check_positive(v, key, report)
+            .filter(|&x| !beyond_folded(x, || key.to_owned(), span(v), report))
     };
     let linear = folded(penalty, "constraints.soft_penalty", report);
     let quadratic = match &c.soft_quadratic {

@@ -184,7 +184,8 @@ mod tests {
     use super::*;
 
     /// x_{j+1} = x_j + u_j from 0, cost sum x^2 + u^2, the soft row
-    /// x_j <= 0.3 (rho_1 = 100, rho_2 = 2) at stage 1 and x_j <= 2 at stage 2.
+    /// x_j <= 0.3 (rho_1 = 100, rho_2 = 2) at stage 1 and x_j <= 2 at stage 2
+    /// (compare's test instance).
     fn soft_problem() -> (Problem, Instance) {
         let p = crate::parse_spec(
             "name = \"t\"\nhorizon = 2\nstates = 1\ninputs = 1\n[cost]\nstate = [1]\ninput = [1]\n\
@@ -192,18 +193,7 @@ mod tests {
             "t.toml",
         )
         .expect("valid");
-        let inst = Instance {
-            phi: vec![vec![vec![1.0]]],
-            gamma: vec![vec![vec![1.0]]],
-            c: Vec::new(),
-            x0: vec![0.0],
-            x_ref: vec![vec![0.0]; 2],
-            u_ref: vec![vec![0.0]; 2],
-            a: vec![vec![vec![1.0]]],
-            b: vec![vec![0.3], vec![2.0]],
-            u_prev: Vec::new(),
-        };
-        (p, inst)
+        (p, super::super::compare::tests::instance())
     }
 
     fn outcome(u: [f64; 2]) -> Outcome {

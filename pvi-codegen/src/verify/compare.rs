@@ -370,7 +370,7 @@ fn first_beyond_its_bar(c: &Comparison, negative: f64, bars: &Bars) -> Option<St
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
 
     fn problem(soft: bool) -> Problem {
@@ -387,7 +387,7 @@ mod tests {
 
     /// Row 1 binds at stage 1 (slack 0) and not at stage 2 (slack 1.2);
     /// u_1 sits on its upper bound (3).
-    fn instance() -> Instance {
+    pub(in crate::verify) fn instance() -> Instance {
         Instance {
             phi: vec![vec![vec![1.0]]],
             gamma: vec![vec![vec![1.0]]],
