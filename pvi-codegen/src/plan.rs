@@ -47,6 +47,19 @@ pub const AUTO_SCHUR_LOOP_FLOPS: u64 = 12_000;
 /// not roll when it costs at most this many times the flops.
 pub const AUTO_STAGEWISE_FLOPS: f64 = 1.5;
 
+/// Most flops the Schur strategy's factorisation may have. Its block of the
+/// inequality multipliers is dense and triangular in the stages, so its code
+/// does not roll: past this the generator needs gigabytes and writes tens of
+/// megabytes of source. `auto` passes such a Schur order over, and a spec
+/// that asks for it is refused (docs/performance.md).
+pub const MAX_SCHUR_FLOPS: u64 = 1_000_000;
+
+/// Whether the generator emits `c`'s order: every order but a Schur one past
+/// [`MAX_SCHUR_FLOPS`].
+pub fn emittable(c: &Symbolic) -> bool {
+    c.strategy != Strategy::Schur || c.flops_factor <= MAX_SCHUR_FLOPS
+}
+
 /// The chosen elimination order, the cost of every candidate, and why.
 pub struct StrategyPlan {
     pub symbolic: Symbolic,
@@ -81,9 +94,9 @@ pub fn strategy(p: &Problem, kkt: &Kkt) -> StrategyPlan {
             let range = named(Strategy::RangeSpace);
             let fewest = all
                 .iter()
-                .filter(|c| c.strategy != Strategy::RangeSpace)
+                .filter(|c| c.strategy != Strategy::RangeSpace && emittable(c))
                 .min_by_key(|c| (estimate(c), c.nnz_l))
-                .expect("three other candidates");
+                .expect("the minimum-degree and stage-wise orders are always emittable");
             let slack = AUTO_RANGE_SPACE_SLACK * estimate(fewest) as f64;
             let conditioned = p.weight_spread() <= RANGE_SPACE_MAX_WEIGHT_SPREAD;
             if conditioned && estimate(&range) as f64 <= slack {
@@ -96,12 +109,12 @@ pub fn strategy(p: &Problem, kkt: &Kkt) -> StrategyPlan {
     StrategyPlan {
         symbolic,
         candidates,
-        reason: strategy_reason(p),
+        reason: strategy_reason(p, all.iter().find(|c| !emittable(c))),
     }
 }
 
 /// Why [`strategy`] took its order for `p`, for `check` and the header.
-fn strategy_reason(p: &Problem) -> String {
+fn strategy_reason(p: &Problem, too_large: Option<&Symbolic>) -> String {
     use crate::cost_model::{
         DUAL_H_SOLVES_ESTIMATE, FINISH_FACTORISATIONS_ESTIMATE, ITERATIONS_ESTIMATE,
     };
@@ -125,8 +138,14 @@ fn strategy_reason(p: &Problem) -> String {
             "; not the range-space order, the weights' eigenvalues span a ratio of {spread:.1e}, more than {RANGE_SPACE_MAX_WEIGHT_SPREAD:.0e}"
         )
     };
+    let schur = too_large.map_or(String::new(), |c| {
+        format!(
+            "; not the Schur order, whose factorisation of {} flops is more than {MAX_SCHUR_FLOPS} (its rows' dense block does not roll)",
+            c.flops_factor
+        )
+    });
     format!(
-        "auto: the fewest estimated flops per solve, the range-space order within {AUTO_RANGE_SPACE_SLACK} times them ({model}){range}"
+        "auto: the fewest estimated flops per solve, the range-space order within {AUTO_RANGE_SPACE_SLACK} times them ({model}){range}{schur}"
     )
 }
 

@@ -116,23 +116,30 @@ pub fn candidates(p: &Problem, kkt: &Kkt) -> Vec<Symbolic> {
     let adj = kkt.adjacency();
     Strategy::ALL
         .into_iter()
-        .map(|s| {
-            let perm = match s {
-                Strategy::MinDegree => min_degree(&adj, &waits(p, kkt), &vec![false; kkt.size]),
-                Strategy::Stagewise => stagewise(p, kkt),
-                Strategy::Schur => {
-                    let last: Vec<bool> = kkt
-                        .kinds
-                        .iter()
-                        .map(|k| *k == NodeKind::Inequality)
-                        .collect();
-                    min_degree(&adj, &waits(p, kkt), &last)
-                }
-                Strategy::RangeSpace => range_space_order(p, kkt),
-            };
-            factorise_symbolic(s, perm, &adj, &kkt.kinds)
-        })
+        .map(|s| analyse_with(p, kkt, s, &adj))
         .collect()
+}
+
+/// The symbolic analysis of one order, as [`candidates`] makes it.
+pub fn analyse(p: &Problem, kkt: &Kkt, strategy: Strategy) -> Symbolic {
+    analyse_with(p, kkt, strategy, &kkt.adjacency())
+}
+
+fn analyse_with(p: &Problem, kkt: &Kkt, s: Strategy, adj: &[Vec<usize>]) -> Symbolic {
+    let perm = match s {
+        Strategy::MinDegree => min_degree(adj, &waits(p, kkt), &vec![false; kkt.size]),
+        Strategy::Stagewise => stagewise(p, kkt),
+        Strategy::Schur => {
+            let last: Vec<bool> = kkt
+                .kinds
+                .iter()
+                .map(|k| *k == NodeKind::Inequality)
+                .collect();
+            min_degree(adj, &waits(p, kkt), &last)
+        }
+        Strategy::RangeSpace => range_space_order(p, kkt),
+    };
+    factorise_symbolic(s, perm, adj, &kkt.kinds)
 }
 
 /// The Schur strategy in [`schur_order`], for looped code.

@@ -3,7 +3,10 @@
 //! panic. And a property test over random valid specs: every one generates,
 //! compiles (all in one release harness crate) and agrees with Clarabel.
 
-use pvi_codegen::spec_fuzz::{mutate, mutate_with, random_bytes, run_one, Kind, Outcome};
+use pvi_codegen::spec_fuzz::{
+    extreme_valid_spec, mutate, mutate_with, random_bytes, random_valid_spec, run_one, Kind,
+    Outcome,
+};
 use pvi_stats::Rng;
 use std::process::Command;
 
@@ -11,7 +14,7 @@ use std::process::Command;
 /// A panic anywhere fails the test with the input that caused it.
 fn must_not_panic(text: &str) -> bool {
     match run_one(text) {
-        Outcome::Generated => true,
+        Outcome::Generated | Outcome::Repeated => true,
         Outcome::Refused => false,
         Outcome::Panicked => panic!("the spec pipeline panicked on:\n{text}"),
     }
@@ -47,6 +50,22 @@ fn arbitrary_bytes_and_mutated_specs_never_panic() {
     assert!(generated > 50, "only {generated} valid mutants");
 }
 
+/// Random specs at the edges of what the checks accept (weights from 1e-13
+/// to 1e150, bounds up to 1e100 wide, every setting over its range): the
+/// checks accept nearly all and each generates. The first campaign of
+/// `fuzz-spec --kind random-spec` ran out of 24 GiB on a Schur order of 480
+/// rows, now refused at its key.
+#[test]
+fn extreme_valid_specs_are_accepted_and_generate() {
+    let mut rng = Rng::new(0xed6e);
+    let mut accepted = 0;
+    for k in 0..12 {
+        let text = extreme_valid_spec(&mut rng, k);
+        accepted += usize::from(must_not_panic(&text));
+    }
+    assert!(accepted >= 9, "only {accepted} of 12 accepted");
+}
+
 /// Each kind alone on a seed with non-ASCII text: a cut inside a
 /// multi-byte character panicked in the mutator itself (the fuzzer, not
 /// the pipeline), which `pvi-codegen fuzz-spec` then ended on with exit 101.
@@ -68,91 +87,6 @@ fn every_mutation_kind_runs_alone_on_non_ascii_text() {
     }
 }
 
-fn random_matrix_spd(rng: &mut Rng, n: usize) -> String {
-    if rng.chance(0.5) {
-        let diag: Vec<String> = (0..n)
-            .map(|_| format!("{}", 0.1 + rng.below(100) as f64 / 10.0))
-            .collect();
-        return format!("[{}]", diag.join(", "));
-    }
-    // L L' + I with small integer-tenths entries: symmetric positive definite.
-    let l: Vec<Vec<f64>> = (0..n)
-        .map(|r| {
-            (0..n)
-                .map(|c| {
-                    if c <= r {
-                        rng.below(20) as f64 / 10.0 - 1.0
-                    } else {
-                        0.0
-                    }
-                })
-                .collect()
-        })
-        .collect();
-    let rows: Vec<String> = (0..n)
-        .map(|r| {
-            let row: Vec<String> = (0..n)
-                .map(|c| {
-                    let v: f64 = (0..n).map(|k| l[r][k] * l[c][k]).sum::<f64>()
-                        + if r == c { 1.0 } else { 0.0 };
-                    format!("{v:?}")
-                })
-                .collect();
-            format!("[{}]", row.join(", "))
-        })
-        .collect();
-    format!("[{}]", rows.join(", "))
-}
-
-fn random_valid_spec(rng: &mut Rng, k: usize) -> String {
-    let (n, nx, nu, nc) = (
-        1 + rng.below(5),
-        1 + rng.below(4),
-        1 + rng.below(3),
-        rng.below(4),
-    );
-    let mut s =
-        format!("name = \"fuzz_{k}\"\nhorizon = {n}\nstates = {nx}\ninputs = {nu}\n\n[cost]\n");
-    s += &format!(
-        "state = {}\ninput = {}\n",
-        random_matrix_spd(rng, nx),
-        random_matrix_spd(rng, nu)
-    );
-    if rng.chance(0.3) {
-        s += &format!("terminal = {}\n", random_matrix_spd(rng, nx));
-    }
-    s += &format!(
-        "\n[dynamics]\ntime_varying = {}\naffine = {}\n\n[constraints]\nstate_rows = {nc}\n",
-        rng.chance(0.3),
-        rng.chance(0.3)
-    );
-    if nc > 0 && rng.chance(0.4) {
-        s += "state_matrix = \"per_stage\"\n";
-    }
-    if rng.chance(0.5) {
-        let lo: Vec<String> = (0..nu)
-            .map(|_| format!("-{}", 10 + rng.below(40)))
-            .collect();
-        let hi: Vec<String> = (0..nu).map(|_| format!("{}", 10 + rng.below(40))).collect();
-        s += &format!(
-            "input_lower = [{}]\ninput_upper = [{}]\n",
-            lo.join(", "),
-            hi.join(", ")
-        );
-    }
-    if nc > 0 && rng.chance(0.3) {
-        s += &format!(
-            "soft_penalty = {}\nsoft_quadratic = {}\n",
-            100 * (1 + rng.below(100)),
-            1 + rng.below(10)
-        );
-    }
-    let ordering = rng.pick(&["auto", "min_degree", "stagewise", "schur", "range_space"]);
-    let code = rng.pick(&["auto", "unrolled", "looped"]);
-    s += &format!("\n[solver]\nmax_iterations = 60\ntolerance = 1e-9\nordering = \"{ordering}\"\ncode = \"{code}\"\n");
-    s
-}
-
 #[test]
 fn random_valid_specs_generate_compile_and_agree_with_clarabel() {
     const SPECS: usize = 8;
@@ -164,7 +98,7 @@ fn random_valid_specs_generate_compile_and_agree_with_clarabel() {
     let mut paths = Vec::new();
     let mut modes = Vec::new();
     for k in 0..SPECS {
-        let text = random_valid_spec(&mut rng, k);
+        let text = random_valid_spec(&mut rng, k, false);
         let problem = pvi_codegen::parse_spec(&text, "random.toml")
             .unwrap_or_else(|e| panic!("a random valid spec was refused: {e}\n{text}"));
         let path = dir.join(format!("fuzz_{k}.toml"));

@@ -73,7 +73,7 @@ pub struct FuzzSpecArgs {
     /// The random stream's seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Only inputs of this kind: random bytes or one kind of mutation.
+    /// Only inputs of this kind: random bytes, one kind of mutation, or random valid specs.
     #[arg(long, value_enum)]
     pub kind: Option<crate::spec_fuzz::Kind>,
 }

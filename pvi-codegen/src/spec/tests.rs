@@ -124,7 +124,7 @@ fn weights_are_diagonals_or_full_symmetric_positive_definite_matrices() {
     );
     refused(
         &state("[[1, 2], [2, 1]]"),
-        "line 6: `cost.state`: not positive definite (Cholesky pivot 1",
+        "line 6: `cost.state`: not positive definite (Cholesky pivot 1 is -3, not positive)",
     );
     refused(
         &state("[0, 1]"),
@@ -136,7 +136,7 @@ fn weights_are_diagonals_or_full_symmetric_positive_definite_matrices() {
     );
     refused(
         &state("[1, 1e-15]"),
-        "line 6: `cost.state`: not positive definite",
+        "line 6: `cost.state`: not positive definite to working precision (Cholesky pivot 1 is 1e-15, at most 1e-14 (1 + |[1][1]|))",
     );
     // folded into 2 Q, 1e308 overflowed, and the generator panicked (fuzz-spec)
     refused(
@@ -186,7 +186,7 @@ fn weights_are_diagonals_or_full_symmetric_positive_definite_matrices() {
     // a pivot is small relative to its diagonal entry: 1e-7 left of 1e8 is refused
     refused(
         &state("[[1e4, 1e6], [1e6, 100000000.0000001]]"),
-        "line 6: `cost.state`: not positive definite (Cholesky pivot 1",
+        "line 6: `cost.state`: not positive definite to working precision (Cholesky pivot 1 is 1.04",
     );
     let p = accepted(&state("[1e-12, 3]"));
     assert_eq!(p.state_weight, vec![vec![1e-12, 0.0], vec![0.0, 3.0]]);
@@ -347,4 +347,36 @@ fn unknown_keys_and_wrong_types_name_their_line() {
     assert!(first(&with("input = [0.5]", "inputs = [0.5]")).contains("unknown field `inputs`"));
     refused(&with("horizon = 3", "horizon = \"3\""), "line 2: ");
     refused(&format!("{GOOD}[solver]\nspeed = 1\n"), "line 9: ");
+}
+
+/// 20 stages of 4 rows, 4 input bounds and 4 rate rows, soft: 480
+/// inequality rows, whose dense block in the Schur order is about 2e7 flops.
+const MANY_ROWS: &str =
+    "name = \"big\"\nhorizon = 20\nstates = 1\ninputs = 4\n[cost]\nstate = [1]\n\
+    input = [1, 1, 1, 1]\n[constraints]\nstate_rows = 4\ninput_lower = [-1, -1, -1, -1]\n\
+    input_upper = [1, 1, 1, 1]\ninput_rate = [1, 1, 1, 1]\nsoft_penalty = 100\n[solver]\n";
+
+#[test]
+fn a_schur_order_too_large_to_emit_is_refused_at_its_key() {
+    let asked = format!("{MANY_ROWS}ordering = \"schur\"\n");
+    refused(
+        &asked,
+        "line 15: `solver.ordering`: the Schur order's factorisation has ",
+    );
+    assert!(
+        first(&asked).contains("480 inequality rows"),
+        "{}",
+        first(&asked)
+    );
+    // auto passes it over, and says so; the same order on 2 stages is emitted
+    let auto = accepted(&format!("{MANY_ROWS}ordering = \"auto\"\n"));
+    let summary = crate::generate(&auto).summary;
+    assert_ne!(summary.strategy, "schur");
+    assert!(
+        summary.strategy_reason.contains("not the Schur order"),
+        "{}",
+        summary.strategy_reason
+    );
+    let short = asked.replace("horizon = 20", "horizon = 2");
+    assert_eq!(crate::generate(&accepted(&short)).summary.strategy, "schur");
 }

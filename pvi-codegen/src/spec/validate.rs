@@ -25,6 +25,9 @@ pub fn load_str(text: &str, origin: &str) -> Result<Problem, SpecErrors> {
     })?;
     let mut report = Report::new(Some(text));
     let problem = check(&parsed, &mut report);
+    if let (Some(p), true) = (&problem, report.diagnostics.is_empty()) {
+        super::size::check_size(p, &parsed, &mut report);
+    }
     match problem {
         Some(p) if report.diagnostics.is_empty() => Ok(p),
         _ => Err(SpecErrors {
@@ -348,19 +351,29 @@ fn check_weight(
             }
         }
     }
-    if let Err(pivot) = cholesky_check(&matrix) {
-        report.error(
-            key,
-            span(v),
-            format!("not positive definite (Cholesky pivot {pivot} is not positive)"),
-        );
+    if let Err((j, pivot)) = cholesky_check(&matrix) {
+        let why = if pivot > 0.0 {
+            format!(
+                "not positive definite to working precision (Cholesky pivot {j} is {pivot:e}, \
+                 at most {PIVOT_FLOOR:e} (1 + |[{j}][{j}]|))"
+            )
+        } else {
+            format!("not positive definite (Cholesky pivot {j} is {pivot}, not positive)")
+        };
+        report.error(key, span(v), why);
         return None;
     }
     Some(matrix)
 }
 
-/// Cholesky without storing the factor: Err(index) of the first non-positive pivot.
-pub(crate) fn cholesky_check(m: &Matrix) -> Result<(), usize> {
+/// A weight's Cholesky pivot must be above this times 1 + its diagonal
+/// entry: below it the weight is singular within rounding, and the KKT
+/// factorisation's pivots with it.
+const PIVOT_FLOOR: f64 = 1e-14;
+
+/// Cholesky without storing the factor: Err((index, pivot)) of the first
+/// pivot at most PIVOT_FLOOR (1 + |diagonal entry|).
+pub(crate) fn cholesky_check(m: &Matrix) -> Result<(), (usize, f64)> {
     let n = m.len();
     let mut l = vec![vec![0.0; n]; n];
     for j in 0..n {
@@ -368,8 +381,8 @@ pub(crate) fn cholesky_check(m: &Matrix) -> Result<(), usize> {
         for k in 0..j {
             d -= l[j][k] * l[j][k];
         }
-        if d.is_nan() || d <= 1e-14 * (1.0 + m[j][j].abs()) {
-            return Err(j);
+        if d.is_nan() || d <= PIVOT_FLOOR * (1.0 + m[j][j].abs()) {
+            return Err((j, d));
         }
         let d = d.sqrt();
         l[j][j] = d;

@@ -3,7 +3,14 @@
 //! error or a solver must come out, never a panic. Used by
 //! `pvi-codegen fuzz-spec` and `tests/spec_fuzz.rs`; not a stable API.
 
+mod random_spec;
+
+pub use random_spec::{extreme_valid_spec, random_valid_spec};
+
 use pvi_stats::Rng;
+use std::collections::hash_map::DefaultHasher;
+use std::collections::HashSet;
+use std::hash::{Hash, Hasher};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// Seeds when none is given: a spec with rows, bounds and rate rows, one
@@ -68,6 +75,9 @@ pub enum Kind {
     InsertJunk,
     /// A key (known or not) added with such a value.
     AddKey,
+    /// Not a mutation: a random spec the checks accept, at the edges of
+    /// what they accept ([`extreme_valid_spec`]).
+    RandomSpec,
 }
 
 impl Kind {
@@ -90,7 +100,7 @@ pub fn mutate(text: &str, rng: &mut Rng) -> String {
 }
 
 /// One to three mutations of `text`, each of a kind drawn from `kinds`
-/// ([`Kind::Bytes`] among them changes nothing).
+/// ([`Kind::Bytes`] or [`Kind::RandomSpec`] among them changes nothing).
 pub fn mutate_with(text: &str, rng: &mut Rng, kinds: &[Kind]) -> String {
     let mut lines: Vec<String> = text.lines().map(str::to_owned).collect();
     for _ in 0..1 + rng.below(3) {
@@ -99,7 +109,7 @@ pub fn mutate_with(text: &str, rng: &mut Rng, kinds: &[Kind]) -> String {
         }
         let i = rng.below(lines.len());
         match *rng.pick(kinds) {
-            Kind::Bytes => {}
+            Kind::Bytes | Kind::RandomSpec => {}
             Kind::RemoveLine => {
                 lines.remove(i);
             }
@@ -174,20 +184,35 @@ pub enum Outcome {
     Refused,
     /// Checked and generated.
     Generated,
+    /// Checked, and the same checked spec as an input generated before.
+    Repeated,
     /// Something panicked.
     Panicked,
 }
 
 /// Parse, check and (when valid) generate `text`, catching any panic.
 pub fn run_one(text: &str) -> Outcome {
+    run_remembering(text, &mut HashSet::new())
+}
+
+/// `run_one`, generating only a checked spec not in `generated` (the
+/// hashes of the checked specs generated so far): generation is a pure
+/// function of the checked spec, so a spec that generated once generates
+/// the same solver again. Parsing and checking run on every input.
+fn run_remembering(text: &str, generated: &mut HashSet<u64>) -> Outcome {
     match catch_unwind(AssertUnwindSafe(|| {
-        crate::parse_spec(text, "fuzz.toml")
-            .ok()
-            .map(|p| crate::generate(&p))
-            .is_some()
+        let problem = crate::parse_spec(text, "fuzz.toml").ok()?;
+        // Debug prints every field, each float exactly (shortest round trip)
+        let mut hasher = DefaultHasher::new();
+        format!("{problem:?}").hash(&mut hasher);
+        if !generated.insert(hasher.finish()) {
+            return Some(Outcome::Repeated);
+        }
+        crate::generate(&problem);
+        Some(Outcome::Generated)
     })) {
-        Ok(true) => Outcome::Generated,
-        Ok(false) => Outcome::Refused,
+        Ok(Some(outcome)) => outcome,
+        Ok(None) => Outcome::Refused,
         Err(_) => Outcome::Panicked,
     }
 }
@@ -199,8 +224,13 @@ pub struct Report {
     pub byte_cases: usize,
     /// Mutated specs run.
     pub mutated_cases: usize,
-    /// Inputs (of either kind) that generated a solver.
+    /// Random valid specs run ([`Kind::RandomSpec`]).
+    pub random_specs: usize,
+    /// Inputs (of either kind) that were valid specs: each distinct checked
+    /// spec generated a solver once.
     pub generated: usize,
+    /// The distinct checked specs among them, each generated.
+    pub distinct: usize,
     /// Inputs refused with diagnostics.
     pub refused: usize,
     /// The inputs that panicked (must stay empty).
@@ -210,7 +240,11 @@ pub struct Report {
 impl Report {
     fn add(&mut self, text: String, outcome: Outcome) {
         match outcome {
-            Outcome::Generated => self.generated += 1,
+            Outcome::Generated => {
+                self.generated += 1;
+                self.distinct += 1;
+            }
+            Outcome::Repeated => self.generated += 1,
             Outcome::Refused => self.refused += 1,
             Outcome::Panicked => self.panics.push(text),
         }
@@ -221,12 +255,18 @@ impl std::fmt::Display for Report {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "{} byte strings and {} mutated specs: {} panics, {} refused with diagnostics, {} generated",
+            "{} byte strings and {} mutated specs{}: {} panics, {} refused with diagnostics, {} valid ({} distinct, each generated)",
             self.byte_cases,
             self.mutated_cases,
+            if self.random_specs > 0 {
+                format!(" and {} random specs", self.random_specs)
+            } else {
+                String::new()
+            },
             self.panics.len(),
             self.refused,
-            self.generated
+            self.generated,
+            self.distinct
         )
     }
 }
@@ -247,6 +287,7 @@ pub fn campaign(
     let seeds = if seeds.is_empty() { &built_in } else { seeds };
     let mut rng = Rng::new(seed);
     let mut report = Report::default();
+    let mut generated = HashSet::new();
     for k in 0..cases {
         let bytes = match kind {
             None => k % 2 == 0,
@@ -255,6 +296,9 @@ pub fn campaign(
         let text = if bytes {
             report.byte_cases += 1;
             random_bytes(&mut rng)
+        } else if kind == Some(Kind::RandomSpec) {
+            report.random_specs += 1;
+            extreme_valid_spec(&mut rng, k)
         } else {
             report.mutated_cases += 1;
             let only = kind.map(|k| [k]);
@@ -265,7 +309,7 @@ pub fn campaign(
                 kinds,
             )
         };
-        let outcome = run_one(&text);
+        let outcome = run_remembering(&text, &mut generated);
         report.add(text, outcome);
         progress(k + 1, &report);
     }
