@@ -35,6 +35,16 @@ pub const RANGE_SPACE_MAX_WEIGHT_SPREAD: f64 = 1e4;
 /// minutes to compile.
 pub const AUTO_LOOP_LINES: usize = 20_000;
 
+/// Above this many lines of the range-space order's looped file, which
+/// then did not roll (input-rate rows couple the stages' multipliers),
+/// `code = "auto"` takes the stage-wise order looped where
+/// [`stagewise_instead`] allows. Its one straight-line factorisation then
+/// outgrows the instruction cache: at 70,000-77,000 lines the stage-wise
+/// order ran 3-4 times faster, at 27,000 (panda_pvi_rate4) 1.7 times,
+/// while at 22,000 (panda_pvi_rate_soft, whose solves mostly end in the
+/// finish) it ran 2 times slower (docs/performance.md).
+pub const AUTO_RANGE_SPACE_LINES: usize = 25_000;
+
 /// Above this many flops in the once-per-solve part of the factorisation
 /// (H's factor and the rows' coupling: `check`'s "once per solve" figure of
 /// the Schur candidate), `code = "auto"` takes the Schur strategy's looped
@@ -193,6 +203,13 @@ pub fn code(p: &Problem, kkt: &Kkt, sym: Symbolic) -> CodePlan {
         CodeChoice::Auto => {
             if sym.strategy == Strategy::RangeSpace {
                 let (sym, e) = looped(p, kkt, sym);
+                let lines = count_lines(&e.tokens);
+                // input-rate rows couple the stages' multipliers: the order's code then does not roll
+                if lines > AUTO_RANGE_SPACE_LINES {
+                    if let Some(instead) = stagewise_instead(p, kkt, &sym, lines) {
+                        return instead;
+                    }
+                }
                 return plan(
                     sym,
                     e,
@@ -237,29 +254,39 @@ fn auto_by_length(p: &Problem, kkt: &Kkt, sym: Symbolic) -> CodePlan {
             "looped (auto: the unrolled file is long; H's block rolls)",
         );
     }
-    if p.settings.ordering == OrderingChoice::Auto && sym.strategy != Strategy::Stagewise {
-        let mut forced = p.clone();
-        forced.settings.ordering = OrderingChoice::Stagewise;
-        let stagewise = strategy(&forced, kkt).symbolic;
-        let finishes = finishes(p);
-        let affordable = stagewise.flops_estimate(finishes) as f64
-            <= AUTO_STAGEWISE_FLOPS * sym.flops_estimate(finishes) as f64;
-        if affordable {
-            let third = emit::emit(p, kkt, &stagewise, true);
-            if 2 * count_lines(&third.tokens) <= lines {
-                return plan(
-                    stagewise,
-                    third,
-                    "looped, stage-wise order (auto: the fewest-flops order's file is long and does not roll)",
-                );
-            }
-        }
+    if let Some(instead) = stagewise_instead(p, kkt, &sym, lines) {
+        return instead;
     }
     plan(
         sym,
         first,
         "unrolled (auto: rolling would not halve the file)",
     )
+}
+
+/// The stage-wise order looped, in place of `sym`'s file of `lines` lines
+/// that does not roll: when the order was the generator's choice, the
+/// stage-wise one costs at most [`AUTO_STAGEWISE_FLOPS`] times its flops
+/// and its file is at most half as long.
+fn stagewise_instead(p: &Problem, kkt: &Kkt, sym: &Symbolic, lines: usize) -> Option<CodePlan> {
+    if p.settings.ordering != OrderingChoice::Auto || sym.strategy == Strategy::Stagewise {
+        return None;
+    }
+    let mut forced = p.clone();
+    forced.settings.ordering = OrderingChoice::Stagewise;
+    let stagewise = strategy(&forced, kkt).symbolic;
+    let finishes = finishes(p);
+    let affordable = stagewise.flops_estimate(finishes) as f64
+        <= AUTO_STAGEWISE_FLOPS * sym.flops_estimate(finishes) as f64;
+    if !affordable {
+        return None;
+    }
+    let emitted = emit::emit(p, kkt, &stagewise, true);
+    (2 * count_lines(&emitted.tokens) <= lines).then(|| CodePlan {
+        symbolic: stagewise,
+        emitted,
+        mode: "looped, stage-wise order (auto: the fewest-flops order's file is long and does not roll)",
+    })
 }
 
 /// Looped code for `sym`, in the order that rolls: the Schur strategy in

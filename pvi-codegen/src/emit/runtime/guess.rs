@@ -18,11 +18,13 @@ pub(crate) fn primal_products(kernels: &Kernels, guesses: bool) -> TokenStream {
     let rows_mul_p = param("p", rows);
     let rows_mul_a_s = param("a_s", rows);
     let rows_mul_v = param("v", rows);
+    // with no inequality row (NI = 0) the body is empty
+    let rows_mul_out = param("out", rows);
     let dynamics_mul_p = param("p", dynamics);
     let dynamics_mul_v = param("v", dynamics);
     quote! {
         /// out = G v[..NZ]: the inequality rows on the primal part of a KKT vector.
-        fn rows_mul(#rows_mul_p: &Params, #rows_mul_a_s: &[[[f64; NX]; NC]; NA], #rows_mul_v: &[f64; NK], out: &mut [f64; NI]) {
+        fn rows_mul(#rows_mul_p: &Params, #rows_mul_a_s: &[[[f64; NX]; NC]; NA], #rows_mul_v: &[f64; NK], #rows_mul_out: &mut [f64; NI]) {
             #rows
         }
 
