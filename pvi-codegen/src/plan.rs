@@ -205,15 +205,20 @@ pub fn code(p: &Problem, kkt: &Kkt, sym: Symbolic) -> CodePlan {
                 let (sym, e) = looped(p, kkt, sym);
                 let lines = count_lines(&e.tokens);
                 // input-rate rows couple the stages' multipliers: the order's code then does not roll
-                if lines > AUTO_RANGE_SPACE_LINES {
-                    if let Some(instead) = stagewise_instead(p, kkt, &sym, lines) {
-                        return instead;
-                    }
+                if lines <= AUTO_RANGE_SPACE_LINES {
+                    return plan(
+                        sym,
+                        e,
+                        "looped (auto: the range-space order's stages roll, and its looped code measured faster)",
+                    );
+                }
+                if let Some(instead) = stagewise_instead(p, kkt, &sym, lines) {
+                    return instead;
                 }
                 return plan(
                     sym,
                     e,
-                    "looped (auto: the range-space order's stages roll, and its looped code measured faster)",
+                    "looped (auto: the range-space order's file is long and does not roll; no stage-wise order in its place, which the spec's `ordering` or the flops rule out)",
                 );
             }
             if sym.strategy == Strategy::Schur && sym.flops_static > AUTO_SCHUR_LOOP_FLOPS {
