@@ -53,6 +53,12 @@ warm_test!(
 );
 // soft rows: the finish guesses the slacks' sides too (sigma >= 0 held or not)
 warm_test!(warm_panda_pvi_soft, panda_pvi_soft, "panda_pvi_soft.toml");
+// the campaign's soft fallback with four rows: exact penalty, multipliers of 1e5
+warm_test!(
+    warm_panda_pvi_rate4_soft,
+    panda_pvi_rate4_soft,
+    "panda_pvi_rate4_soft.toml"
+);
 warm_test!(
     warm_soft_rows,
     test_specs::soft_rows,

@@ -1141,6 +1141,12 @@ pub mod tiny {
                 + 0.99999999999999 * vs[7] - 0.99999999999999 * vs[6];
             x[0] = vs[0];
         }
+        /// Whether row i stays on its side in the finish: a held row while its
+        /// multiplier is >= 0, a dropped one while its excess G_i z - h_i is at
+        /// most `bar`.
+        fn row_keeps(held: bool, multiplier: f64, excess: f64, bar: f64) -> bool {
+            if held { multiplier >= 0.0 } else { excess <= bar }
+        }
         /// The active-set finish on the full KKT system (the crossover of
         /// interior-point practice). With the rows A held as equalities
         /// (W_A = 0) and the others dropped (W_I = DROPPED_ROW_WEIGHT, so that
@@ -1149,7 +1155,9 @@ pub mod tiny {
         /// G_A z = h_A. When lam_A >= 0 and s_I = h_I - G_I z >= 0 it is the
         /// optimum of the QP, complementarity exact; where not, the rows that
         /// break it change sides and the solve is repeated (primal-dual
-        /// active-set steps), at most `steps` solves. Each costs one
+        /// active-set steps), at most `steps` solves. A settled set whose
+        /// point misses the test is refined `refinement` more passes and
+        /// tested once more. Each costs one
         /// factorisation and a refined solve, linear in the horizon in the
         /// stage-wise order. Returns the residuals when the full test passes
         /// and the objective's first-order error is within
@@ -1218,18 +1226,18 @@ pub mod tiny {
                     self.refine(p, refinement, self.refined_enough());
                 }
                 let mut gz = [0.0; NI];
+                let bar = self.settings.tolerance * primal_scale;
                 let changed = loop {
                     // G z: the rows' block of K_struct alone
                     rows_mul(p, &self.a_s, &self.step, &mut gz);
                     let mut changed = false;
                     for i in 0..NI {
-                        let excess = gz[i] - self.h[i];
-                        let keeps = if active[i] {
-                            self.step[NZ + NE + i] >= 0.0
-                        } else {
-                            excess <= self.settings.tolerance * primal_scale
-                        };
-                        if !keeps {
+                        if !Self::row_keeps(
+                            active[i],
+                            self.step[NZ + NE + i],
+                            gz[i] - self.h[i],
+                            bar,
+                        ) {
                             active[i] = !active[i];
                             changed = true;
                         }
@@ -1250,16 +1258,38 @@ pub mod tiny {
                 if changed {
                     continue;
                 }
-                self.z.copy_from_slice(&self.step[..NZ]);
-                self.nu.copy_from_slice(&self.step[NZ..NZ + NE]);
-                for i in 0..NI {
-                    self.lam[i] = if active[i] { self.step[NZ + NE + i] } else { 0.0 };
-                    self.s[i] = (self.h[i] - gz[i]).max(0.0);
-                }
-                // finite, too: with hostile parameters the scales of the test can be infinite
-                if all_finite(self.z.iter()) && all_finite(self.nu.iter())
-                    && all_finite(self.lam.iter())
-                {
+                for retry in [false, true] {
+                    if retry {
+                        // the set settled but its point missed the test: with multipliers of 1e4-1e5 a residual at the refinement's stop moves the objective past it; `refinement` more passes, to rounding, and the rows judged again
+                        self.refine(p, refinement, 0.0);
+                        rows_mul(p, &self.a_s, &self.step, &mut gz);
+                        if !(0..NI)
+                            .all(|i| Self::row_keeps(
+                                active[i],
+                                self.step[NZ + NE + i],
+                                gz[i] - self.h[i],
+                                bar,
+                            ))
+                        {
+                            return None;
+                        }
+                    }
+                    self.z.copy_from_slice(&self.step[..NZ]);
+                    self.nu.copy_from_slice(&self.step[NZ..NZ + NE]);
+                    for i in 0..NI {
+                        self.lam[i] = if active[i] {
+                            self.step[NZ + NE + i]
+                        } else {
+                            0.0
+                        };
+                        self.s[i] = (self.h[i] - gz[i]).max(0.0);
+                    }
+                    // finite, too: with hostile parameters the scales of the test can be infinite
+                    if !(all_finite(self.z.iter()) && all_finite(self.nu.iter())
+                        && all_finite(self.lam.iter()))
+                    {
+                        return None;
+                    }
                     let r = self.residuals(p);
                     // and the objective as accurate as the gap test makes it, within FINISH_OBJECTIVE_ALLOWANCE and rounding: large multipliers times a primal residual inside the test can move it further
                     let (objective_error, rounding) = self.objective_error_estimate(&r);
