@@ -59,6 +59,35 @@ pub(super) fn objective_excess_at_least_slacks(
     Some((mine - theirs).max(0.0) / theirs.abs().max(1.0))
 }
 
+/// On a family without soft rows, the relative amount by which our cost
+/// exceeds each reference's, each at its own (u, x), where our point is a
+/// KKT point: our dynamics residual and our KKT residual ([`OwnOptimality`])
+/// within [`OPTIMALITY_CAP`]. A convex QP's KKT conditions are sufficient,
+/// so such a point, feasible to the same cap (the caller checks), is the
+/// optimum, and a reference that reported more (Clarabel at 1e-12 with a
+/// row whose multiplier and slack are both 1e-3) is the one off. None
+/// where our point is not such a KKT point.
+pub(super) fn objective_excess_at_a_kkt_point(
+    p: &Problem,
+    inst: &Instance,
+    ours: &Outcome,
+    references: &[&Outcome],
+    yscale: f64,
+) -> Option<f64> {
+    let data = qp_data(p, inst);
+    if dynamics_residual(p, &data, ours)? > OPTIMALITY_CAP
+        || own_optimality(p, &data, ours, yscale)?.largest() > OPTIMALITY_CAP
+    {
+        return None;
+    }
+    let mine = objective_at(p, &data, ours)?;
+    references
+        .iter()
+        .filter_map(|r| objective_at(p, &data, r))
+        .map(|theirs| (mine - theirs).max(0.0) / theirs.abs().max(1.0))
+        .reduce(f64::min)
+}
+
 /// How well an outcome's multipliers satisfy the optimality conditions at
 /// its own point, each measure relative: stationarity
 /// ||P z + q + G'lam + E'nu||_inf for the best nu, over 1 + ||q||_inf;
@@ -217,6 +246,25 @@ mod tests {
             dynamics_residual(&p, &data, &outcome([0.4, 0.0])),
             Some(0.0)
         );
+    }
+
+    /// The same instance without soft rows: the rows x_1 <= 0.3, x_2 <= 2
+    /// are inactive at the optimum u = x = 0 (x_0 = 0, zero references).
+    #[test]
+    fn a_kkt_point_below_the_reference_counts_as_none_and_others_are_not_judged() {
+        let p = crate::parse_spec(
+            "name = \"t\"\nhorizon = 2\nstates = 1\ninputs = 1\n[cost]\nstate = [1]\ninput = [1]\n\
+             [constraints]\nstate_rows = 1\n",
+            "t.toml",
+        )
+        .expect("valid");
+        let inst = super::super::compare::tests::instance();
+        let (optimum, higher) = (outcome([0.0, 0.0]), outcome([0.1, 0.0]));
+        let excess =
+            |a: &Outcome, b: &Outcome| objective_excess_at_a_kkt_point(&p, &inst, a, &[b], 1.0);
+        assert_eq!(excess(&optimum, &higher), Some(0.0));
+        // u = 0.1 with lam = 0 is not stationary: not a KKT point, not judged
+        assert_eq!(excess(&higher, &optimum), None);
     }
 
     #[test]

@@ -170,7 +170,9 @@ fn feasibility_and_complementarity(
 /// The relative objective difference from the reference, judged again
 /// where it is beyond its bar: against Clarabel at 1e-12 (`tight`), then,
 /// on a soft family, at each solution's least slacks
-/// ([`super::certificate::objective_excess_at_least_slacks`]); the smallest
+/// ([`super::certificate::objective_excess_at_least_slacks`]), and on a
+/// hard one, where ours is a KKT point, by the costs at the points
+/// ([`super::certificate::objective_excess_at_a_kkt_point`]); the smallest
 /// counts.
 fn judged_objective_error(
     p: &Problem,
@@ -190,6 +192,21 @@ fn judged_objective_error(
     }
     if error > bars.objective && p.soft_rows.is_some() {
         if let Some(gap) = super::certificate::objective_excess_at_least_slacks(p, inst, ours, r) {
+            error = error.min(gap);
+        }
+    }
+    // and feasible to the same cap: a cheaper point that breaks a row is no optimum
+    let yscale = multipliers(r).fold(0.0f64, |m, v| m.max(v.abs())).max(1.0);
+    let feasible = || {
+        feasibility_and_complementarity(p, inst, ours, yscale).0
+            <= super::certificate::OPTIMALITY_CAP
+    };
+    if error > bars.objective && p.soft_rows.is_none() && feasible() {
+        let t = tight();
+        let references: Vec<&Outcome> = std::iter::once(r).chain(t.as_ref()).collect();
+        if let Some(gap) =
+            super::certificate::objective_excess_at_a_kkt_point(p, inst, ours, &references, yscale)
+        {
             error = error.min(gap);
         }
     }
