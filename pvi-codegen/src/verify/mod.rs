@@ -14,6 +14,7 @@ mod degeneracy;
 pub mod fuzz;
 mod instances;
 mod linalg;
+mod objective_judgement;
 mod params_json;
 mod reference;
 mod report;

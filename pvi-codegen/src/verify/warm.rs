@@ -259,7 +259,8 @@ fn against_reference(p: &Problem, inst: &Instance, ours: &Outcome, bars: &Bars) 
     let same = match reference.status {
         Some(Status::Solved) => {
             agrees_with(&reference)
-                || super::compare::tight_reference_solve(p, inst).is_some_and(|t| agrees_with(&t))
+                || super::objective_judgement::tight_reference_solve(p, inst)
+                    .is_some_and(|t| agrees_with(&t))
         }
         _ => ours.status == reference.status,
     };
