@@ -41,6 +41,7 @@ mod pipeline;
 mod plan;
 mod problem;
 mod render;
+mod size_check;
 mod spec;
 mod summary;
 mod symbolic;

@@ -23,7 +23,9 @@ pub struct Generated {
 
 /// Parse and check a spec file's text; `origin` names it in messages.
 pub fn parse_spec(text: &str, origin: &str) -> Result<Problem, SpecErrors> {
-    crate::spec::validate::load_str(text, origin)
+    let p = crate::spec::validate::load_str(text, origin)?;
+    crate::size_check::check_size(&p, text, origin)?;
+    Ok(p)
 }
 
 /// Read, parse and check a spec file.

@@ -3,7 +3,6 @@
 //! name each mistake's key and line.
 
 pub mod diagnostic;
-mod size;
 pub(crate) mod syntax;
 pub(crate) mod validate;
 

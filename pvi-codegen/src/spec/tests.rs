@@ -348,35 +348,3 @@ fn unknown_keys_and_wrong_types_name_their_line() {
     refused(&with("horizon = 3", "horizon = \"3\""), "line 2: ");
     refused(&format!("{GOOD}[solver]\nspeed = 1\n"), "line 9: ");
 }
-
-/// 20 stages of 4 rows, 4 input bounds and 4 rate rows, soft: 480
-/// inequality rows, whose dense block in the Schur order is about 2e7 flops.
-const MANY_ROWS: &str =
-    "name = \"big\"\nhorizon = 20\nstates = 1\ninputs = 4\n[cost]\nstate = [1]\n\
-    input = [1, 1, 1, 1]\n[constraints]\nstate_rows = 4\ninput_lower = [-1, -1, -1, -1]\n\
-    input_upper = [1, 1, 1, 1]\ninput_rate = [1, 1, 1, 1]\nsoft_penalty = 100\n[solver]\n";
-
-#[test]
-fn a_schur_order_too_large_to_emit_is_refused_at_its_key() {
-    let asked = format!("{MANY_ROWS}ordering = \"schur\"\n");
-    refused(
-        &asked,
-        "line 15: `solver.ordering`: the Schur order's factorisation has ",
-    );
-    assert!(
-        first(&asked).contains("480 inequality rows"),
-        "{}",
-        first(&asked)
-    );
-    // auto passes it over, and says so; the same order on 2 stages is emitted
-    let auto = accepted(&format!("{MANY_ROWS}ordering = \"auto\"\n"));
-    let summary = crate::generate(&auto).summary;
-    assert_ne!(summary.strategy, "schur");
-    assert!(
-        summary.strategy_reason.contains("not the Schur order"),
-        "{}",
-        summary.strategy_reason
-    );
-    let short = asked.replace("horizon = 20", "horizon = 2");
-    assert_eq!(crate::generate(&accepted(&short)).summary.strategy, "schur");
-}

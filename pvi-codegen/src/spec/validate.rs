@@ -25,9 +25,6 @@ pub fn load_str(text: &str, origin: &str) -> Result<Problem, SpecErrors> {
     })?;
     let mut report = Report::new(Some(text));
     let problem = check(&parsed, &mut report);
-    if let (Some(p), true) = (&problem, report.diagnostics.is_empty()) {
-        super::size::check_size(p, &parsed, &mut report);
-    }
     match problem {
         Some(p) if report.diagnostics.is_empty() => Ok(p),
         _ => Err(SpecErrors {

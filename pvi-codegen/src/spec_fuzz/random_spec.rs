@@ -51,31 +51,13 @@ pub fn random_valid_spec(rng: &mut Rng, index: usize, extreme: bool) -> String {
     if extreme {
         return extreme_valid_spec(rng, index);
     }
-    let k = index;
     let (n, nx, nu, nc) = (
         1 + rng.below(5),
         1 + rng.below(4),
         1 + rng.below(3),
         rng.below(4),
     );
-    let mut s =
-        format!("name = \"fuzz_{k}\"\nhorizon = {n}\nstates = {nx}\ninputs = {nu}\n\n[cost]\n");
-    s += &format!(
-        "state = {}\ninput = {}\n",
-        random_matrix_spd(rng, nx),
-        random_matrix_spd(rng, nu)
-    );
-    if rng.chance(0.3) {
-        s += &format!("terminal = {}\n", random_matrix_spd(rng, nx));
-    }
-    s += &format!(
-        "\n[dynamics]\ntime_varying = {}\naffine = {}\n\n[constraints]\nstate_rows = {nc}\n",
-        rng.chance(0.3),
-        rng.chance(0.3)
-    );
-    if nc > 0 && rng.chance(0.4) {
-        s += "state_matrix = \"per_stage\"\n";
-    }
+    let mut s = spec_head(rng, index, (n, nx, nu, nc), &mut random_matrix_spd);
     if rng.chance(0.5) {
         let lo: Vec<String> = (0..nu)
             .map(|_| format!("-{}", 10 + rng.below(40)))
@@ -100,6 +82,33 @@ pub fn random_valid_spec(rng: &mut Rng, index: usize, extreme: bool) -> String {
     s
 }
 
+/// A spec's first part, up to the rows' layout: the name and dimensions,
+/// the weights drawn by `weight` (a terminal one 30 % of the time), the
+/// dynamics' kind and the rows, per stage 40 % of the time.
+fn spec_head(
+    rng: &mut Rng,
+    index: usize,
+    (n, nx, nu, nc): (usize, usize, usize, usize),
+    weight: &mut dyn FnMut(&mut Rng, usize) -> String,
+) -> String {
+    let mut s =
+        format!("name = \"fuzz_{index}\"\nhorizon = {n}\nstates = {nx}\ninputs = {nu}\n\n[cost]\n");
+    let (state, input) = (weight(rng, nx), weight(rng, nu));
+    s += &format!("state = {state}\ninput = {input}\n");
+    if rng.chance(0.3) {
+        s += &format!("terminal = {}\n", weight(rng, nx));
+    }
+    s += &format!(
+        "\n[dynamics]\ntime_varying = {}\naffine = {}\n\n[constraints]\nstate_rows = {nc}\n",
+        rng.chance(0.3),
+        rng.chance(0.3)
+    );
+    if nc > 0 && rng.chance(0.4) {
+        s += "state_matrix = \"per_stage\"\n";
+    }
+    s
+}
+
 /// Ten to the power of a uniform draw in [lo, hi).
 fn power_of_ten(rng: &mut Rng, lo: f64, hi: f64) -> f64 {
     10f64.powf(rng.range(lo, hi))
@@ -114,8 +123,8 @@ fn toml_list(n: usize, mut entry: impl FnMut() -> f64) -> String {
 /// A random spec the checks accept at the edges of what they accept:
 /// dimensions up to a horizon of 40, 12 states, 6 inputs and 5 rows (small
 /// ones more often), diagonal weights from 1e-13 to 1e150 (the range the
-/// checks accept: a pivot above 1e-14 (1 + the entry), at most 1e150 folded), input bounds from 1e-6 to 1e100 wide and
-/// off centre, rate bounds, soft rows with rho_1 and rho_2 over the same
+/// checks accept: a pivot above 1e-14 (1 + the entry), at most 1e150
+/// folded), input bounds from 1e-6 to 1e100 wide and off centre, rate bounds, soft rows with rho_1 and rho_2 over the same
 /// range, and the solver's settings over their whole ranges.
 pub fn extreme_valid_spec(rng: &mut Rng, index: usize) -> String {
     let small_to = |rng: &mut Rng, max: usize| {
@@ -124,8 +133,6 @@ pub fn extreme_valid_spec(rng: &mut Rng, index: usize) -> String {
     };
     let (n, nx, nu) = (small_to(rng, 40), small_to(rng, 12), small_to(rng, 6));
     let nc = rng.below(6);
-    let mut s =
-        format!("name = \"fuzz_{index}\"\nhorizon = {n}\nstates = {nx}\ninputs = {nu}\n\n[cost]\n");
     // one decade range for the whole spec, so that a spec is as often
     // uniformly scaled as spread
     let (lo, hi) = {
@@ -133,23 +140,8 @@ pub fn extreme_valid_spec(rng: &mut Rng, index: usize) -> String {
         let b = rng.range(-13.0, 150.0);
         (a.min(b), a.max(b) + 1e-3)
     };
-    let weights = |rng: &mut Rng, dim: usize| toml_list(dim, || power_of_ten(rng, lo, hi));
-    s += &format!(
-        "state = {}\ninput = {}\n",
-        weights(rng, nx),
-        weights(rng, nu)
-    );
-    if rng.chance(0.3) {
-        s += &format!("terminal = {}\n", weights(rng, nx));
-    }
-    s += &format!(
-        "\n[dynamics]\ntime_varying = {}\naffine = {}\n\n[constraints]\nstate_rows = {nc}\n",
-        rng.chance(0.3),
-        rng.chance(0.3)
-    );
-    if nc > 0 && rng.chance(0.4) {
-        s += "state_matrix = \"per_stage\"\n";
-    }
+    let mut weights = |rng: &mut Rng, dim: usize| toml_list(dim, || power_of_ten(rng, lo, hi));
+    let mut s = spec_head(rng, index, (n, nx, nu, nc), &mut weights);
     if rng.chance(0.5) {
         let centre: Vec<f64> = (0..nu)
             .map(|_| rng.normal() * power_of_ten(rng, -3.0, 3.0))
