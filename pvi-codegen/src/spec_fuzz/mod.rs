@@ -54,8 +54,8 @@ pub const VALUES: [&str; 24] = [
     "[[]]",
 ];
 
-/// What a fuzzed input is: random bytes, or a seed spec changed by one kind
-/// of mutation (1 to 3 of them).
+/// What a fuzzed input is: random bytes, a seed spec changed by one kind
+/// of mutation (1 to 3 of them), or a random valid spec.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Kind {
@@ -81,7 +81,7 @@ pub enum Kind {
 }
 
 impl Kind {
-    /// The mutation kinds, every kind but [`Kind::Bytes`].
+    /// The mutation kinds, every kind but [`Kind::Bytes`] and [`Kind::RandomSpec`].
     pub const MUTATIONS: [Kind; 7] = [
         Kind::RemoveLine,
         Kind::DuplicateLine,
