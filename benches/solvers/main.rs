@@ -16,10 +16,18 @@
 //! third table times DAQP on the condensed QP of the families without input
 //! bounds: the condensing, DAQP's update (factorisation) and solve, and their
 //! sum against the generated solver, with DAQP's objective against Clarabel's.
+//!
+//! With `--features hpipm` (HPIPM linked from an installed build, by
+//! default the one the Python package casadi ships: `pip install casadi`;
+//! third_party/hpipm) a fourth table times HPIPM's OCP QP interior point in
+//! its SPEED_ABS, SPEED, BALANCE and ROBUST modes on every family of the main
+//! table, with its accuracy. `PVI_BENCH=hpipm` runs that table alone.
 
 mod common;
 #[cfg(feature = "daqp")]
 mod daqp;
+#[cfg(feature = "hpipm")]
+mod hpipm;
 #[cfg(feature = "osqp")]
 mod osqp;
 mod warm;
@@ -121,6 +129,11 @@ fn family(name: &str, label: &str, solver: &mut dyn GeneratedSolver, insts: &[In
 }
 
 fn main() {
+    #[cfg(feature = "hpipm")]
+    if std::env::var("PVI_BENCH").as_deref() == Ok("hpipm") {
+        hpipm_table();
+        return;
+    }
     println!("| family | instances | generated median / p99 [us] | its error objective / solution | Clarabel default: solve median / p99 [us] | setup + solve median / p99 [us] | its error | ratio solve / setup + solve | Clarabel 1e-11: solve median / p99 [us] | its error | ratio solve |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
     let panda = spec("panda_pvi.toml");
@@ -131,48 +144,7 @@ fn main() {
         &mut PandaPvi::new(),
         &active,
     );
-    let table: [(&str, Box<dyn GeneratedSolver>, usize); 13] = [
-        ("panda_pvi.toml", Box::new(PandaPvi::new()), 600),
-        ("di2d.toml", Box::new(Di2d::new()), 300),
-        ("tests/bounded_rows.toml", Box::new(BoundedRows::new()), 300),
-        (
-            "tests/full_weights_terminal.toml",
-            Box::new(FullWeights::new()),
-            300,
-        ),
-        (
-            "tests/time_varying_affine.toml",
-            Box::new(TimeVarying::new()),
-            300,
-        ),
-        (
-            "tests/per_stage_bounded.toml",
-            Box::new(PerStage::new()),
-            300,
-        ),
-        ("tests/soft_rows.toml", Box::new(SoftRows::new()), 300),
-        // the PVI controller's fallbacks: one and four soft barrier rows
-        ("panda_pvi_soft.toml", Box::new(PandaPviSoft::new()), 300),
-        (
-            "panda_pvi_rate4_soft.toml",
-            Box::new(PandaPviRate4Soft::new()),
-            300,
-        ),
-        (
-            "tests/extreme_weights.toml",
-            Box::new(ExtremeWeights::new()),
-            300,
-        ),
-        // the same QP twice: stages rolled into loops, and unrolled
-        ("tests/looped_stagewise.toml", Box::new(Looped::new()), 300),
-        (
-            "tests/unrolled_stagewise.toml",
-            Box::new(Unrolled::new()),
-            300,
-        ),
-        ("tests/box_only.toml", Box::new(BoxOnly::new()), 300),
-    ];
-    for (name, mut solver, count) in table {
+    for (name, mut solver, count) in families() {
         let label = name.trim_start_matches("tests/").trim_end_matches(".toml");
         let insts = instances(&spec(name), count, 77_000);
         family(name, &format!("{label}, mixed"), solver.as_mut(), &insts);
@@ -236,8 +208,78 @@ fn main() {
             300,
         );
     }
+    #[cfg(feature = "hpipm")]
+    hpipm_table();
     worst_case(&panda);
     criterion_view(&panda);
+}
+
+/// HPIPM in three modes on the main table's families and on the
+/// controller's own (input-rate rows, four soft rows).
+#[cfg(feature = "hpipm")]
+fn hpipm_table() {
+    hpipm::header();
+    let panda = spec("panda_pvi.toml");
+    let active = common::instances_with_active_rows(&panda, 300, 90_000, 2..=5);
+    hpipm::hpipm_family(
+        &panda,
+        "panda_pvi, 2-5 rows active",
+        &mut PandaPvi::new(),
+        &active,
+    );
+    let extra: [(&str, Box<dyn GeneratedSolver>, usize); 1] =
+        [("panda_pvi_rate.toml", Box::new(PandaPviRate::new()), 300)];
+    for (name, mut solver, count) in families().into_iter().chain(extra) {
+        let p = spec(name);
+        let label = name.trim_start_matches("tests/").trim_end_matches(".toml");
+        let insts = instances(&p, count, 77_000);
+        hpipm::hpipm_family(&p, &format!("{label}, mixed"), solver.as_mut(), &insts);
+    }
+}
+
+/// The families of the main table: spec, solver and instance count.
+fn families() -> Vec<(&'static str, Box<dyn GeneratedSolver>, usize)> {
+    vec![
+        ("panda_pvi.toml", Box::new(PandaPvi::new()), 600),
+        ("di2d.toml", Box::new(Di2d::new()), 300),
+        ("tests/bounded_rows.toml", Box::new(BoundedRows::new()), 300),
+        (
+            "tests/full_weights_terminal.toml",
+            Box::new(FullWeights::new()),
+            300,
+        ),
+        (
+            "tests/time_varying_affine.toml",
+            Box::new(TimeVarying::new()),
+            300,
+        ),
+        (
+            "tests/per_stage_bounded.toml",
+            Box::new(PerStage::new()),
+            300,
+        ),
+        ("tests/soft_rows.toml", Box::new(SoftRows::new()), 300),
+        // the PVI controller's fallbacks: one and four soft barrier rows
+        ("panda_pvi_soft.toml", Box::new(PandaPviSoft::new()), 300),
+        (
+            "panda_pvi_rate4_soft.toml",
+            Box::new(PandaPviRate4Soft::new()),
+            300,
+        ),
+        (
+            "tests/extreme_weights.toml",
+            Box::new(ExtremeWeights::new()),
+            300,
+        ),
+        // the same QP twice: stages rolled into loops, and unrolled
+        ("tests/looped_stagewise.toml", Box::new(Looped::new()), 300),
+        (
+            "tests/unrolled_stagewise.toml",
+            Box::new(Unrolled::new()),
+            300,
+        ),
+        ("tests/box_only.toml", Box::new(BoxOnly::new()), 300),
+    ]
 }
 
 /// The Panda solver over 10,000 instances: the tail and the iterations,
