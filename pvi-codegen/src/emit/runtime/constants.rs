@@ -89,7 +89,14 @@ pub(crate) fn constants(p: &Problem, kkt: &Kkt, factor: &Factor, paths: Paths) -
         const NA: usize = #na;
         const REFINEMENT_STEPS: u32 = #refine;
         const DELTA: f64 = #delta;
-        const INFEASIBILITY_TOLERANCE: f64 = 1e-3;
+        /// eps of the Farkas test (`infeasible`): a certificate that passes
+        /// it leaves no feasible point within 1 / eps times the iterate's
+        /// l1 norm, since y'(G z - h) <= 0 on every feasible z gives
+        /// -(d'nu + h'lam) <= ||E'nu + G'lam||_inf ||z||_1. Multipliers that
+        /// diverge along a certificate grow -(d'nu + h'lam) slowly next to
+        /// the iterate's fixed E'nu + G'lam = -(P z + q): a ball 100 times
+        /// the iterate is reached where 1000 times stalls at the bound.
+        const INFEASIBILITY_TOLERANCE: f64 = 1e-2;
         /// Every instance of the family has a feasible point
         /// (`Problem::always_feasible`): an infeasibility certificate would be
         /// false, so none is looked for.
