@@ -134,104 +134,9 @@ impl Condenser {
             }
         }
         if p.time_varying {
-            // S_{i+1,i} = Gamma_i, S_{k+1,i} = Phi_k S_ki (rows of S' are columns of S).
-            for i in 0..n {
-                let g = dynamics(i) * block;
-                let o = at(i + 1, i);
-                self.s_t[o..o + block].copy_from_slice(&self.gamma_t[g..g + block]);
-                for k in i + 1..n {
-                    let phi = &self.phi[k * nx * nx..(k + 1) * nx * nx];
-                    let (from, to) = (at(k, i), at(k + 1, i));
-                    for c in 0..nu {
-                        for r in 0..nx {
-                            let v = dot(
-                                &phi[r * nx..(r + 1) * nx],
-                                &self.s_t[from + c * nx..from + (c + 1) * nx],
-                            );
-                            self.s_t[to + c * nx + r] = v;
-                        }
-                    }
-                }
-            }
-            for k in 1..=n {
-                let q = &self.q[(k - 1) * nx * nx..k * nx * nx];
-                for i in 0..k {
-                    let o = at(k, i);
-                    times_q(q, &self.s_t[o..o + block], &mut self.qs_t[o..o + block], nx);
-                }
-            }
-            // H_il = 2 (sum_{k > max(i, l)} S_ki' Q_k S_kl + R [i = l]), symmetric.
-            for i in 0..n {
-                for l in i..n {
-                    for a in 0..nu {
-                        for c in 0..nu {
-                            let mut v = if i == l { self.r[a * nu + c] } else { 0.0 };
-                            for k in l + 1..=n {
-                                let (si, ql) = (at(k, i) + a * nx, at(k, l) + c * nx);
-                                v += dot(&self.s_t[si..si + nx], &self.qs_t[ql..ql + nx]);
-                            }
-                            self.h[(i * nu + a) * nv + l * nu + c] = 2.0 * v;
-                            self.h[(l * nu + c) * nv + i * nu + a] = 2.0 * v;
-                        }
-                    }
-                }
-            }
+            self.hessian_time_varying();
         } else {
-            // Time-invariant: S_ki = G_{k-1-i} with G_d = Phi^d Gamma, so S is
-            // block Toeplitz. G_d', (Q G_d)' and (Q_N G_d)' for d = 0..N-1.
-            let (q, q_n) = (&self.q[..nx * nx], &self.q[(n - 1) * nx * nx..]);
-            self.g_t[..block].copy_from_slice(&self.gamma_t[..block]);
-            for d in 0..n {
-                if d > 0 {
-                    let (done, next) = self.g_t.split_at_mut(d * block);
-                    let prev = &done[(d - 1) * block..];
-                    for c in 0..nu {
-                        for r in 0..nx {
-                            next[c * nx + r] =
-                                dot(&self.phi[r * nx..(r + 1) * nx], &prev[c * nx..(c + 1) * nx]);
-                        }
-                    }
-                }
-                let g = &self.g_t[d * block..(d + 1) * block];
-                times_q(q, g, &mut self.qg_t[d * block..(d + 1) * block], nx);
-                times_q(q_n, g, &mut self.qng_t[d * block..(d + 1) * block], nx);
-            }
-            for k in 1..=n {
-                let qg = if k == n { &self.qng_t } else { &self.qg_t };
-                for i in 0..k {
-                    let (o, d) = (at(k, i), (k - 1 - i) * block);
-                    self.s_t[o..o + block].copy_from_slice(&self.g_t[d..d + block]);
-                    self.qs_t[o..o + block].copy_from_slice(&qg[d..d + block]);
-                }
-            }
-            // H_{i,i+d} = 2 (T_d(N-2-i-d) + G_{N-1-i}' Q_N G_{N-1-i-d} + R [d = 0]),
-            // with the partial sums T_d(m) = sum_{t <= m} G_{t+d}' Q G_t.
-            for d in 0..n {
-                let mut t_sum = [0.0f64; 64];
-                for i in (0..n - d).rev() {
-                    let l = i + d;
-                    let m = n - 1 - l; // T_d(m - 1) holds t < m
-                    for a in 0..nu {
-                        for c in 0..nu {
-                            if m >= 1 {
-                                let (ga, qc) =
-                                    ((m - 1 + d) * block + a * nx, (m - 1) * block + c * nx);
-                                t_sum[a * nu + c] +=
-                                    dot(&self.g_t[ga..ga + nx], &self.qg_t[qc..qc + nx]);
-                            }
-                            let (ga, qc) =
-                                ((n - 1 - i) * block + a * nx, (n - 1 - l) * block + c * nx);
-                            let mut v = t_sum[a * nu + c]
-                                + dot(&self.g_t[ga..ga + nx], &self.qng_t[qc..qc + nx]);
-                            if d == 0 {
-                                v += self.r[a * nu + c];
-                            }
-                            self.h[(i * nu + a) * nv + l * nu + c] = 2.0 * v;
-                            self.h[(l * nu + c) * nv + i * nu + a] = 2.0 * v;
-                        }
-                    }
-                }
-            }
+            self.hessian_time_invariant();
         }
         // f_i = 2 (sum_{k > i} (Q_k S_ki)' e_k - R ur_i); constant += ur' R ur.
         for i in 0..n {
@@ -267,6 +172,115 @@ impl Condenser {
                         } else {
                             0.0
                         };
+                    }
+                }
+            }
+        }
+    }
+
+    /// S, (Q S)' and H of a time-varying family (Phi_k, Gamma_k per stage).
+    fn hessian_time_varying(&mut self) {
+        let (n, nx, nu) = (self.n, self.nx, self.nu);
+        let (block, nv) = (nx * nu, n * nu);
+        let at = |k: usize, i: usize| ((k - 1) * n + i) * block;
+        // S_{i+1,i} = Gamma_i, S_{k+1,i} = Phi_k S_ki (rows of S' are columns of S).
+        for i in 0..n {
+            let g = i * block;
+            let o = at(i + 1, i);
+            self.s_t[o..o + block].copy_from_slice(&self.gamma_t[g..g + block]);
+            for k in i + 1..n {
+                let phi = &self.phi[k * nx * nx..(k + 1) * nx * nx];
+                let (from, to) = (at(k, i), at(k + 1, i));
+                for c in 0..nu {
+                    for r in 0..nx {
+                        let v = dot(
+                            &phi[r * nx..(r + 1) * nx],
+                            &self.s_t[from + c * nx..from + (c + 1) * nx],
+                        );
+                        self.s_t[to + c * nx + r] = v;
+                    }
+                }
+            }
+        }
+        for k in 1..=n {
+            let q = &self.q[(k - 1) * nx * nx..k * nx * nx];
+            for i in 0..k {
+                let o = at(k, i);
+                times_q(q, &self.s_t[o..o + block], &mut self.qs_t[o..o + block], nx);
+            }
+        }
+        // H_il = 2 (sum_{k > max(i, l)} S_ki' Q_k S_kl + R [i = l]), symmetric.
+        for i in 0..n {
+            for l in i..n {
+                for a in 0..nu {
+                    for c in 0..nu {
+                        let mut v = if i == l { self.r[a * nu + c] } else { 0.0 };
+                        for k in l + 1..=n {
+                            let (si, ql) = (at(k, i) + a * nx, at(k, l) + c * nx);
+                            v += dot(&self.s_t[si..si + nx], &self.qs_t[ql..ql + nx]);
+                        }
+                        self.h[(i * nu + a) * nv + l * nu + c] = 2.0 * v;
+                        self.h[(l * nu + c) * nv + i * nu + a] = 2.0 * v;
+                    }
+                }
+            }
+        }
+    }
+
+    /// S, (Q S)' and H of a time-invariant family: S is block Toeplitz.
+    fn hessian_time_invariant(&mut self) {
+        let (n, nx, nu) = (self.n, self.nx, self.nu);
+        let (block, nv) = (nx * nu, n * nu);
+        let at = |k: usize, i: usize| ((k - 1) * n + i) * block;
+        // Time-invariant: S_ki = G_{k-1-i} with G_d = Phi^d Gamma, so S is
+        // block Toeplitz. G_d', (Q G_d)' and (Q_N G_d)' for d = 0..N-1.
+        let (q, q_n) = (&self.q[..nx * nx], &self.q[(n - 1) * nx * nx..]);
+        self.g_t[..block].copy_from_slice(&self.gamma_t[..block]);
+        for d in 0..n {
+            if d > 0 {
+                let (done, next) = self.g_t.split_at_mut(d * block);
+                let prev = &done[(d - 1) * block..];
+                for c in 0..nu {
+                    for r in 0..nx {
+                        next[c * nx + r] =
+                            dot(&self.phi[r * nx..(r + 1) * nx], &prev[c * nx..(c + 1) * nx]);
+                    }
+                }
+            }
+            let g = &self.g_t[d * block..(d + 1) * block];
+            times_q(q, g, &mut self.qg_t[d * block..(d + 1) * block], nx);
+            times_q(q_n, g, &mut self.qng_t[d * block..(d + 1) * block], nx);
+        }
+        for k in 1..=n {
+            let qg = if k == n { &self.qng_t } else { &self.qg_t };
+            for i in 0..k {
+                let (o, d) = (at(k, i), (k - 1 - i) * block);
+                self.s_t[o..o + block].copy_from_slice(&self.g_t[d..d + block]);
+                self.qs_t[o..o + block].copy_from_slice(&qg[d..d + block]);
+            }
+        }
+        // H_{i,i+d} = 2 (T_d(N-2-i-d) + G_{N-1-i}' Q_N G_{N-1-i-d} + R [d = 0]),
+        // with the partial sums T_d(m) = sum_{t <= m} G_{t+d}' Q G_t.
+        for d in 0..n {
+            let mut t_sum = [0.0f64; 64];
+            for i in (0..n - d).rev() {
+                let l = i + d;
+                let m = n - 1 - l; // T_d(m - 1) holds t < m
+                for a in 0..nu {
+                    for c in 0..nu {
+                        if m >= 1 {
+                            let (ga, qc) = ((m - 1 + d) * block + a * nx, (m - 1) * block + c * nx);
+                            t_sum[a * nu + c] +=
+                                dot(&self.g_t[ga..ga + nx], &self.qg_t[qc..qc + nx]);
+                        }
+                        let (ga, qc) = ((n - 1 - i) * block + a * nx, (n - 1 - l) * block + c * nx);
+                        let mut v = t_sum[a * nu + c]
+                            + dot(&self.g_t[ga..ga + nx], &self.qng_t[qc..qc + nx]);
+                        if d == 0 {
+                            v += self.r[a * nu + c];
+                        }
+                        self.h[(i * nu + a) * nv + l * nu + c] = 2.0 * v;
+                        self.h[(l * nu + c) * nv + i * nu + a] = 2.0 * v;
                     }
                 }
             }

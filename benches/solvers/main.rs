@@ -21,7 +21,8 @@
 //! default the one the Python package casadi ships: `pip install casadi`;
 //! third_party/hpipm) a fourth table times HPIPM's OCP QP interior point in
 //! its SPEED_ABS, SPEED, BALANCE and ROBUST modes on every family of the main
-//! table, with its accuracy. `PVI_BENCH=hpipm` runs that table alone.
+//! table, with its accuracy. `PVI_BENCH=hpipm` (or `daqp`) runs that
+//! table alone.
 
 mod common;
 #[cfg(feature = "daqp")]
@@ -129,10 +130,12 @@ fn family(name: &str, label: &str, solver: &mut dyn GeneratedSolver, insts: &[In
 }
 
 fn main() {
-    #[cfg(feature = "hpipm")]
-    if std::env::var("PVI_BENCH").as_deref() == Ok("hpipm") {
-        hpipm_table();
-        return;
+    match std::env::var("PVI_BENCH").as_deref() {
+        #[cfg(feature = "hpipm")]
+        Ok("hpipm") => return hpipm_table(),
+        #[cfg(feature = "daqp")]
+        Ok("daqp") => return daqp_table(),
+        _ => {}
     }
     println!("| family | instances | generated median / p99 [us] | its error objective / solution | Clarabel default: solve median / p99 [us] | setup + solve median / p99 [us] | its error | ratio solve / setup + solve | Clarabel 1e-11: solve median / p99 [us] | its error | ratio solve |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
@@ -187,34 +190,38 @@ fn main() {
         }
     }
     #[cfg(feature = "daqp")]
-    {
-        println!("\n| family | generated median / p99 [us] | condensing | DAQP solve | DAQP update + solve | condensing + update + solve | (update + solve) / generated | (condensing + update + solve) / generated | objective error vs Clarabel median / max | DAQP iterations (max) | not optimal (of those Clarabel solves) |");
-        println!("|---|---|---|---|---|---|---|---|---|---|---|");
-        daqp::daqp_family("panda_pvi.toml", &mut PandaPvi::new(), 600);
-        daqp::daqp_family("di2d.toml", &mut Di2d::new(), 300);
-        daqp::daqp_family(
-            "tests/full_weights_terminal.toml",
-            &mut FullWeights::new(),
-            300,
-        );
-        daqp::daqp_family(
-            "tests/time_varying_affine.toml",
-            &mut TimeVarying::new(),
-            300,
-        );
-        daqp::daqp_family(
-            "tests/extreme_weights.toml",
-            &mut ExtremeWeights::new(),
-            300,
-        );
-    }
+    daqp_table();
     #[cfg(feature = "hpipm")]
     hpipm_table();
     worst_case(&panda);
     criterion_view(&panda);
 }
 
-/// HPIPM in three modes on the main table's families and on the
+/// DAQP on the condensed QP of the families without input bounds.
+#[cfg(feature = "daqp")]
+fn daqp_table() {
+    println!("\n| family | generated median / p99 [us] | condensing | DAQP solve | DAQP update + solve | condensing + update + solve | (update + solve) / generated | (condensing + update + solve) / generated | objective error vs Clarabel median / max | DAQP iterations (max) | not optimal (of those Clarabel solves) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    daqp::daqp_family("panda_pvi.toml", &mut PandaPvi::new(), 600);
+    daqp::daqp_family("di2d.toml", &mut Di2d::new(), 300);
+    daqp::daqp_family(
+        "tests/full_weights_terminal.toml",
+        &mut FullWeights::new(),
+        300,
+    );
+    daqp::daqp_family(
+        "tests/time_varying_affine.toml",
+        &mut TimeVarying::new(),
+        300,
+    );
+    daqp::daqp_family(
+        "tests/extreme_weights.toml",
+        &mut ExtremeWeights::new(),
+        300,
+    );
+}
+
+/// HPIPM in four modes on the main table's families and on the
 /// controller's own (input-rate rows, four soft rows).
 #[cfg(feature = "hpipm")]
 fn hpipm_table() {
