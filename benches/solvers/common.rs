@@ -18,11 +18,22 @@ pub fn spec(name: &str) -> Problem {
 /// input bounds binding in every other instance, each checked at the
 /// reference optimum.
 pub fn instances(p: &Problem, count: usize, seed: u64) -> Vec<Instance> {
+    instances_binding(p, count, seed, |i| i % 2 == 1)
+}
+
+/// `instances`, with the input bounds binding at the reference optimum
+/// where `binds(i)` says (and the family has bounds).
+pub fn instances_binding(
+    p: &Problem,
+    count: usize,
+    seed: u64,
+    binds: impl Fn(usize) -> bool,
+) -> Vec<Instance> {
     (0..count)
         .map(|i| {
             let target = verify::Target {
                 activity: verify::feasible_activity(i),
-                bounds_bind: p.input_bounds.is_some() && i % 2 == 1,
+                bounds_bind: p.input_bounds.is_some() && binds(i),
             };
             verify::targeted_instance(p, seed + i as u64, target).1
         })

@@ -152,6 +152,15 @@ fn main() {
         let insts = instances(&spec(name), count, 77_000);
         family(name, &format!("{label}, mixed"), solver.as_mut(), &insts);
     }
+    // the most common MPC problem, its bounds binding at every optimum
+    let box_only = "tests/box_only.toml";
+    let binding = common::instances_binding(&spec(box_only), 300, 78_000, |_| true);
+    family(
+        box_only,
+        "box_only, bounds binding",
+        &mut BoxOnly::new(),
+        &binding,
+    );
     warm::header();
     warm::warm_family("panda_pvi.toml", &mut PandaPvi::new(), &mut PandaPvi::new());
     warm::warm_family(
