@@ -141,18 +141,21 @@ fn a_weak_run_is_reported_and_fails_unless_allowed() {
 /// Tests of the tests: a generator with a planted fault (a sign flipped in
 /// the KKT product kernel, the multipliers scaled the wrong way, every
 /// refinement correction dropped) must fail verify, with the first
-/// disagreeing instance named. Dropped refinement shows on extreme_weights
-/// (weights 1e-6 to 1e6); on bounded_rows the exact factor leaves nothing
-/// for it to correct at these bars.
+/// disagreeing instance named, on a spec where the same generator without
+/// the fault passes. Dropped refinement shows where the static
+/// regularisation is large (tests/specs/regularised.toml, 1e-6): at the
+/// project specs' 1e-14 their solves meet the bars without refinement.
 #[test]
 fn verify_catches_a_deliberately_broken_generator() {
+    let (ok, report, err) = verify(&["tests/specs/regularised.toml", "--instances", "200"]);
+    assert!(
+        ok,
+        "the regularised spec passes without the fault:\n{report}\n{err}"
+    );
     for (spec, mutation) in [
         ("../generated/specs/panda_pvi.toml", "kernel-sign"),
         ("../generated/specs/panda_pvi.toml", "multiplier-scale"),
-        (
-            "../generated/specs/tests/extreme_weights.toml",
-            "dropped-refinement",
-        ),
+        ("tests/specs/regularised.toml", "dropped-refinement"),
     ] {
         let (code, report, err) = verify_code(&[spec, "--instances", "200", "--mutate", mutation]);
         // exit 1: the job ran and the solver disagrees

@@ -36,6 +36,37 @@ pub(super) fn optimality_beyond_the_references(
     (own.largest() <= theirs.largest() && own.largest() <= OPTIMALITY_CAP).then_some(own.largest())
 }
 
+/// Our KKT residual, where our (u, x) is the optimum whatever the
+/// references say: it satisfies the dynamics to [`OPTIMALITY_CAP`] and
+/// our multipliers make it at least as optimal as the tight reference's
+/// point ([`optimality_beyond_the_references`]), at a cost no higher than
+/// that point's ([`objective_at`]). A solution two references
+/// place elsewhere can be their error: on a soft family with rate rows
+/// Clarabel at 1e-12 stopped with complementarity 5e-7 and a cost above
+/// ours, while ours had 3e-10. The caller checks the bounds and rows.
+pub(super) fn solution_beyond_the_references(
+    p: &Problem,
+    inst: &Instance,
+    ours: &Outcome,
+    tight: &Option<Outcome>,
+    yscale: f64,
+) -> Option<f64> {
+    let data = qp_data(p, inst);
+    if dynamics_residual(p, &data, ours)? > OPTIMALITY_CAP {
+        return None;
+    }
+    // and costs no more: the KKT residual alone does not rank two points
+    // that differ along a direction the weights barely price
+    let (mine, theirs) = (
+        objective_at(p, &data, ours)?,
+        objective_at(p, &data, tight.as_ref()?)?,
+    );
+    if mine > theirs + f64::EPSILON * theirs.abs().max(1.0) {
+        return None;
+    }
+    optimality_beyond_the_references(p, inst, ours, tight, yscale)
+}
+
 /// The relative amount by which our cost exceeds the reference's, each
 /// evaluated at its own (u, x) with the least slacks those allow
 /// ([`objective_at`]): a soft family's reference reports a cost inflated
@@ -265,6 +296,33 @@ mod tests {
         assert_eq!(excess(&optimum, &higher), Some(0.0));
         // u = 0.1 with lam = 0 is not stationary: not a KKT point, not judged
         assert_eq!(excess(&higher, &optimum), None);
+    }
+
+    /// The hard instance of the test above: its optimum u = x = 0 with zero
+    /// multipliers is a KKT point, u = 0.1 is not stationary.
+    #[test]
+    fn a_solution_counts_as_the_optimum_only_where_it_is_the_better_kkt_point() {
+        let p = crate::parse_spec(
+            "name = \"t\"\nhorizon = 2\nstates = 1\ninputs = 1\n[cost]\nstate = [1]\ninput = [1]\n\
+             [constraints]\nstate_rows = 1\n",
+            "t.toml",
+        )
+        .expect("valid");
+        let inst = super::super::compare::tests::instance();
+        let (optimum, higher) = (outcome([0.0, 0.0]), outcome([0.1, 0.0]));
+        let beyond = |a: &Outcome, b: &Outcome| {
+            solution_beyond_the_references(&p, &inst, a, &Some(b.clone()), 1.0)
+        };
+        assert_eq!(beyond(&optimum, &higher), Some(0.0));
+        assert_eq!(beyond(&higher, &optimum), None);
+        assert_eq!(
+            solution_beyond_the_references(&p, &inst, &optimum, &None, 1.0),
+            None
+        );
+        // a point off the dynamics is not judged, however stationary
+        let mut broken = optimum.clone();
+        broken.x[1][0] += 1e-3;
+        assert_eq!(beyond(&broken, &higher), None);
     }
 
     #[test]

@@ -81,6 +81,12 @@ pub struct Comparison {
     /// [`super::certificate::optimality_beyond_the_references`]): `multiplier_error` is then
     /// our KKT residual.
     pub certified: bool,
+    /// Our solution differed from both references' and was accepted on its
+    /// own optimality conditions, feasible to 1e-8 and tighter than the
+    /// tight reference's (see
+    /// [`super::certificate::solution_beyond_the_references`]):
+    /// `solution_error` is then our KKT residual.
+    pub solution_certified: bool,
 }
 
 pub(crate) fn flat(v: &[Vec<f64>]) -> impl Iterator<Item = f64> + '_ {
@@ -193,6 +199,7 @@ pub fn compare(
         inconclusive: false,
         degenerate: false,
         certified: false,
+        solution_certified: false,
     };
     if activity == Activity::NonFinite {
         c.reference = Status::InvalidInput;
@@ -258,6 +265,16 @@ pub fn compare(
         }
     }
     let yscale = multipliers(r).fold(0.0f64, |m, v| m.max(v.abs())).max(1.0);
+    (c.violation, c.complementarity_error) = feasibility_and_complementarity(p, inst, ours, yscale);
+    // and where ours is the better KKT point, feasible to the cap, the difference is theirs
+    if c.solution_error > bars.solution && c.violation <= super::certificate::OPTIMALITY_CAP {
+        if let Some(own) =
+            super::certificate::solution_beyond_the_references(p, inst, ours, &tight(), yscale)
+        {
+            c.solution_certified = true;
+            c.solution_error = own;
+        }
+    }
     // every row and bound: a multiplier where the reference has none is as
     // wrong as a missing one
     c.multiplier_error = if multipliers(ours).count() == multipliers(r).count() {
@@ -299,7 +316,6 @@ pub fn compare(
         }
     }
     let negative = multipliers(ours).fold(0.0f64, |m, v| m.max(-v)) / yscale;
-    (c.violation, c.complementarity_error) = feasibility_and_complementarity(p, inst, ours, yscale);
     let nan =
         !ours.objective.is_finite() || flat(&ours.u).chain(flat(&ours.x)).any(|v| !v.is_finite());
     c.disagreement = if nan {

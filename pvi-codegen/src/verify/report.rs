@@ -43,6 +43,9 @@ pub struct Report {
     /// Solved instances whose multipliers differed from both references'
     /// and were accepted on their own optimality conditions.
     pub certified: usize,
+    /// Solved instances whose solution differed from both references' and
+    /// was accepted on its own optimality conditions.
+    pub solution_certified: usize,
     /// Generated solver time per instance (us, `solve` alone).
     pub ours_us: Vec<f64>,
     /// Clarabel setup + solve time per instance at the reference's tolerances (us).
@@ -87,6 +90,7 @@ impl Report {
             self.iteration_histogram.add(c.iterations);
             self.degenerate += usize::from(c.degenerate);
             self.certified += usize::from(c.certified);
+            self.solution_certified += usize::from(c.solution_certified);
         }
     }
 
@@ -141,6 +145,13 @@ impl std::fmt::Display for Report {
                 f,
                 "ill-determined multipliers (both references differ from ours; our KKT residual at most the 1e-12 reference's): {}",
                 self.certified
+            )?;
+        }
+        if self.solution_certified > 0 {
+            writeln!(
+                f,
+                "ill-determined solutions (both references differ from ours; ours feasible to 1e-8, our KKT residual at most the 1e-12 reference's): {}",
+                self.solution_certified
             )?;
         }
         writeln!(f, "{}", self.coverage)?;
