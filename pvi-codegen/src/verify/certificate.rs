@@ -281,15 +281,19 @@ mod tests {
 
     /// The same instance without soft rows: the rows x_1 <= 0.3, x_2 <= 2
     /// are inactive at the optimum u = x = 0 (x_0 = 0, zero references).
-    #[test]
-    fn a_kkt_point_below_the_reference_counts_as_none_and_others_are_not_judged() {
+    fn hard_problem() -> (Problem, Instance) {
         let p = crate::parse_spec(
             "name = \"t\"\nhorizon = 2\nstates = 1\ninputs = 1\n[cost]\nstate = [1]\ninput = [1]\n\
              [constraints]\nstate_rows = 1\n",
             "t.toml",
         )
         .expect("valid");
-        let inst = super::super::compare::tests::instance();
+        (p, super::super::compare::tests::instance())
+    }
+
+    #[test]
+    fn a_kkt_point_below_the_reference_counts_as_none_and_others_are_not_judged() {
+        let (p, inst) = hard_problem();
         let (optimum, higher) = (outcome([0.0, 0.0]), outcome([0.1, 0.0]));
         let excess =
             |a: &Outcome, b: &Outcome| objective_excess_at_a_kkt_point(&p, &inst, a, &[b], 1.0);
@@ -298,17 +302,11 @@ mod tests {
         assert_eq!(excess(&higher, &optimum), None);
     }
 
-    /// The hard instance of the test above: its optimum u = x = 0 with zero
-    /// multipliers is a KKT point, u = 0.1 is not stationary.
+    /// At the hard instance's optimum u = x = 0 the zero multipliers make a
+    /// KKT point; u = 0.1 is not stationary.
     #[test]
     fn a_solution_counts_as_the_optimum_only_where_it_is_the_better_kkt_point() {
-        let p = crate::parse_spec(
-            "name = \"t\"\nhorizon = 2\nstates = 1\ninputs = 1\n[cost]\nstate = [1]\ninput = [1]\n\
-             [constraints]\nstate_rows = 1\n",
-            "t.toml",
-        )
-        .expect("valid");
-        let inst = super::super::compare::tests::instance();
+        let (p, inst) = hard_problem();
         let (optimum, higher) = (outcome([0.0, 0.0]), outcome([0.1, 0.0]));
         let beyond = |a: &Outcome, b: &Outcome| {
             solution_beyond_the_references(&p, &inst, a, &Some(b.clone()), 1.0)
