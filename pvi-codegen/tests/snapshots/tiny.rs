@@ -66,11 +66,11 @@ pub mod tiny {
     /// eps of the Farkas test (`infeasible`): a certificate that passes
     /// it leaves no feasible point within 1 / eps times the iterate's
     /// l1 norm, since y'(G z - h) <= 0 on every feasible z gives
-    /// -(d'nu + h'lam) <= ||E'nu + G'lam||_inf ||z||_1. Multipliers that
-    /// diverge along a certificate grow -(d'nu + h'lam) slowly next to
-    /// the iterate's fixed E'nu + G'lam = -(P z + q): a ball 100 times
-    /// the iterate is reached where 1000 times stalls at the bound.
-    const INFEASIBILITY_TOLERANCE: f64 = 1e-2;
+    /// -(d'nu + h'lam) <= ||E'nu + G'lam||_inf ||z||_1. A feasible
+    /// problem whose solutions lie far beyond the iterate shows the same
+    /// signature, so the ball is wide: at 100 times, hostile instances
+    /// feasible only with huge inputs were declared infeasible.
+    const INFEASIBILITY_TOLERANCE: f64 = 1e-3;
     /// Every instance of the family has a feasible point
     /// (`Problem::always_feasible`): an infeasibility certificate would be
     /// false, so none is looked for.
