@@ -40,10 +40,10 @@ pub(super) fn optimality_beyond_the_references(
 /// references say: it satisfies the dynamics to [`OPTIMALITY_CAP`] and
 /// our multipliers make it at least as optimal as the tight reference's
 /// point ([`optimality_beyond_the_references`]), at a cost no higher than
-/// that point's ([`objective_at`]). A solution two references
-/// place elsewhere can be their error: on a soft family with rate rows
-/// Clarabel at 1e-12 stopped with complementarity 5e-7 and a cost above
-/// ours, while ours had 3e-10. The caller checks the bounds and rows.
+/// that point's ([`objective_at`]). A solution two references place
+/// elsewhere can be their error, an interior point stopped short of
+/// complementarity (docs/verification.md). The caller checks the bounds
+/// and rows.
 pub(super) fn solution_beyond_the_references(
     p: &Problem,
     inst: &Instance,
