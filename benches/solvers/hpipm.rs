@@ -11,7 +11,7 @@
 //! x~_k = (x_k, u_{k-1}): at stage 0 they bound u_0 around u_prev.
 
 use crate::common::{accuracy, best_of_three_us, check_reference};
-use pvi_codegen::verify::{GeneratedSolver, Instance, Matrix, Outcome, Status};
+use pvi_codegen::verify::{self, GeneratedSolver, Instance, Matrix, Outcome, Status};
 use pvi_codegen::Problem;
 use pvi_hpipm::{Dims, Field, IndexField, Mode, OcpQp};
 use pvi_stats::Summary;
@@ -222,37 +222,19 @@ fn load(qp: &mut OcpQp, data: &StageData) {
     }
 }
 
-fn quadratic(w: &Matrix, v: &[f64], reference: &[f64]) -> f64 {
-    let e: Vec<f64> = v.iter().zip(reference).map(|(a, b)| a - b).collect();
-    e.iter().zip(times(w, &e, 1.0)).map(|(a, b)| a * b).sum()
-}
-
-/// HPIPM's solution in the contract's layout, its cost evaluated at it
-/// (the soft rows' slacks at their least, as the exact penalty sets them).
+/// HPIPM's solution in the contract's layout, its cost evaluated at it as
+/// ours is (`verify::cost_at`: the soft rows' slacks at their least).
 fn outcome(p: &Problem, inst: &Instance, qp: &mut OcpQp, iterations: usize) -> Outcome {
     let n = p.horizon;
-    let u: Vec<Vec<f64>> = (0..n).map(|k| qp.u(k)).collect();
-    let x: Vec<Vec<f64>> = (1..=n).map(|k| qp.x(k)[..p.states].to_vec()).collect();
-    let mut objective = 0.0;
-    for k in 0..n {
-        objective += quadratic(&p.input_weight, &u[k], &inst.u_ref[k]);
-        objective += quadratic(p.weight_of_state(k + 1), &x[k], &inst.x_ref[k]);
-        if let (Some(soft), true) = (&p.soft_rows, p.state_rows > 0) {
-            let rows = &inst.a[if p.per_stage_constraints { k } else { 0 }];
-            for (row, b) in rows.iter().zip(&inst.b[k]) {
-                let slack = (row.iter().zip(&x[k]).map(|(a, v)| a * v).sum::<f64>() - b).max(0.0);
-                objective += soft.linear * slack + soft.quadratic * slack * slack;
-            }
-        }
-    }
-    Outcome {
+    let mut o = Outcome {
         status: Some(Status::Solved),
-        u,
-        x,
-        objective,
+        u: (0..n).map(|k| qp.u(k)).collect(),
+        x: (1..=n).map(|k| qp.x(k)[..p.states].to_vec()).collect(),
         iterations: iterations as u32,
         ..Outcome::default()
-    }
+    };
+    o.objective = verify::cost_at(p, inst, &o).expect("the contract's layout");
+    o
 }
 
 pub fn header() {
@@ -291,14 +273,10 @@ pub fn hpipm_family(
                 load(&mut qp, data);
                 qp.solve();
             }));
-            let mut status = pvi_hpipm::Status::Success;
-            solve.push(best_of_three_us(|| {
-                let (s, it) = qp.solve();
-                status = s;
-                iterations.push(it as f64);
-            }));
+            let (mut status, mut it) = (pvi_hpipm::Status::Success, 0);
+            solve.push(best_of_three_us(|| (status, it) = qp.solve()));
+            iterations.push(it as f64);
             if status == pvi_hpipm::Status::Success {
-                let it = *iterations.last().expect("a solve") as usize;
                 worst.add(&outcome(p, inst, &mut qp, it), check);
             } else {
                 failed += 1;

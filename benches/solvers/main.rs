@@ -129,18 +129,28 @@ fn family(name: &str, label: &str, solver: &mut dyn GeneratedSolver, insts: &[In
     }
 }
 
+/// The Panda instances with 2-5 rows active that the tables share.
+fn panda_active() -> (pvi_codegen::Problem, Vec<Instance>) {
+    let panda = spec("panda_pvi.toml");
+    let active = common::instances_with_active_rows(&panda, 300, 90_000, 2..=5);
+    (panda, active)
+}
+
 fn main() {
-    match std::env::var("PVI_BENCH").as_deref() {
+    match std::env::var("PVI_BENCH").ok().as_deref() {
+        None => {}
         #[cfg(feature = "hpipm")]
-        Ok("hpipm") => return hpipm_table(),
+        Some("hpipm") => return hpipm_table(&panda_active().1),
         #[cfg(feature = "daqp")]
-        Ok("daqp") => return daqp_table(),
-        _ => {}
+        Some("daqp") => return daqp_table(),
+        Some(other) => {
+            eprintln!("error: PVI_BENCH={other}: expected hpipm (with --features hpipm) or daqp (with --features daqp)");
+            std::process::exit(2);
+        }
     }
     println!("| family | instances | generated median / p99 [us] | its error objective / solution | Clarabel default: solve median / p99 [us] | setup + solve median / p99 [us] | its error | ratio solve / setup + solve | Clarabel 1e-11: solve median / p99 [us] | its error | ratio solve |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
-    let panda = spec("panda_pvi.toml");
-    let active = common::instances_with_active_rows(&panda, 300, 90_000, 2..=5);
+    let (panda, active) = panda_active();
     family(
         "panda_pvi.toml",
         "panda_pvi, 2-5 rows active",
@@ -201,7 +211,7 @@ fn main() {
     #[cfg(feature = "daqp")]
     daqp_table();
     #[cfg(feature = "hpipm")]
-    hpipm_table();
+    hpipm_table(&active);
     worst_case(&panda);
     criterion_view(&panda);
 }
@@ -230,18 +240,16 @@ fn daqp_table() {
     );
 }
 
-/// HPIPM in four modes on the main table's families and on the
-/// controller's own (input-rate rows, four soft rows).
+/// HPIPM in four modes on `active` (Panda instances with 2-5 rows active),
+/// the main table's families and panda_pvi_rate (input-rate rows).
 #[cfg(feature = "hpipm")]
-fn hpipm_table() {
+fn hpipm_table(active: &[Instance]) {
     hpipm::header();
-    let panda = spec("panda_pvi.toml");
-    let active = common::instances_with_active_rows(&panda, 300, 90_000, 2..=5);
     hpipm::hpipm_family(
-        &panda,
+        &spec("panda_pvi.toml"),
         "panda_pvi, 2-5 rows active",
         &mut PandaPvi::new(),
-        &active,
+        active,
     );
     let extra: [(&str, Box<dyn GeneratedSolver>, usize); 1] =
         [("panda_pvi_rate.toml", Box::new(PandaPviRate::new()), 300)];

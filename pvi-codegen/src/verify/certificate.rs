@@ -30,10 +30,20 @@ pub(super) fn optimality_beyond_the_references(
     tight: &Option<Outcome>,
     yscale: f64,
 ) -> Option<f64> {
-    let data = qp_data(p, inst);
-    let own = own_optimality(p, &data, ours, yscale)?;
-    let theirs = own_optimality(p, &data, tight.as_ref()?, yscale)?;
-    (own.largest() <= theirs.largest() && own.largest() <= OPTIMALITY_CAP).then_some(own.largest())
+    better_kkt_point(p, &qp_data(p, inst), ours, tight.as_ref()?, yscale)
+}
+
+/// Our KKT residual where it is no larger than `tight`'s and within the cap.
+fn better_kkt_point(
+    p: &Problem,
+    data: &QpData,
+    ours: &Outcome,
+    tight: &Outcome,
+    yscale: f64,
+) -> Option<f64> {
+    let own = own_optimality(p, data, ours, yscale)?.largest();
+    let theirs = own_optimality(p, data, tight, yscale)?.largest();
+    (own <= theirs && own <= OPTIMALITY_CAP).then_some(own)
 }
 
 /// Our KKT residual, where our (u, x) is the optimum whatever the
@@ -51,7 +61,7 @@ pub(super) fn solution_beyond_the_references(
     tight: &Option<Outcome>,
     yscale: f64,
 ) -> Option<f64> {
-    let data = qp_data(p, inst);
+    let (data, tight) = (qp_data(p, inst), tight.as_ref()?);
     if dynamics_residual(p, &data, ours)? > OPTIMALITY_CAP {
         return None;
     }
@@ -59,12 +69,12 @@ pub(super) fn solution_beyond_the_references(
     // that differ along a direction the weights barely price
     let (mine, theirs) = (
         objective_at(p, &data, ours)?,
-        objective_at(p, &data, tight.as_ref()?)?,
+        objective_at(p, &data, tight)?,
     );
     if mine > theirs + f64::EPSILON * theirs.abs().max(1.0) {
         return None;
     }
-    optimality_beyond_the_references(p, inst, ours, tight, yscale)
+    better_kkt_point(p, &data, ours, tight, yscale)
 }
 
 /// The relative amount by which our cost exceeds the reference's, each
@@ -215,6 +225,13 @@ pub(super) fn objective_at(p: &Problem, data: &QpData, o: &Outcome) -> Option<f6
         .map(|((zi, pzi), qi)| zi * (0.5 * pzi + qi))
         .sum::<f64>();
     Some(cost + data.constant)
+}
+
+/// The cost an outcome's (u, x) attains on `inst`, each soft row's slack
+/// the least its row allows ([`objective_at`]): the objective of a peer
+/// solver's solution on the same terms as ours. None when the layout differs.
+pub fn cost_at(p: &Problem, inst: &Instance, o: &Outcome) -> Option<f64> {
+    objective_at(p, &qp_data(p, inst), o)
 }
 
 /// The largest residual of the dynamics rows E z = b_E at an outcome's

@@ -24,6 +24,7 @@ pub mod timing;
 mod warm;
 
 pub use crate::problem::{Matrix, Problem};
+pub use certificate::cost_at;
 pub use clarabel::algebra::CscMatrix;
 pub use compare::{compare, Bars, Comparison};
 pub use coverage::{exercised, Coverage, Exercised};
