@@ -14,9 +14,9 @@
 //! clipped to the joints' effort limits (`Faults::TORQUE_CLIPPED`). While the force
 //! sensor is stale (`stale_force_ticks` identical readings) the controller
 //! uses the momentum observer's model-based estimate instead
-//! (`Faults::STALE_FORCE`). Otherwise it adds to the reading the low-passed
-//! difference d between the observer and the sensor: the force its own model
-//! gets wrong (offset-free MPC; it absorbs an inertial mismatch of the plant).
+//! (`Faults::STALE_FORCE`). The force the MPC's model gets wrong (friction,
+//! the torque lag, wrong inertials, the rotational impedance's pull) is the
+//! Cartesian controller's own estimate (`controller::model_error`).
 
 use crate::controller::{CartesianMpc, Faults, Record, StaleCheck};
 use crate::panda::operational::lambda_inv_translational;
@@ -90,19 +90,7 @@ pub struct PandaController<S: MpcQp> {
     /// The last command without gravity (zero before the first, as
     /// libfranka's `tau_J_d` starts).
     last_command: SVector<f64, 6>,
-    /// Time constant (s) of the model-error estimate d; 0 turns it off.
-    pub disturbance_time_constant: f64,
-    /// d: low-passed (observer - sensor), the force the model gets wrong
-    /// (an inertial mismatch shows up here first, through gravity).
-    pub disturbance: Vector3<f64>,
-    /// The sensor reading through the observer's own first-order lag, so
-    /// that a real push cancels in (observer - sensor) and only model error is left.
-    sensor_lagged: Vector3<f64>,
 }
-
-/// Default time constant of the model-error estimate (s): slow against the
-/// observer's 20 ms lag, so a push's transient does not leak into it.
-pub const DISTURBANCE_TIME_CONSTANT: f64 = 1.0;
 
 /// K_O of the momentum observer (1/s): a 20 ms lag.
 pub const OBSERVER_GAIN: f64 = 50.0;
@@ -128,9 +116,6 @@ impl<S: MpcQp> PandaController<S> {
             torque_rate_limit: FRANKA_MAX_TORQUE_RATE,
             f_mod_rate_share: 0.0,
             last_command: SVector::zeros(),
-            disturbance_time_constant: DISTURBANCE_TIME_CONSTANT,
-            disturbance: Vector3::zeros(),
-            sensor_lagged: Vector3::zeros(),
         }
     }
 
@@ -168,19 +153,9 @@ impl<S: MpcQp> PandaController<S> {
             .update(f_ext, self.mpc.settings.stale_force_ticks);
         // the observer's flange force needs J^-T itself: not from a damped model
         let estimate = self.observer.flange_force(&s).filter(|_| !fault && !damped);
-        // Offset-free correction: the sensor plus the slowly varying model error.
-        if let (Some(f_obs), false) = (estimate, stale) {
-            let tc = self.disturbance_time_constant;
-            if tc > 0.0 && f_ext.iter().all(|v| v.is_finite()) {
-                self.sensor_lagged +=
-                    (f_ext - self.sensor_lagged) * (self.observer.gain * dt).min(1.0);
-                let rate = (dt / tc).min(1.0);
-                self.disturbance += (f_obs - self.sensor_lagged - self.disturbance) * rate;
-            }
-        }
         let f_used = match (stale, estimate) {
             (true, Some(f_obs)) => f_obs,
-            _ => f_ext + self.disturbance,
+            _ => *f_ext,
         };
         if self.f_mod_rate_share > 0.0 && self.torque_rate_limit > 0.0 {
             let lever = (0..6)

@@ -32,6 +32,7 @@ fn controller_step_does_not_allocate() {
         barrier: Default::default(),
         gain_variation: false,
         warm_start: true,
+        model_error_time_constant: 0.05,
     };
     let reference = Trajectory::line(
         Vector3::new(0.358, -0.2, 0.395),

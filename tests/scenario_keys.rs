@@ -27,6 +27,14 @@ fn bad_values_are_refused_by_key_in_one_line() {
     let cases = [
         ("velocity_filter = -0.01", "velocity_filter:"),
         ("velocity_filter = 5.0", "velocity_filter:"),
+        (
+            "model_error_time_constant = -0.01",
+            "model_error_time_constant:",
+        ),
+        (
+            "model_error_time_constant = nan",
+            "model_error_time_constant:",
+        ),
         ("linearisation = \"sideways\"", "linearisation:"),
         ("barrier_velocity_term = 1", "barrier_velocity_term"),
         ("horizon = 7", "horizon:"),
@@ -61,14 +69,19 @@ fn bad_values_are_refused_by_key_in_one_line() {
 #[test]
 fn good_values_reach_the_scenario() {
     let s = with(
-        "velocity_filter = 0.005\nlinearisation = \"base_ray\"\nbarrier_velocity_term = false",
+        "velocity_filter = 0.005\nlinearisation = \"base_ray\"\nbarrier_velocity_term = false\nmodel_error_time_constant = 0",
     )
     .unwrap();
     assert_eq!(s.velocity_filter, 0.005);
+    assert_eq!(s.model_error_time_constant, 0.0);
     assert_eq!(s.barrier.linearisation, Linearisation::BaseRay);
     assert!(!s.barrier.velocity_term);
     let d = with("").unwrap();
     assert_eq!(d.velocity_filter, 0.0);
+    assert_eq!(
+        d.model_error_time_constant,
+        pvi::controller::model_error::TIME_CONSTANT
+    );
     assert_eq!(d.barrier.linearisation, Linearisation::Nearest);
     assert!(d.barrier.velocity_term);
     for n in [5, 10, 20, 40] {

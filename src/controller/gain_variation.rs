@@ -83,7 +83,7 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
         columns: &GainColumns<D>,
     ) -> SVector<f64, D> {
         let (n, _, _, _) = self.qp.dims();
-        let offset = f_ext + self.damping_offset(t);
+        let offset = f_ext + self.known_force(t);
         for j in 0..n {
             self.plan[j] = columns.force(|i| self.qp.input(j, i)) + offset;
         }

@@ -24,11 +24,13 @@
 //! Every tick reports what went wrong in [`Faults`]. `step` allocates nothing.
 
 pub mod gain_variation;
+pub mod model_error;
 
 use crate::barrier::{BarrierForm, BarrierRow, Obstacle};
 use crate::impedance::{continuous_model, discretise, Gains};
 use crate::prediction::{ForcePredictor, Predictor};
 use crate::qp::{MpcQp, QpStatus};
+use model_error::ModelError;
 use nalgebra::{SMatrix, SVector};
 use std::time::Instant;
 
@@ -217,6 +219,9 @@ pub struct Settings<const D: usize> {
     /// unshifted: a tick is far shorter than a stage, so the stages keep
     /// their times (`MpcQp::set_warm_start(Some(0))`).
     pub warm_start: bool,
+    /// Time constant (s) of the model-error estimate d ([`model_error`]),
+    /// which the QP takes as a known force on its model; 0 turns it off.
+    pub model_error_time_constant: f64,
 }
 
 /// What went wrong in one control period (bit flags; empty when all is well).
@@ -324,6 +329,7 @@ pub struct CartesianMpc<S: MpcQp, const D: usize, const NX: usize, const K: usiz
     /// The last tick's F_mod: input-rate rows bound this tick's against it.
     last_f_mod: SVector<f64, D>,
     last_t: Option<f64>,
+    model_error: ModelError<D>,
 }
 
 /// Counts periods with a bit-identical reading (a frozen sensor: real
@@ -414,6 +420,7 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
             stale: StaleCheck::default(),
             last_f_mod: SVector::zeros(),
             last_t: None,
+            model_error: ModelError::default(),
         };
         mpc.obstacles[..obstacles.len()].copy_from_slice(obstacles);
         Ok(mpc)
@@ -446,6 +453,8 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
         xi: &SMatrix<f64, D, D>,
         f_ext: &SVector<f64, D>,
     ) -> Record<D> {
+        self.model_error
+            .correct(t, pdot, self.settings.model_error_time_constant);
         let mut record = self.plan_step(t, p, pdot, lambda_inv, xi, f_ext);
         let dt = self.last_t.map_or(0.0, |last| t - last);
         let limit = self.settings.f_mod_rate_limit * dt;
@@ -457,7 +466,40 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
         }
         self.last_t = Some(t);
         self.last_f_mod = record.f_mod;
+        let acceleration =
+            self.model_acceleration(t, p, pdot, lambda_inv, xi, f_ext, &record.f_mod);
+        self.model_error.predict(t, pdot, &acceleration, lambda_inv);
         record
+    }
+
+    /// The model's acceleration pdd at (t, p, pdot) under F_mod and F_ext
+    /// (section 1 with a_d = 0: pdd = -d(dpd)/dt).
+    #[allow(clippy::too_many_arguments)]
+    fn model_acceleration(
+        &self,
+        t: f64,
+        p: &SVector<f64, D>,
+        pdot: &SVector<f64, D>,
+        lambda_inv: &SMatrix<f64, D, D>,
+        xi: &SMatrix<f64, D, D>,
+        f_ext: &SVector<f64, D>,
+        f_mod: &SVector<f64, D>,
+    ) -> SVector<f64, D> {
+        let (a, b) = continuous_model::<D, NX>(lambda_inv, xi, &self.settings.gains);
+        let u = f_mod + f_ext + self.damping_offset(t);
+        let x_dot = a * self.error_state(t, p, pdot) + b * u;
+        SVector::from_fn(|i, _| -x_dot[D + i])
+    }
+
+    /// x = [p_d - p; v_d - pdot] at t.
+    fn error_state(&self, t: f64, p: &SVector<f64, D>, pdot: &SVector<f64, D>) -> SVector<f64, NX> {
+        let (p_d, v_d) = self.reference.at(t);
+        let mut x = SVector::<f64, NX>::zeros();
+        for i in 0..D {
+            x[i] = p_d[i] - p[i];
+            x[D + i] = v_d[i] - pdot[i];
+        }
+        x
     }
 
     /// `step` but for remembering its F_mod.
@@ -598,12 +640,7 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
     ) {
         let (n, _, _, _) = self.qp.dims();
         let ts = self.settings.prediction_step;
-        let (p_d, v_d) = self.reference.at(t);
-        let mut x = SVector::<f64, NX>::zeros();
-        for i in 0..D {
-            x[i] = p_d[i] - p[i];
-            x[D + i] = v_d[i] - pdot[i];
-        }
+        let x = self.error_state(t, p, pdot);
         for i in 0..NX {
             self.qp.set_x0(i, x[i]);
         }
@@ -613,7 +650,7 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
                 self.predictor.latest()
             } else {
                 self.predictor.predict(j as f64 * ts)
-            } + self.damping_offset(t + j as f64 * ts);
+            } + self.known_force(t + j as f64 * ts);
             let forced = gamma * ur;
             match to_qp {
                 Some(to_qp) => {
@@ -686,7 +723,7 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
     /// offset (section 5 solved for u), so that the rows bound the change
     /// of F_mod itself, sensor noise included.
     fn load_previous_input(&mut self, t: f64, f_ext: &SVector<f64, D>, to_qp: &SMatrix<f64, D, D>) {
-        let u_prev = to_qp * (self.last_f_mod + f_ext + self.damping_offset(t));
+        let u_prev = to_qp * (self.last_f_mod + f_ext + self.known_force(t));
         for i in 0..D {
             self.qp.set_u_prev(i, u_prev[i]);
         }
@@ -708,10 +745,7 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
         self.plan_len = n;
         self.plan_time = t;
         let u0 = self.plan[0];
-        clip(
-            u0 - f_ext - self.damping_offset(t),
-            self.settings.f_mod_limit,
-        )
+        clip(u0 - f_ext - self.known_force(t), self.settings.f_mod_limit)
     }
 
     /// The previous plan at the elapsed stage, else the nominal impedance (F_mod = 0).
@@ -719,7 +753,7 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
         let stage = ((t - self.plan_time) / self.settings.prediction_step).floor();
         if stage >= 0.0 && (stage as usize) < self.plan_len {
             clip(
-                self.plan[stage as usize] - f_ext - self.damping_offset(t),
+                self.plan[stage as usize] - f_ext - self.known_force(t),
                 self.settings.f_mod_limit,
             )
         } else {
@@ -739,6 +773,17 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
         (p_d - p).component_mul(&g.stiffness)
             + (v_d - pdot).component_mul(&g.damping)
             + self.damping_offset(t)
+    }
+
+    /// The force on the model besides F_mod and F_ext at t: the damping
+    /// offset and the model-error estimate d.
+    pub fn known_force(&self, t: f64) -> SVector<f64, D> {
+        self.damping_offset(t) + self.model_error.estimate()
+    }
+
+    /// The model-error estimate d (N; zero while it is off).
+    pub fn model_error(&self) -> SVector<f64, D> {
+        self.model_error.estimate()
     }
 
     /// -D v_d(t) with absolute damping (K dp + D dpd - D v_d = K dp - D pdot), else 0.

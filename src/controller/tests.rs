@@ -19,6 +19,7 @@ fn mpc_with(absolute_damping: bool, acceleration_metric: bool) -> CartesianMpc<D
         barrier: Default::default(),
         gain_variation: false,
         warm_start: true,
+        model_error_time_constant: 0.0,
     };
     let reference = Trajectory::line(Vector2::zeros(), Vector2::new(4.0, 2.0), 0.0, 10.0);
     CartesianMpc::new(Di2dQp::default(), settings, reference, &[]).unwrap()
@@ -168,6 +169,7 @@ fn recording(
         barrier: Default::default(),
         gain_variation: false,
         warm_start: true,
+        model_error_time_constant: 0.0,
     };
     let reference = Trajectory::new(&[
         (0.0, Vector2::new(0.0, 0.0)),

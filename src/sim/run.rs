@@ -176,6 +176,7 @@ fn settings<const D: usize>(s: &Scenario) -> Settings<D> {
         barrier: s.barrier,
         gain_variation: s.gain_variation,
         warm_start: s.warm_start,
+        model_error_time_constant: s.model_error_time_constant,
     }
 }
 

@@ -185,6 +185,8 @@ struct File {
     /// Each tick's QP is warm-started from the last tick's active set
     /// (default true; false solves every QP cold).
     warm_start: Option<bool>,
+    /// Time constant of the MPC's model-error estimate (s; 0 turns it off).
+    model_error_time_constant: Option<f64>,
     /// Time constant of a first-order filter on the measured joint
     /// velocities (s; default 0, unfiltered).
     velocity_filter: Option<f64>,
@@ -251,6 +253,8 @@ pub struct Scenario {
     pub gain_variation: bool,
     /// Each tick's QP is warm-started from the last tick's active set.
     pub warm_start: bool,
+    /// Time constant of the MPC's model-error estimate (s; 0: off).
+    pub model_error_time_constant: f64,
     /// Where the barrier is linearised, and whether its rows keep the velocity term.
     pub barrier: BarrierForm,
     /// Time constant of the joint-velocity measurement's filter (s; 0: none).
@@ -489,6 +493,9 @@ impl Scenario {
             acceleration_metric,
             gain_variation,
             warm_start: f.warm_start.unwrap_or(true),
+            model_error_time_constant: f
+                .model_error_time_constant
+                .unwrap_or(crate::controller::model_error::TIME_CONSTANT),
             barrier: BarrierForm {
                 linearisation,
                 velocity_term: f.barrier_velocity_term.unwrap_or(true),
@@ -533,17 +540,15 @@ fn check_numbers(f: &File) -> Result<(), String> {
             return Err(format!("{key}: must be a positive number, found {v}"));
         }
     }
-    if let Some(v) = f.plant_torque_lag {
-        if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+    let time_constants = [
+        ("plant_torque_lag", f.plant_torque_lag),
+        ("velocity_filter", f.velocity_filter),
+        ("model_error_time_constant", f.model_error_time_constant),
+    ];
+    for (key, v) in time_constants {
+        if let Some(v) = v.filter(|v| !(v.is_finite() && (0.0..=1.0).contains(v))) {
             return Err(format!(
-                "plant_torque_lag: must be a time constant in [0, 1] s, found {v}"
-            ));
-        }
-    }
-    if let Some(v) = f.velocity_filter {
-        if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
-            return Err(format!(
-                "velocity_filter: must be a time constant in [0, 1] s, found {v}"
+                "{key}: must be a time constant in [0, 1] s, found {v}"
             ));
         }
     }
