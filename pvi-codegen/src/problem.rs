@@ -111,6 +111,10 @@ pub struct Settings {
     pub refinement_steps: u32,
     /// Static regularisation: +eps on primal pivots, -eps on equality pivots.
     pub regularisation: f64,
+    /// A problem whose every feasible point has an entry of this magnitude
+    /// or more is reported Infeasible (`solver.infeasibility_radius`;
+    /// `None`: only the Farkas test against the iterate's norm).
+    pub infeasibility_radius: Option<f64>,
     /// Elimination strategy requested by the spec.
     pub ordering: OrderingChoice,
     /// Straight-line code, loops over stages, or the generator's choice.
@@ -154,6 +158,7 @@ impl Default for Settings {
             // small: with the dynamics multipliers after their states (`order::min_degree`)
             // no pivot of H needs it, and the refinement it causes costs an H-solve
             regularisation: 1e-14,
+            infeasibility_radius: None,
             ordering: OrderingChoice::Auto,
             code: CodeChoice::Auto,
             mutation: None,

@@ -41,6 +41,7 @@ fn inline_form_lowers_to_the_same_problem() {
             constraints.state_matrix = "shared",
             solver.max_iterations = 30,
             solver.tolerance = 1e-9,
+            solver.infeasibility_radius = 1e3,
         }),
         ".",
     )

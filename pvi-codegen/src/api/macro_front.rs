@@ -173,6 +173,7 @@ const KEYS: &[(&str, &str)] = &[
     ("solver", "tolerance"),
     ("solver", "refinement_steps"),
     ("solver", "regularisation"),
+    ("solver", "infeasibility_radius"),
     ("solver", "ordering"),
     ("solver", "code"),
 ];

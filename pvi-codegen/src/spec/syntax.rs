@@ -69,6 +69,8 @@ pub struct SolverSection {
     pub refinement_steps: Option<Spanned<i64>>,
     /// Static KKT regularisation epsilon (extension).
     pub regularisation: Option<Spanned<f64>>,
+    /// Report Infeasible when every feasible point has an entry this large (extension).
+    pub infeasibility_radius: Option<Spanned<f64>>,
     /// Elimination strategy: "auto" (default), "min_degree", "stagewise", "schur" or "range_space" (extension).
     pub ordering: Option<Spanned<String>>,
     /// "auto" (default), "unrolled" or "looped" (extension).

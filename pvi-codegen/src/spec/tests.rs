@@ -319,6 +319,10 @@ fn solver_settings_keep_their_ranges() {
         ("regularisation = 0.01", "line 9: `solver.regularisation`: must be a number in (0, 0.01), found 0.01"),
         ("regularisation = 0.0", "line 9: `solver.regularisation`: must be a number in (0, 0.01), found 0"),
         ("regularisation = inf", "line 9: `solver.regularisation`: must be a number in (0, 0.01), found inf"),
+        ("infeasibility_radius = 0.0", "line 9: `solver.infeasibility_radius`: must be a number in (0, 1e150], found 0e0"),
+        ("infeasibility_radius = -5.0", "line 9: `solver.infeasibility_radius`: must be a number in (0, 1e150], found -5e0"),
+        ("infeasibility_radius = 1e200", "line 9: `solver.infeasibility_radius`: must be a number in (0, 1e150], found 1e200"),
+        ("infeasibility_radius = nan", "line 9: `solver.infeasibility_radius`: must be a number in (0, 1e150], found NaN"),
         ("code = \"rolled\"", "line 9: `solver.code`: expected \"auto\", \"unrolled\" or \"looped\", found \"rolled\""),
         ("ordering = \"amd\"", "line 9: `solver.ordering`: expected \"auto\", \"min_degree\""),
     ] {
@@ -331,6 +335,10 @@ fn solver_settings_keep_their_ranges() {
     assert_eq!(s("refinement_steps = 0").refinement_steps, 0);
     assert_eq!(s("refinement_steps = 20").refinement_steps, 20);
     assert_eq!(s("regularisation = 0.009").regularisation, 0.009);
+    assert_eq!(
+        s("infeasibility_radius = 1e3").infeasibility_radius,
+        Some(1e3)
+    );
     assert_eq!(s("code = \"looped\"").code, CodeChoice::Looped);
     assert_eq!(s("ordering = \"schur\"").ordering, OrderingChoice::Schur);
     let d = accepted(GOOD).settings;
@@ -339,6 +347,7 @@ fn solver_settings_keep_their_ranges() {
         (30, 1e-9, 0)
     );
     assert_eq!(d.regularisation, 1e-14);
+    assert_eq!(d.infeasibility_radius, None);
 }
 
 #[test]

@@ -17,6 +17,10 @@ use toml::Spanned;
 /// a sensible thing to compile.
 const MAX_PRIMAL_VARIABLES: usize = 4000;
 
+/// Largest `solver.infeasibility_radius`: the weights' bound, so that the
+/// test's product stays far from overflow.
+const MAX_INFEASIBILITY_RADIUS: f64 = 1e150;
+
 /// Parse and check a spec's text. `origin` names it in messages (a path).
 pub fn load_str(text: &str, origin: &str) -> Result<Problem, SpecErrors> {
     let parsed = spec::parse_spanned(text).map_err(|d| SpecErrors {
@@ -595,6 +599,18 @@ fn check_settings(s: &spec::SolverSection, report: &mut Report) -> Settings {
                 "solver.regularisation",
                 span(v),
                 format!("must be a number in (0, 0.01), found {e}"),
+            );
+        }
+    }
+    if let Some(v) = &s.infeasibility_radius {
+        let r = *v.get_ref();
+        if r.is_finite() && r > 0.0 && r <= MAX_INFEASIBILITY_RADIUS {
+            settings.infeasibility_radius = Some(r);
+        } else {
+            report.error(
+                "solver.infeasibility_radius",
+                span(v),
+                format!("must be a number in (0, {MAX_INFEASIBILITY_RADIUS:e}], found {r:e}"),
             );
         }
     }

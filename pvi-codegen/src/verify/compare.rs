@@ -87,6 +87,27 @@ pub struct Comparison {
     /// [`super::certificate::solution_beyond_the_references`]):
     /// `solution_error` is then our KKT residual.
     pub solution_certified: bool,
+    /// Ours said Infeasible by the spec's `solver.infeasibility_radius`
+    /// where the reference solved, at an optimum with an entry beyond the
+    /// radius: what the radius asks for (see [`beyond_the_radius`]).
+    pub beyond_radius: bool,
+}
+
+/// Ours Infeasible, the reference Solved at an optimum with an entry of
+/// the spec's infeasibility radius or more (to 1e-6 of it): our test proved
+/// that every feasible point has one, and the reference's optimum is no
+/// exception. An optimum inside the radius would make ours a false
+/// certificate, and a disagreement.
+fn beyond_the_radius(p: &Problem, ours: Status, reference: &Outcome) -> bool {
+    let Some(radius) = p.settings.infeasibility_radius else {
+        return false;
+    };
+    let largest = flat(&reference.u)
+        .chain(flat(&reference.x))
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    ours == Status::Infeasible
+        && reference.status == Some(Status::Solved)
+        && largest >= radius * (1.0 - 1e-6)
 }
 
 pub(crate) fn flat(v: &[Vec<f64>]) -> impl Iterator<Item = f64> + '_ {
@@ -200,6 +221,7 @@ pub fn compare(
         degenerate: false,
         certified: false,
         solution_certified: false,
+        beyond_radius: false,
     };
     if activity == Activity::NonFinite {
         c.reference = Status::InvalidInput;
@@ -222,6 +244,10 @@ pub fn compare(
             c.reference
         ));
         c.inconclusive = true;
+        return c;
+    }
+    if beyond_the_radius(p, our_status, r) {
+        c.beyond_radius = true;
         return c;
     }
     if c.reference != our_status {

@@ -46,6 +46,9 @@ pub struct Report {
     /// Solved instances whose solution differed from both references' and
     /// was accepted on its own optimality conditions.
     pub solution_certified: usize,
+    /// Instances ours reported Infeasible by the infeasibility radius where
+    /// the reference's optimum has an entry beyond it.
+    pub beyond_radius: usize,
     /// Generated solver time per instance (us, `solve` alone).
     pub ours_us: Vec<f64>,
     /// Clarabel setup + solve time per instance at the reference's tolerances (us).
@@ -80,6 +83,7 @@ impl Report {
                 }
             }
         }
+        self.beyond_radius += usize::from(c.beyond_radius);
         if c.ours == Status::Solved && c.reference == Status::Solved {
             self.worst_objective = self.worst_objective.max(c.objective_error);
             self.worst_solution = self.worst_solution.max(c.solution_error);
@@ -145,6 +149,13 @@ impl std::fmt::Display for Report {
                 f,
                 "ill-determined multipliers (both references differ from ours; our KKT residual at most the 1e-12 reference's): {}",
                 self.certified
+            )?;
+        }
+        if self.beyond_radius > 0 {
+            writeln!(
+                f,
+                "infeasible beyond the radius (the reference's optimum has an entry of solver.infeasibility_radius or more): {}",
+                self.beyond_radius
             )?;
         }
         if self.solution_certified > 0 {

@@ -29,6 +29,7 @@ pub(crate) fn constants(p: &Problem, kkt: &Kkt, factor: &Factor, paths: Paths) -
     let tol = lit(p.settings.tolerance);
     let refine = p.settings.refinement_steps;
     let always_feasible = p.always_feasible();
+    let radius_items = super::infeasibility_radius::radius_items(p);
     let delta = lit(DYNAMIC_REGULARISATION);
     let q_w = matrix_tokens(&p.state_weight);
     let r_w = matrix_tokens(&p.input_weight);
@@ -112,6 +113,7 @@ pub(crate) fn constants(p: &Problem, kkt: &Kkt, factor: &Factor, paths: Paths) -
         /// answer, and the solve says MaxIterations.
         const ROUNDING_CAP: f64 = 1e4;
         #path_constants
+        #radius_items
     }
 }
 

@@ -9,11 +9,16 @@ use quote::quote;
 
 /// The solver methods of the dual path (only emitted with the Schur order).
 /// `g_mul` is the rows' block product shared with the full path (`Kernels::rows`).
-pub(crate) fn dual_solver_code(k: &DualKernels, g_mul: &TokenStream) -> TokenStream {
+/// `radius` is the spec's `solver.infeasibility_radius`.
+pub(crate) fn dual_solver_code(
+    k: &DualKernels,
+    g_mul: &TokenStream,
+    radius: Option<f64>,
+) -> TokenStream {
     let mut methods = dual_kernel_methods(k, g_mul);
     methods.extend(multiplier_space_methods());
     methods.extend(active_set_finish_method());
-    methods.extend(lagrangian_methods());
+    methods.extend(lagrangian_methods(radius));
     methods.extend(solve_dual_method());
     methods
 }
@@ -256,7 +261,18 @@ fn active_set_finish_method() -> TokenStream {
 }
 
 /// H's lazy factor, the refinement with H, and z recovered from lam.
-fn lagrangian_methods() -> TokenStream {
+fn lagrangian_methods(radius: Option<f64>) -> TokenStream {
+    let farkas = super::infeasibility_radius::farkas_condition(
+        radius,
+        quote!(stationarity * z_norm <= INFEASIBILITY_TOLERANCE * certificate),
+        quote!(&{
+            let mut r = [0.0; NZ];
+            for i in 0..NZ {
+                r[i] = pz[i] + self.q[i];
+            }
+            r
+        }),
+    );
     quote! {
         /// H's factor, unless this solve has it already: a guess that is the
         /// optimum (the references of a controller that follow the dynamics,
@@ -327,7 +343,7 @@ fn lagrangian_methods() -> TokenStream {
             let certificate = -(dot(&self.d, &self.nu) + dot(&self.h, &self.lam));
             let mut z_norm = 1.0;
             for &v in self.z.iter() { z_norm += abs(v); }
-            certificate > 0.0 && stationarity * z_norm <= INFEASIBILITY_TOLERANCE * certificate
+            certificate > 0.0 && #farkas
         }
     }
 }

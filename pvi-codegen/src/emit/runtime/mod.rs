@@ -8,6 +8,7 @@ mod driver;
 mod dual;
 mod finish;
 mod guess;
+mod infeasibility_radius;
 mod kernels;
 mod newton;
 mod params;
@@ -72,7 +73,7 @@ pub(crate) fn module(
     paths: Paths,
 ) -> TokenStream {
     let dual_code = dual
-        .map(|d| dual::dual_solver_code(d, &kernels.rows))
+        .map(|d| dual::dual_solver_code(d, &kernels.rows, p.settings.infeasibility_radius))
         .unwrap_or_default();
     let (full_code, full_first_finish, polish) = if paths.full_finish {
         finish::full_finish_code(p, kernels)

@@ -251,6 +251,11 @@ pub(crate) fn step_methods(p: &Problem) -> TokenStream {
     };
     let slack_out = SoftRowTokens::of(p).extract;
     let rate_out = super::rate_rows::RateRowTokens::of(p).extract;
+    let farkas = super::infeasibility_radius::farkas_condition(
+        p.settings.infeasibility_radius,
+        quote!(norm_inf(&self.kres[..NZ]) * z_norm <= INFEASIBILITY_TOLERANCE * certificate),
+        quote!(&self.kres[..NZ]),
+    );
     quote! {
         /// Farkas certificate from the multipliers: lam >= 0 with
         /// ||E'nu + G'lam|| (1 + ||z||_1) <= eps (-(d'nu + h'lam)).
@@ -267,7 +272,7 @@ pub(crate) fn step_methods(p: &Problem) -> TokenStream {
             let certificate = -(dot(&self.d, &self.nu) + dot(&self.h, &self.lam));
             let mut z_norm = 1.0;
             for &v in self.z.iter() { z_norm += abs(v); }
-            certificate > 0.0 && norm_inf(&self.kres[..NZ]) * z_norm <= INFEASIBILITY_TOLERANCE * certificate
+            certificate > 0.0 && #farkas
         }
 
         /// One Mehrotra predictor-corrector step; without `corrector`, the
