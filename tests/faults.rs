@@ -46,11 +46,8 @@ fn sensor_noise_keeps_the_safety_distance() {
 fn a_frozen_force_sensor_is_reported_and_replaced_by_the_observer() {
     let (_, r, m) = run_fault("force-dropout.toml");
     assert_outputs_sane(&m);
-    // No sample 1 mm inside D_s, the campaign's bar. The push's release
-    // throws the arm back past the sphere, and the model-error estimate's
-    // transient there (the rotational impedance's pull) lets it graze D_s by
-    // up to 0.5 mm over noise seeds 1-7 (docs/faults.md).
     assert_eq!(m.violations, 0);
+    assert!(m.min_h >= -1e-6, "h reached {:e}", m.min_h);
     let stale = m.fault_ticks.get("stale_force").copied().unwrap_or(0);
     // Frozen over [2.0, 3.5) s, flagged from 20 ms in: 1480 periods.
     assert!((1470..=1490).contains(&stale), "stale for {stale} periods");

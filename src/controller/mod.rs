@@ -95,6 +95,13 @@ pub enum ConfigError {
 
 /// Most obstacles a controller handles (one QP row each).
 pub const MAX_OBSTACLES: usize = 4;
+
+/// The scenarios' default `planning_margin` (m): the rows keep the plan
+/// this far outside D_s, so that what the prediction gets wrong under the
+/// plant's mismatch (friction, a torque lag, other inertials, the
+/// rotational pull, all through the model-error estimate's lag) and
+/// between its stages stays outside D_s itself.
+pub const PLANNING_MARGIN: f64 = 0.006;
 /// Most waypoints of a reference trajectory.
 pub const MAX_WAYPOINTS: usize = 8;
 

@@ -243,7 +243,8 @@ pub struct Scenario {
     pub torque_rate_limit: f64,
     /// Bound on |F_mod| (N).
     pub f_mod_limit: f64,
-    /// Margin added to D_s in the controller's rows (m, default 0.002).
+    /// Margin added to D_s in the controller's rows (m, default
+    /// [`PLANNING_MARGIN`](crate::controller::PLANNING_MARGIN)).
     pub planning_margin: f64,
     /// Damping on pdot (the paper's law) instead of on the velocity error.
     pub absolute_damping: bool,
@@ -488,7 +489,9 @@ impl Scenario {
                 .torque_rate_limit
                 .unwrap_or(crate::sim::interface::MAX_TORQUE_RATE),
             f_mod_limit: f.f_mod_limit.unwrap_or(100.0),
-            planning_margin: f.planning_margin.unwrap_or(0.002),
+            planning_margin: f
+                .planning_margin
+                .unwrap_or(crate::controller::PLANNING_MARGIN),
             absolute_damping,
             acceleration_metric,
             gain_variation,
