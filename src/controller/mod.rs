@@ -25,6 +25,7 @@
 
 pub mod gain_variation;
 pub mod model_error;
+mod trajectory;
 
 use crate::barrier::{BarrierForm, BarrierRow, Obstacle};
 use crate::impedance::{continuous_model, discretise, Gains};
@@ -33,6 +34,7 @@ use crate::qp::{MpcQp, QpStatus};
 use model_error::ModelError;
 use nalgebra::{SMatrix, SVector};
 use std::time::Instant;
+pub use trajectory::{Trajectory, MAX_WAYPOINTS};
 
 /// Why a trajectory or a controller could not be built.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -102,85 +104,6 @@ pub const MAX_OBSTACLES: usize = 4;
 /// rotational pull, all through the model-error estimate's lag) and
 /// between its stages stays outside D_s itself.
 pub const PLANNING_MARGIN: f64 = 0.006;
-/// Most waypoints of a reference trajectory.
-pub const MAX_WAYPOINTS: usize = 8;
-
-/// A piecewise-linear reference in time, held after its last waypoint.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Trajectory<const D: usize> {
-    times: [f64; MAX_WAYPOINTS],
-    points: [SVector<f64, D>; MAX_WAYPOINTS],
-    len: usize,
-    /// The trajectory repeats with this period (s; 0: it holds its last point).
-    period: f64,
-}
-
-impl<const D: usize> Trajectory<D> {
-    /// From (time, point) pairs in increasing time (at most MAX_WAYPOINTS).
-    pub fn new(waypoints: &[(f64, SVector<f64, D>)]) -> Result<Self, ConfigError> {
-        if waypoints.is_empty() || waypoints.len() > MAX_WAYPOINTS {
-            return Err(ConfigError::WaypointCount {
-                found: waypoints.len(),
-            });
-        }
-        let mut t = Trajectory {
-            times: [0.0; MAX_WAYPOINTS],
-            points: [SVector::zeros(); MAX_WAYPOINTS],
-            len: 0,
-            period: 0.0,
-        };
-        for (i, (time, p)) in waypoints.iter().enumerate() {
-            if i > 0 && *time <= t.times[i - 1] {
-                return Err(ConfigError::WaypointOrder {
-                    index: i,
-                    time: *time,
-                });
-            }
-            t.times[i] = *time;
-            t.points[i] = *p;
-            t.len += 1;
-        }
-        Ok(t)
-    }
-
-    /// Straight line from `from` to `to` between t0 and t0 + duration.
-    pub fn line(from: SVector<f64, D>, to: SVector<f64, D>, t0: f64, duration: f64) -> Self {
-        Trajectory::new(&[(t0, from), (t0 + duration, to)]).expect("two increasing waypoints")
-    }
-
-    /// (p_d, v_d) at time t.
-    pub fn at(&self, t: f64) -> (SVector<f64, D>, SVector<f64, D>) {
-        let t = if self.period > 0.0 && t > 0.0 {
-            t % self.period
-        } else {
-            t
-        };
-        if t < self.times[0] || self.len == 1 {
-            return (self.points[0], SVector::zeros());
-        }
-        for i in 1..self.len {
-            if t <= self.times[i] {
-                let dt = self.times[i] - self.times[i - 1];
-                let v = (self.points[i] - self.points[i - 1]) / dt;
-                return (self.points[i - 1] + v * (t - self.times[i - 1]), v);
-            }
-        }
-        (self.points[self.len - 1], SVector::zeros())
-    }
-
-    /// The same waypoints repeated every `period` seconds from t = 0 (a
-    /// cycle: its last point should be its first); 0 or a non-finite
-    /// period leaves it as it is.
-    pub fn repeating(mut self, period: f64) -> Self {
-        self.period = if period.is_finite() && period > 0.0 {
-            period
-        } else {
-            0.0
-        };
-        self
-    }
-}
-
 /// Settings of one controller.
 #[derive(Clone, Copy, Debug)]
 pub struct Settings<const D: usize> {
@@ -473,29 +396,13 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
         }
         self.last_t = Some(t);
         self.last_f_mod = record.f_mod;
-        let acceleration =
-            self.model_acceleration(t, p, pdot, lambda_inv, xi, f_ext, &record.f_mod);
+        // the model's pdd under the F_mod applied (section 1, a_d = 0: pdd = -d(dpd)/dt)
+        let (a, b) = continuous_model::<D, NX>(lambda_inv, xi, &self.settings.gains);
+        let u = record.f_mod + f_ext + self.damping_offset(t);
+        let x_dot = a * self.error_state(t, p, pdot) + b * u;
+        let acceleration = SVector::<f64, D>::from_fn(|i, _| -x_dot[D + i]);
         self.model_error.predict(t, pdot, &acceleration, lambda_inv);
         record
-    }
-
-    /// The model's acceleration pdd at (t, p, pdot) under F_mod and F_ext
-    /// (section 1 with a_d = 0: pdd = -d(dpd)/dt).
-    #[allow(clippy::too_many_arguments)]
-    fn model_acceleration(
-        &self,
-        t: f64,
-        p: &SVector<f64, D>,
-        pdot: &SVector<f64, D>,
-        lambda_inv: &SMatrix<f64, D, D>,
-        xi: &SMatrix<f64, D, D>,
-        f_ext: &SVector<f64, D>,
-        f_mod: &SVector<f64, D>,
-    ) -> SVector<f64, D> {
-        let (a, b) = continuous_model::<D, NX>(lambda_inv, xi, &self.settings.gains);
-        let u = f_mod + f_ext + self.damping_offset(t);
-        let x_dot = a * self.error_state(t, p, pdot) + b * u;
-        SVector::from_fn(|i, _| -x_dot[D + i])
     }
 
     /// x = [p_d - p; v_d - pdot] at t.

@@ -4,16 +4,34 @@
 //! reference inflates by its slacks' offset times the exact penalty.
 //! A convex QP's KKT conditions are sufficient, so a point that meets them
 //! better than the reference does is the optimum, whatever the reference
-//! reports.
+//! reports. And the one status a reference's optimum can confirm against
+//! it: Infeasible by the spec's infeasibility radius.
 
 use super::degeneracy::{dense_rows, inequality_multipliers, outside_range, primal};
 use super::reference::{qp_data, QpData};
-use super::{Instance, Outcome};
+use super::{Instance, Outcome, Status};
 use crate::problem::Problem;
 
 /// The most a relative optimality measure of ours may be, whatever the
 /// references': the default tolerance of Clarabel and of our specs.
 pub(super) const OPTIMALITY_CAP: f64 = 1e-8;
+
+/// Ours Infeasible, the reference Solved at an optimum with an entry of
+/// the spec's infeasibility radius or more (to 1e-6 of it): our test proved
+/// that every feasible point has one, and the reference's optimum is no
+/// exception. An optimum inside the radius would make ours a false
+/// certificate, and a disagreement.
+pub(super) fn beyond_the_radius(p: &Problem, ours: Status, reference: &Outcome) -> bool {
+    let Some(radius) = p.settings.infeasibility_radius else {
+        return false;
+    };
+    let largest = super::compare::flat(&reference.u)
+        .chain(super::compare::flat(&reference.x))
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    ours == Status::Infeasible
+        && reference.status == Some(Status::Solved)
+        && largest >= radius * (1.0 - 1e-6)
+}
 
 /// Our KKT residual, where our multipliers are at least as optimal as the
 /// tight reference's: the largest of our stationarity, complementarity and

@@ -89,25 +89,56 @@ pub struct Comparison {
     pub solution_certified: bool,
     /// Ours said Infeasible by the spec's `solver.infeasibility_radius`
     /// where the reference solved, at an optimum with an entry beyond the
-    /// radius: what the radius asks for (see [`beyond_the_radius`]).
+    /// radius: what the radius asks for (see
+    /// [`super::certificate::beyond_the_radius`]).
     pub beyond_radius: bool,
 }
 
-/// Ours Infeasible, the reference Solved at an optimum with an entry of
-/// the spec's infeasibility radius or more (to 1e-6 of it): our test proved
-/// that every feasible point has one, and the reference's optimum is no
-/// exception. An optimum inside the radius would make ours a false
-/// certificate, and a disagreement.
-fn beyond_the_radius(p: &Problem, ours: Status, reference: &Outcome) -> bool {
-    let Some(radius) = p.settings.infeasibility_radius else {
-        return false;
+/// Compares the statuses into `c`: the reference when both solved and
+/// the solutions are to be compared, None when the statuses settle the
+/// comparison (agreeing or not).
+fn settle_statuses<'a>(
+    p: &Problem,
+    activity: Activity,
+    reference: Option<&'a Outcome>,
+    c: &mut Comparison,
+) -> Option<&'a Outcome> {
+    let our_status = c.ours;
+    if activity == Activity::NonFinite {
+        c.reference = Status::InvalidInput;
+        if our_status != Status::InvalidInput {
+            c.disagreement = Some(format!(
+                "non-finite parameter gave {our_status:?}, expected InvalidInput"
+            ));
+        }
+        return None;
+    }
+    let Some(r) = reference else {
+        c.disagreement = Some("no reference solution".into());
+        return None;
     };
-    let largest = flat(&reference.u)
-        .chain(flat(&reference.x))
-        .fold(0.0f64, |m, v| m.max(v.abs()));
-    ours == Status::Infeasible
-        && reference.status == Some(Status::Solved)
-        && largest >= radius * (1.0 - 1e-6)
+    c.reference = r.status.unwrap_or(Status::Other);
+    if !matches!(c.reference, Status::Solved | Status::Infeasible) {
+        // nothing to compare against: not an agreement (see `inconclusive`)
+        c.disagreement = Some(format!(
+            "reference inconclusive ({:?}; ours {our_status:?})",
+            c.reference
+        ));
+        c.inconclusive = true;
+        return None;
+    }
+    if super::certificate::beyond_the_radius(p, our_status, r) {
+        c.beyond_radius = true;
+        return None;
+    }
+    if c.reference != our_status {
+        c.disagreement = Some(format!(
+            "status {our_status:?}, reference {:?}",
+            c.reference
+        ));
+        return None;
+    }
+    (our_status == Status::Solved).then_some(r)
 }
 
 pub(crate) fn flat(v: &[Vec<f64>]) -> impl Iterator<Item = f64> + '_ {
@@ -223,43 +254,9 @@ pub fn compare(
         solution_certified: false,
         beyond_radius: false,
     };
-    if activity == Activity::NonFinite {
-        c.reference = Status::InvalidInput;
-        if our_status != Status::InvalidInput {
-            c.disagreement = Some(format!(
-                "non-finite parameter gave {our_status:?}, expected InvalidInput"
-            ));
-        }
-        return c;
-    }
-    let Some(r) = reference else {
-        c.disagreement = Some("no reference solution".into());
+    let Some(r) = settle_statuses(p, activity, reference, &mut c) else {
         return c;
     };
-    c.reference = r.status.unwrap_or(Status::Other);
-    if !matches!(c.reference, Status::Solved | Status::Infeasible) {
-        // nothing to compare against: not an agreement (see `inconclusive`)
-        c.disagreement = Some(format!(
-            "reference inconclusive ({:?}; ours {our_status:?})",
-            c.reference
-        ));
-        c.inconclusive = true;
-        return c;
-    }
-    if beyond_the_radius(p, our_status, r) {
-        c.beyond_radius = true;
-        return c;
-    }
-    if c.reference != our_status {
-        c.disagreement = Some(format!(
-            "status {our_status:?}, reference {:?}",
-            c.reference
-        ));
-        return c;
-    }
-    if our_status != Status::Solved {
-        return c;
-    }
     // Clarabel at 1e-12, solved only where a difference would count: the
     // reference's own error can pass a bar (an exact penalty's multipliers of
     // 1e5 times a violation inside its 1e-11 tolerance move its objective by
