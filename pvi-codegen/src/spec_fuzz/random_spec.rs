@@ -191,5 +191,11 @@ pub fn extreme_valid_spec(rng: &mut Rng, index: usize) -> String {
     if rng.chance(0.3) {
         s += &format!("regularisation = {:?}\n", power_of_ten(rng, -300.0, -1.0));
     }
+    if rng.chance(0.3) {
+        s += &format!(
+            "infeasibility_radius = {:?}\n",
+            power_of_ten(rng, -300.0, 150.0)
+        );
+    }
     s
 }
