@@ -102,12 +102,6 @@ impl<const D: usize> ModelError<D> {
                 lambda,
             });
     }
-
-    /// Forgets d and the last prediction (a new run, or a model the estimate
-    /// must not carry over).
-    pub fn reset(&mut self) {
-        *self = ModelError::default();
-    }
 }
 
 #[cfg(test)]

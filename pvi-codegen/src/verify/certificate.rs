@@ -25,12 +25,9 @@ pub(super) fn beyond_the_radius(p: &Problem, ours: Status, reference: &Outcome) 
     let Some(radius) = p.settings.infeasibility_radius else {
         return false;
     };
-    let largest = super::compare::flat(&reference.u)
-        .chain(super::compare::flat(&reference.x))
-        .fold(0.0f64, |m, v| m.max(v.abs()));
     ours == Status::Infeasible
         && reference.status == Some(Status::Solved)
-        && largest >= radius * (1.0 - 1e-6)
+        && super::compare::largest_plan_entry(reference) >= radius * (1.0 - 1e-6)
 }
 
 /// Our KKT residual, where our multipliers are at least as optimal as the

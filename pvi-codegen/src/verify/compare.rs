@@ -141,6 +141,13 @@ fn settle_statuses<'a>(
     (our_status == Status::Solved).then_some(r)
 }
 
+/// The largest |entry| of an outcome's plan (u, x).
+pub(super) fn largest_plan_entry(o: &Outcome) -> f64 {
+    flat(&o.u)
+        .chain(flat(&o.x))
+        .fold(0.0f64, |m, v| m.max(v.abs()))
+}
+
 pub(crate) fn flat(v: &[Vec<f64>]) -> impl Iterator<Item = f64> + '_ {
     v.iter().flatten().copied()
 }
@@ -268,10 +275,7 @@ pub fn compare(
             .clone()
     };
     c.objective_error = judged_objective_error(p, inst, ours, r, bars, &mut tight);
-    let scale = flat(&r.u)
-        .chain(flat(&r.x))
-        .fold(0.0f64, |m, v| m.max(v.abs()))
-        .max(1.0);
+    let scale = largest_plan_entry(r).max(1.0);
     let solution_error = |r: &Outcome| {
         flat(&ours.u)
             .chain(flat(&ours.x))
