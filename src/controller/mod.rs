@@ -385,7 +385,9 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
     ) -> Record<D> {
         self.model_error
             .correct(t, pdot, self.settings.model_error_time_constant);
-        let mut record = self.plan_step(t, p, pdot, lambda_inv, xi, f_ext);
+        // the continuous model (section 1): the plan's Phi and Gamma, and the prediction the estimate checks next tick
+        let (a, b) = continuous_model::<D, NX>(lambda_inv, xi, &self.settings.gains);
+        let mut record = self.plan_step(t, p, pdot, lambda_inv, xi, f_ext, (&a, &b));
         let dt = self.last_t.map_or(0.0, |last| t - last);
         let limit = self.settings.f_mod_rate_limit * dt;
         if limit > 0.0 {
@@ -397,7 +399,6 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
         self.last_t = Some(t);
         self.last_f_mod = record.f_mod;
         // the model's pdd under the F_mod applied (section 1, a_d = 0: pdd = -d(dpd)/dt)
-        let (a, b) = continuous_model::<D, NX>(lambda_inv, xi, &self.settings.gains);
         let u = record.f_mod + f_ext + self.damping_offset(t);
         let x_dot = a * self.error_state(t, p, pdot) + b * u;
         let acceleration = SVector::<f64, D>::from_fn(|i, _| -x_dot[D + i]);
@@ -416,7 +417,9 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
         x
     }
 
-    /// `step` but for remembering its F_mod.
+    /// `step` but for remembering its F_mod; `(a, b)` is the continuous
+    /// model at (lambda_inv, xi).
+    #[allow(clippy::too_many_arguments)]
     fn plan_step(
         &mut self,
         t: f64,
@@ -425,6 +428,7 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
         lambda_inv: &SMatrix<f64, D, D>,
         xi: &SMatrix<f64, D, D>,
         f_ext: &SVector<f64, D>,
+        (a, b): (&SMatrix<f64, NX, NX>, &SMatrix<f64, NX, D>),
     ) -> Record<D> {
         let h = self
             .obstacles()
@@ -464,8 +468,7 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
             self.predictor.push(t, *f_ext);
         }
         let ts = self.settings.prediction_step;
-        let (a, b) = continuous_model::<D, NX>(lambda_inv, xi, &self.settings.gains);
-        let Some((phi, gamma)) = discretise::<NX, D, K>(&a, &b, ts) else {
+        let Some((phi, gamma)) = discretise::<NX, D, K>(a, b, ts) else {
             record.faults |= Faults::MODEL;
             record.f_mod = self.fallback(t, f_ext);
             return record;
