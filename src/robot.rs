@@ -20,9 +20,9 @@
 
 use crate::controller::{CartesianMpc, Faults, Record, StaleCheck};
 use crate::panda::operational::lambda_inv_translational;
-use crate::panda::{MomentumObserver, OperationalSpace, Panda};
+use crate::panda::{orientation_error, MomentumObserver, OperationalSpace, Panda};
 use crate::qp::MpcQp;
-use nalgebra::{Matrix3, Rotation3, SVector, Vector3, Vector6};
+use nalgebra::{Matrix3, SVector, Vector3, Vector6};
 
 /// Rotational impedance (N m / rad and N m s / rad).
 #[derive(Clone, Copy, Debug)]
@@ -176,8 +176,7 @@ impl<S: MpcQp> PandaController<S> {
             record.faults |= Faults::DAMPED_MODEL;
         }
         let force = self.mpc.impedance_force(t, &p, &v) + record.f_mod;
-        let theta = Rotation3::from_matrix_unchecked(self.orientation * s.rotation.transpose())
-            .scaled_axis();
+        let theta = orientation_error(&self.orientation, &s.rotation);
         let moment = theta * self.rotational.stiffness - w * self.rotational.damping;
         let wrench = Vector6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z);
         let mut tau = s.jacobian.transpose() * wrench + s.gravity;

@@ -195,3 +195,20 @@ fn a_non_finite_joint_state_holds_the_last_command() {
     let back = c.step(0.002, &q0, &SVector::zeros(), &Vector3::zeros());
     assert!(back.tau.iter().all(|v| v.is_finite()));
 }
+
+/// At rest exactly at the orientation it holds (sticking friction keeps it
+/// there) the arm still gets finite torques, and moves out of a sphere's way
+/// (campaign 2026, run 2052: the orientation error was NaN on every tick).
+#[test]
+fn an_arm_at_rest_at_its_held_orientation_keeps_commanding_and_gives_way() {
+    let (_, r, m) = run_fault("held-orientation.toml");
+    assert_outputs_sane(&m);
+    let held = r
+        .samples
+        .iter()
+        .filter(|x| x.faults.contains(pvi::controller::Faults::NON_FINITE_INPUT))
+        .count();
+    assert_eq!(held, 0, "ticks held for a non-finite value");
+    assert_eq!(m.violations, 0);
+    assert!(m.min_h >= 0.0, "h reached {:e}", m.min_h);
+}

@@ -28,6 +28,11 @@ pub struct TickCounts {
     pub violation_samples: u64,
     /// Ticks with a non-finite command.
     pub non_finite_outputs: u64,
+    /// Ticks where the controller met a non-finite value (a measurement, its
+    /// model or its own torque) and held a safe command instead. A campaign
+    /// draws no non-finite reading, so each is the controller's own.
+    #[serde(default)]
+    pub non_finite_input_ticks: u64,
     /// Ticks whose QP gave no plan (neither the hard nor the soft one solved).
     pub non_solved_ticks: u64,
     /// Ticks planned by the soft-row QP (the hard one infeasible or stalled).
@@ -58,6 +63,7 @@ impl Default for TickCounts {
             ticks: 0,
             violation_samples: 0,
             non_finite_outputs: 0,
+            non_finite_input_ticks: 0,
             non_solved_ticks: 0,
             soft_solved_ticks: 0,
             max_iterations_ticks: 0,
@@ -78,6 +84,7 @@ impl TickCounts {
         self.ticks += 1;
         self.violation_samples += u64::from(s.clearance < -VIOLATION_ALLOWANCE);
         self.non_finite_outputs += u64::from(!s.output_finite);
+        self.non_finite_input_ticks += u64::from(s.faults.contains(Faults::NON_FINITE_INPUT));
         self.non_solved_ticks += u64::from(!matches!(s.status, "solved" | "soft_solved"));
         self.soft_solved_ticks += u64::from(s.status == "soft_solved");
         self.max_iterations_ticks += u64::from(s.stalled);
@@ -95,6 +102,7 @@ impl TickCounts {
         self.ticks += other.ticks;
         self.violation_samples += other.violation_samples;
         self.non_finite_outputs += other.non_finite_outputs;
+        self.non_finite_input_ticks += other.non_finite_input_ticks;
         self.non_solved_ticks += other.non_solved_ticks;
         self.soft_solved_ticks += other.soft_solved_ticks;
         self.max_iterations_ticks += other.max_iterations_ticks;
@@ -149,6 +157,10 @@ impl RunRecord {
         let counts = [
             (c.violation_samples, "samples inside D_s - 1 mm"),
             (c.non_finite_outputs, "non-finite commands"),
+            (
+                c.non_finite_input_ticks,
+                "ticks held for a non-finite value",
+            ),
             (c.non_solved_ticks, "ticks without a plan"),
             (c.max_iterations_ticks, "ticks at the iteration bound"),
         ];
@@ -167,13 +179,13 @@ impl RunRecord {
     }
 
     /// The header of runs.csv.
-    pub const CSV_HEADER: &'static str = "index,obstacles,ticks,clearance_min,violation_samples,non_finite_outputs,non_solved_ticks,soft_solved_ticks,max_iterations_ticks,model_fault_ticks,over_budget_ticks,tick_us_best_max,solve_us_best_max,tau_max,effort_ratio_max,tau_rate_max,damped_model_ticks,error";
+    pub const CSV_HEADER: &'static str = "index,obstacles,ticks,clearance_min,violation_samples,non_finite_outputs,non_solved_ticks,soft_solved_ticks,max_iterations_ticks,model_fault_ticks,over_budget_ticks,tick_us_best_max,solve_us_best_max,tau_max,effort_ratio_max,tau_rate_max,damped_model_ticks,non_finite_input_ticks,error";
 
     /// The record as a line of runs.csv.
     pub fn csv_line(&self) -> String {
         let c = &self.counts;
         format!(
-            "{},{},{},{:.6},{},{},{},{},{},{},{},{:.2},{:.2},{:.3},{:.4},{:.1},{},{}",
+            "{},{},{},{:.6},{},{},{},{},{},{},{},{:.2},{:.2},{:.3},{:.4},{:.1},{},{},{}",
             self.index,
             self.obstacles,
             c.ticks,
@@ -191,6 +203,7 @@ impl RunRecord {
             c.effort_ratio_max,
             c.tau_rate_max,
             c.damped_model_ticks,
+            c.non_finite_input_ticks,
             self.error
                 .as_deref()
                 .unwrap_or("")

@@ -2,7 +2,8 @@
 //! scenario's start pose (not on the control path).
 
 use super::model::Panda;
-use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3, Vector6};
+use super::orientation::orientation_error;
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3, Vector6};
 
 /// Why the inverse kinematics gave up.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
@@ -32,7 +33,7 @@ pub fn solve_locked(
     for _ in 0..500 {
         let s = model.evaluate(&q, &SVector::zeros());
         let dp = position - s.position;
-        let dr = Rotation3::from_matrix_unchecked(rotation * s.rotation.transpose()).scaled_axis();
+        let dr = orientation_error(rotation, &s.rotation);
         let e = Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z);
         if e.norm() < 1e-12 {
             break;
@@ -49,8 +50,7 @@ pub fn solve_locked(
         }
     }
     let (p, r) = model.flange_pose(&q);
-    let err =
-        (p - position).norm() + Rotation3::from_matrix_unchecked(rotation * r.transpose()).angle();
+    let err = (p - position).norm() + orientation_error(rotation, &r).norm();
     if err < 1e-6 {
         Ok(q)
     } else {
