@@ -20,6 +20,12 @@
 //! (the paper's (43) with a position-varying rho_obs, its section VII; at
 //! rest v_obs = 0 and this is (36)-(39)).
 //!
+//! The row of stage j is evaluated at t_j alone, but guards the interval
+//! [t_{j-1}, t_j] before it: p_obs,j is the centre of that interval
+//! furthest toward the robot along n ([`Obstacle::guarding_centre`]), so
+//! that a sphere receding between two stages is planned against where it
+//! starts the interval.
+//!
 //! Two readings of the paper are kept as variants ([`BarrierForm`]) for the
 //! comparison with it (docs/paper-comparison.md): p_int on the line through
 //! the base frame's origin and rho_obs instead of through the robot, and
@@ -117,6 +123,26 @@ impl<const D: usize> Obstacle<D> {
         (len > 1e-12 && len.is_finite()).then(|| d * (self.radius / len))
     }
 
+    /// The centre that a row at the end of [t_start, t_end] guards against:
+    /// of the centres over the interval, the one furthest along the normal
+    /// toward the robot (max n'p_obs, which gives the tightest b). The motion
+    /// is linear, so it is an end: the later one for a sphere approaching
+    /// along n, the earlier one for a receding sphere. With the later one
+    /// alone, a row 0.1 s ahead plans against where a receding sphere will
+    /// be and lets the arm into where it is now.
+    pub fn guarding_centre(
+        &self,
+        normal: &SVector<f64, D>,
+        t_start: f64,
+        t_end: f64,
+    ) -> SVector<f64, D> {
+        if normal.dot(&self.velocity) >= 0.0 {
+            self.centre_at(t_end)
+        } else {
+            self.centre_at(t_start)
+        }
+    }
+
     /// The normal n = p_int - p_obs (length D_s) for the reading `how`.
     pub fn normal_by(
         &self,
@@ -212,6 +238,28 @@ mod tests {
         let fixed = Obstacle::fixed(o.centre, o.radius);
         assert_eq!(fixed.centre_at(5.0), o.centre);
         assert_eq!(fixed.velocity, Vector3::zeros());
+    }
+
+    /// A row guards the interval before its stage: against a sphere coming
+    /// toward the robot its later centre, against a receding one its
+    /// earlier, either way the centre with the larger n'p_obs.
+    #[test]
+    fn the_guarding_centre_is_the_end_of_the_interval_nearest_the_robot() {
+        let o = sphere();
+        let (t0, t1) = (1.0, 1.1);
+        let toward = o.velocity;
+        let away = -o.velocity;
+        assert_eq!(o.guarding_centre(&toward, t0, t1), o.centre_at(t1));
+        assert_eq!(o.guarding_centre(&away, t0, t1), o.centre_at(t0));
+        for n in [toward, away, Vector3::new(0.3, -0.2, 0.9)] {
+            let c = o.guarding_centre(&n, t0, t1);
+            for k in 0..=10 {
+                let t = t0 + (t1 - t0) * k as f64 / 10.0;
+                assert!(n.dot(&c) >= n.dot(&o.centre_at(t)) - 1e-15);
+            }
+        }
+        let fixed = Obstacle::fixed(o.centre, o.radius);
+        assert_eq!(fixed.guarding_centre(&away, t0, t1), o.centre);
     }
 
     /// n = p_int - p_obs has the length D_s and points from the centre to

@@ -616,11 +616,9 @@ impl<S: MpcQp, const D: usize, const NX: usize, const K: usize> CartesianMpc<S, 
                     for j in 1..=n {
                         let tj = t + j as f64 * ts;
                         let (pdj, vdj) = self.reference.at(tj);
-                        self.qp.set_rhs(
-                            j,
-                            row,
-                            barrier.b(&pdj, &vdj, &o.centre_at(tj), &o.velocity),
-                        );
+                        let centre = o.guarding_centre(&normal, tj - ts, tj);
+                        self.qp
+                            .set_rhs(j, row, barrier.b(&pdj, &vdj, &centre, &o.velocity));
                     }
                 }
                 _ => {

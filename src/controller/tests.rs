@@ -278,7 +278,12 @@ fn assert_loaded_as_defined(m: &CartesianMpc<RecordingQp, 2, 4, 6>, s: &Measurem
     for j in 1..=H {
         let tj = s.t + j as f64 * TS;
         let (pdj, vdj) = m.reference.at(tj);
-        let b = row.b(&pdj, &vdj, &o.centre_at(tj), &o.velocity);
+        // the row guards [t_{j-1}, t_j]: the centre furthest toward the robot then
+        let centre = [o.centre_at(tj - TS), o.centre_at(tj)]
+            .into_iter()
+            .max_by(|a, b| normal.dot(a).total_cmp(&normal.dot(b)))
+            .unwrap();
+        let b = row.b(&pdj, &vdj, &centre, &o.velocity);
         assert!(close(qp.rhs[j][0], b), "b_{j} {} != {b}", qp.rhs[j][0]);
         assert_eq!(qp.rhs[j][1], 1.0, "unused row's b_{j}");
     }
