@@ -4,7 +4,7 @@
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
-/// theta with exp([theta]x) R = R_target: the rotation vector of R_target R'.
+/// theta with exp(theta^) R = R_target (theta^ the cross-product matrix): the rotation vector of R_target R'.
 ///
 /// Through the unit quaternion, whose angle is an atan2: a matrix's angle
 /// acos((tr - 1) / 2) is NaN where rounding puts the trace of a rotation
