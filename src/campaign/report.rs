@@ -53,6 +53,13 @@ pub struct TickCounts {
     pub effort_ratio_max: f64,
     /// Largest rate of the command libfranka receives (N m/s).
     pub tau_rate_max: f64,
+    /// Ticks with a joint faster than its velocity limit (panda.toml), where
+    /// libfranka would stop the robot.
+    #[serde(default)]
+    pub joint_velocity_limit_ticks: u64,
+    /// Largest |qd_i| / velocity limit_i (at most 1 within the limits).
+    #[serde(default)]
+    pub joint_velocity_ratio_max: f64,
     /// Smallest distance to an obstacle's surface, D_s taken off (m).
     pub clearance_min: f64,
 }
@@ -73,6 +80,8 @@ impl Default for TickCounts {
             tau_max: 0.0,
             effort_ratio_max: 0.0,
             tau_rate_max: 0.0,
+            joint_velocity_limit_ticks: 0,
+            joint_velocity_ratio_max: 0.0,
             clearance_min: NO_OBSTACLE,
         }
     }
@@ -94,6 +103,8 @@ impl TickCounts {
         self.tau_max = self.tau_max.max(s.tau_max);
         self.effort_ratio_max = self.effort_ratio_max.max(s.effort_ratio);
         self.tau_rate_max = s.tau_rate.iter().fold(self.tau_rate_max, |m, v| m.max(*v));
+        self.joint_velocity_limit_ticks += u64::from(s.joint_velocity_ratio > 1.0);
+        self.joint_velocity_ratio_max = self.joint_velocity_ratio_max.max(s.joint_velocity_ratio);
         self.clearance_min = self.clearance_min.min(s.clearance);
     }
 
@@ -112,6 +123,8 @@ impl TickCounts {
         self.tau_max = self.tau_max.max(other.tau_max);
         self.effort_ratio_max = self.effort_ratio_max.max(other.effort_ratio_max);
         self.tau_rate_max = self.tau_rate_max.max(other.tau_rate_max);
+        self.joint_velocity_limit_ticks += other.joint_velocity_limit_ticks;
+        self.joint_velocity_ratio_max = self.joint_velocity_ratio_max.max(other.joint_velocity_ratio_max);
         self.clearance_min = self.clearance_min.min(other.clearance_min);
     }
 }
@@ -163,6 +176,7 @@ impl RunRecord {
             ),
             (c.non_solved_ticks, "ticks without a plan"),
             (c.max_iterations_ticks, "ticks at the iteration bound"),
+            (c.joint_velocity_limit_ticks, "ticks with a joint beyond its velocity limit"),
         ];
         for (n, what) in counts {
             if n > 0 {
@@ -179,13 +193,13 @@ impl RunRecord {
     }
 
     /// The header of runs.csv.
-    pub const CSV_HEADER: &'static str = "index,obstacles,ticks,clearance_min,violation_samples,non_finite_outputs,non_solved_ticks,soft_solved_ticks,max_iterations_ticks,model_fault_ticks,over_budget_ticks,tick_us_best_max,solve_us_best_max,tau_max,effort_ratio_max,tau_rate_max,damped_model_ticks,non_finite_input_ticks,error";
+    pub const CSV_HEADER: &'static str = "index,obstacles,ticks,clearance_min,violation_samples,non_finite_outputs,non_solved_ticks,soft_solved_ticks,max_iterations_ticks,model_fault_ticks,over_budget_ticks,tick_us_best_max,solve_us_best_max,tau_max,effort_ratio_max,tau_rate_max,damped_model_ticks,non_finite_input_ticks,joint_velocity_limit_ticks,joint_velocity_ratio_max,error";
 
     /// The record as a line of runs.csv.
     pub fn csv_line(&self) -> String {
         let c = &self.counts;
         format!(
-            "{},{},{},{:.6},{},{},{},{},{},{},{},{:.2},{:.2},{:.3},{:.4},{:.1},{},{},{}",
+            "{},{},{},{:.6},{},{},{},{},{},{},{},{:.2},{:.2},{:.3},{:.4},{:.1},{},{},{},{:.4},{}",
             self.index,
             self.obstacles,
             c.ticks,
@@ -204,6 +218,8 @@ impl RunRecord {
             c.tau_rate_max,
             c.damped_model_ticks,
             c.non_finite_input_ticks,
+            c.joint_velocity_limit_ticks,
+            c.joint_velocity_ratio_max,
             self.error
                 .as_deref()
                 .unwrap_or("")

@@ -66,6 +66,10 @@ pub struct Sample {
     /// Largest |tau_i| / effort_i over the joints (Panda): at most 1 when
     /// every joint is within its own limit. 0 for the double integrator.
     pub effort_ratio: f64,
+    /// Largest |qd_i| / velocity limit_i over the joints, of the plant's true
+    /// velocity (Panda; libfranka stops the robot above 1). 0 for the
+    /// double integrator.
+    pub joint_velocity_ratio: f64,
     /// Commanded torques of the six driven joints (N m; zeros for the
     /// double integrator).
     pub tau: [f64; 6],
@@ -401,6 +405,7 @@ fn simulate_di2d(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunRe
             faults: r.faults,
             tau_max: 0.0,
             effort_ratio: 0.0,
+            joint_velocity_ratio: 0.0,
             tau: [0.0; 6],
             tau_rate: [0.0; 6],
             tau_applied: [0.0; 6],

@@ -24,6 +24,7 @@ pub struct PandaSession<S: MpcQp> {
     with_obstacles: bool,
     interface: TorqueInterface<6>,
     efforts: [f64; 6],
+    joint_velocity_limits: [f64; 6],
     noise: pvi_stats::Rng,
     held_force: Option<Vector3<f64>>,
     previous_command: SVector<f64, 6>,
@@ -38,6 +39,7 @@ impl<S: MpcQp + Default> PandaSession<S> {
         let (controller, q0) = panda_controller::<S>(s, with_obstacles)?;
         let params = PandaParams::load(s.inertials)?;
         let efforts: [f64; 6] = std::array::from_fn(|i| params.joints[i].effort);
+        let joint_velocity_limits: [f64; 6] = std::array::from_fn(|i| params.joints[i].velocity);
         let mut interface = TorqueInterface::new(efforts);
         interface.limit_rate = s.interface_limit_rate;
         let session = PandaSession {
@@ -46,6 +48,7 @@ impl<S: MpcQp + Default> PandaSession<S> {
             with_obstacles,
             interface,
             efforts,
+            joint_velocity_limits,
             noise: pvi_stats::Rng::new(s.seed),
             held_force: None,
             previous_command: SVector::zeros(),
@@ -134,6 +137,11 @@ impl<S: MpcQp> PandaSession<S> {
                 .iter()
                 .zip(&self.efforts)
                 .map(|(t, e)| t.abs() / e)
+                .fold(0.0, f64::max),
+            joint_velocity_ratio: qd
+                .iter()
+                .zip(&self.joint_velocity_limits)
+                .map(|(v, limit)| v.abs() / limit)
                 .fold(0.0, f64::max),
             output_finite: tick.tau.iter().all(|v| v.is_finite()),
             tau: tick.tau.into(),
