@@ -124,7 +124,9 @@ impl TickCounts {
         self.effort_ratio_max = self.effort_ratio_max.max(other.effort_ratio_max);
         self.tau_rate_max = self.tau_rate_max.max(other.tau_rate_max);
         self.joint_velocity_limit_ticks += other.joint_velocity_limit_ticks;
-        self.joint_velocity_ratio_max = self.joint_velocity_ratio_max.max(other.joint_velocity_ratio_max);
+        self.joint_velocity_ratio_max = self
+            .joint_velocity_ratio_max
+            .max(other.joint_velocity_ratio_max);
         self.clearance_min = self.clearance_min.min(other.clearance_min);
     }
 }
@@ -176,7 +178,10 @@ impl RunRecord {
             ),
             (c.non_solved_ticks, "ticks without a plan"),
             (c.max_iterations_ticks, "ticks at the iteration bound"),
-            (c.joint_velocity_limit_ticks, "ticks with a joint beyond its velocity limit"),
+            (
+                c.joint_velocity_limit_ticks,
+                "ticks with a joint beyond its velocity limit",
+            ),
         ];
         for (n, what) in counts {
             if n > 0 {
