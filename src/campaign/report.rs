@@ -416,3 +416,63 @@ impl CampaignReport {
         self.runs == self.campaign_runs
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::{Pace, RunResult};
+
+    fn sample(joint_velocity_ratio: f64, faults: Faults) -> Sample {
+        Sample {
+            status: "solved",
+            clearance: 0.1,
+            output_finite: true,
+            joint_velocity_ratio,
+            faults,
+            ..Sample::default()
+        }
+    }
+
+    /// A tick with a joint over its velocity limit, and one held for a
+    /// non-finite value, are counted, and each fails the run.
+    #[test]
+    fn velocity_limits_and_held_ticks_are_counted_and_fail_a_run() {
+        let run = |samples: Vec<Sample>| {
+            let r = RunResult {
+                samples,
+                non_solved: 0,
+                soft_solved: 0,
+                timing_runs: 1,
+                pace: Pace::default(),
+            };
+            RunRecord::of(3, 1, &r)
+        };
+        let clean = run(vec![sample(0.99, Faults::default()); 4]);
+        assert!(clean.failures().is_empty(), "{:?}", clean.failures());
+        assert_eq!(clean.counts.joint_velocity_ratio_max, 0.99);
+        let fast = run(vec![
+            sample(0.5, Faults::default()),
+            sample(1.2, Faults::default()),
+            sample(2.5, Faults::default()),
+        ]);
+        assert_eq!(fast.counts.joint_velocity_limit_ticks, 2);
+        assert_eq!(fast.counts.joint_velocity_ratio_max, 2.5);
+        assert_eq!(
+            fast.failures(),
+            ["2 ticks with a joint beyond its velocity limit"]
+        );
+        let held = run(vec![
+            sample(0.1, Faults::NON_FINITE_INPUT),
+            sample(0.1, Faults::default()),
+        ]);
+        assert_eq!(held.counts.non_finite_input_ticks, 1);
+        assert_eq!(held.failures(), ["1 ticks held for a non-finite value"]);
+        let mut sum = fast.counts.clone();
+        sum.add(&held.counts);
+        assert_eq!(
+            (sum.joint_velocity_limit_ticks, sum.non_finite_input_ticks),
+            (2, 1)
+        );
+        assert_eq!(sum.joint_velocity_ratio_max, 2.5);
+    }
+}
