@@ -132,17 +132,8 @@ impl<S: MpcQp> PandaSession<S> {
             tick_us_best: tick_us,
             faults: tick.record.faults,
             tau_max: tick.tau.amax(),
-            effort_ratio: tick
-                .tau
-                .iter()
-                .zip(&self.efforts)
-                .map(|(t, e)| t.abs() / e)
-                .fold(0.0, f64::max),
-            joint_velocity_ratio: qd
-                .iter()
-                .zip(&self.joint_velocity_limits)
-                .map(|(v, limit)| v.abs() / limit)
-                .fold(0.0, f64::max),
+            effort_ratio: largest_ratio(&tick.tau, &self.efforts),
+            joint_velocity_ratio: largest_ratio(qd, &self.joint_velocity_limits),
             output_finite: tick.tau.iter().all(|v| v.is_finite()),
             tau: tick.tau.into(),
             tau_rate: ((command - self.previous_command).abs() / s.control_period).into(),
@@ -171,4 +162,12 @@ impl<S: MpcQp> PandaSession<S> {
             pace,
         }
     }
+}
+
+/// max_i |v_i| / limit_i: at most 1 when every joint is within its limit.
+fn largest_ratio(v: &SVector<f64, 6>, limits: &[f64; 6]) -> f64 {
+    v.iter()
+        .zip(limits)
+        .map(|(x, limit)| x.abs() / limit)
+        .fold(0.0, f64::max)
 }
