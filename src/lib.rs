@@ -10,7 +10,8 @@
 //!   and the force predictor of the paper's QP.
 //! - [`controller`]: the PVI controller and the 1-step baselines (one adds a
 //!   force, [`controller::gain_variation`] varies the impedance gains);
-//!   [`robot`]: the Panda's tick around it; [`qp`]: the solvers it drives.
+//!   [`robot`]: the Panda's tick around it, with [`velocity_guard`] keeping
+//!   the joints within their velocity limits; [`qp`]: the solvers it drives.
 //! - [`sim`]: the plant simulator and the scenarios.
 //! - [`sweep`]: a scenario over a grid of its keys; [`campaign`]: randomized
 //!   scenarios by the thousand; [`parallel`]: the thread pool both use.
@@ -31,3 +32,4 @@ pub mod impedance;
 pub mod prediction;
 pub mod qp;
 pub mod robot;
+pub mod velocity_guard;

@@ -22,6 +22,7 @@ use crate::controller::{CartesianMpc, Faults, Record, StaleCheck};
 use crate::panda::operational::lambda_inv_translational;
 use crate::panda::{orientation_error, MomentumObserver, OperationalSpace, Panda};
 use crate::qp::MpcQp;
+use crate::velocity_guard::VelocityGuard;
 use nalgebra::{Matrix3, SVector, Vector3, Vector6};
 
 /// Rotational impedance (N m / rad and N m s / rad).
@@ -90,6 +91,9 @@ pub struct PandaController<S: MpcQp> {
     /// The last command without gravity (zero before the first, as
     /// libfranka's `tau_J_d` starts).
     last_command: SVector<f64, 6>,
+    /// Damping of each joint's velocity beyond a fraction of its limit
+    /// (`Faults::VELOCITY_GUARD`).
+    pub velocity_guard: VelocityGuard,
 }
 
 /// K_O of the momentum observer (1/s): a 20 ms lag.
@@ -103,7 +107,9 @@ impl<S: MpcQp> PandaController<S> {
         rotational: RotationalGains,
         orientation: Matrix3<f64>,
     ) -> Self {
+        let limits = std::array::from_fn(|i| model.params.joints[i].velocity);
         PandaController {
+            velocity_guard: VelocityGuard::new(limits),
             model,
             mpc,
             rotational,
@@ -180,6 +186,10 @@ impl<S: MpcQp> PandaController<S> {
         let moment = theta * self.rotational.stiffness - w * self.rotational.damping;
         let wrench = Vector6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z);
         let mut tau = s.jacobian.transpose() * wrench + s.gravity;
+        if let Some(guard) = self.velocity_guard.torque(&s.mass_matrix, qd) {
+            tau += guard;
+            record.faults |= Faults::VELOCITY_GUARD;
+        }
         if !tau.iter().all(|x| x.is_finite()) {
             record.faults |= Faults::NON_FINITE_INPUT;
             // gravity alone, or with a non-finite state the last command held

@@ -14,12 +14,13 @@ fn run_metrics(id: &str) -> pvi::sim::metrics::Metrics {
 #[test]
 fn every_scenario_keeps_the_safety_distance() {
     for (id, _) in BUILT_IN {
-        let m = run_metrics(id);
+        let s = Scenario::load(id).expect("built-in scenario");
+        let r = run(&s).expect("runs");
+        let m = metrics(&s, &r);
         println!(
             "{id}: d_min {:.4}, min_h {:.3e}, violations {}, non_solved {}, final_error {:.4}",
             m.d_min, m.min_h, m.violations, m.non_solved, m.final_error
         );
-        let s = Scenario::load(id).unwrap();
         let radius = s
             .obstacles
             .iter()
@@ -40,7 +41,46 @@ fn every_scenario_keeps_the_safety_distance() {
             m.tau_rate_max
         );
         assert!(m.tau_rate_max.is_finite(), "{id}");
+        // libfranka stops the robot beyond a joint's velocity limit
+        let fastest = fastest_joint(&r);
+        assert!(fastest <= 1.0, "{id}: a joint at {fastest} of its limit");
     }
+}
+
+/// The largest ratio of a plant joint's velocity to its limit over a run.
+fn fastest_joint(r: &pvi::sim::RunResult) -> f64 {
+    r.samples
+        .iter()
+        .map(|x| x.joint_velocity_ratio)
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_velocity_guard_keeps_joints_1_and_3_within_their_limits_near_q2_0() {
+    // force-pred passes q2 = -0.2, where the axes of joints 1 and 3 line up
+    let text = BUILT_IN
+        .iter()
+        .find(|(id, _)| *id == "force-pred")
+        .unwrap()
+        .1;
+    let guarded = Scenario::parse(text, "force-pred.toml").unwrap();
+    let unguarded = Scenario::parse(
+        &text.replace(
+            "robot = \"panda\"",
+            "robot = \"panda\"\nvelocity_guard_time_constant = 0",
+        ),
+        "force-pred.toml",
+    )
+    .unwrap();
+    let fastest = |s: &Scenario| fastest_joint(&run(s).expect("runs"));
+    let (with, without) = (fastest(&guarded), fastest(&unguarded));
+    println!("fastest joint over its limit: {with:.3} guarded, {without:.3} without");
+    // measured 2026-12-24: 0.56 guarded, 1.16 without
+    assert!(
+        without > 1.0,
+        "the scenario no longer needs the guard: {without}"
+    );
+    assert!(with < 0.8, "{with}");
 }
 
 #[test]

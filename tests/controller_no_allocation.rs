@@ -5,7 +5,7 @@
 
 use nalgebra::{SVector, Vector3};
 use pvi::barrier::Obstacle;
-use pvi::controller::{CartesianMpc, Settings, Trajectory};
+use pvi::controller::{CartesianMpc, Faults, Settings, Trajectory};
 use pvi::impedance::Gains;
 use pvi::panda::Panda;
 use pvi::prediction::Predictor;
@@ -66,10 +66,14 @@ fn controller_step_does_not_allocate() {
     let qd = SVector::<f64, 6>::from([0.05, -0.02, 0.0, 0.03, 0.0, 0.01]);
     controller.step(0.0, &q, &qd, &Vector3::zeros());
     let before = common::allocations();
-    let (mut solved, mut constrained) = (0, 0);
+    let (mut solved, mut constrained, mut guarded) = (0, 0, 0);
+    // joint 1 beyond its velocity guard's onset on every tenth tick
+    let fast = SVector::<f64, 6>::from([1.5, -0.02, 0.0, 0.03, 0.0, 0.01]);
     for k in 1..500 {
         let t = k as f64 * 1e-3;
-        let tick = controller.step(t, &q, &qd, &Vector3::new(0.0, 0.0, -5.0 * t));
+        let qd = if k % 10 == 0 { &fast } else { &qd };
+        let tick = controller.step(t, &q, qd, &Vector3::new(0.0, 0.0, -5.0 * t));
+        guarded += usize::from(tick.record.faults.contains(Faults::VELOCITY_GUARD));
         if !tick.record.fallback {
             solved += 1;
             constrained += usize::from(tick.record.iterations > 0);
@@ -79,6 +83,7 @@ fn controller_step_does_not_allocate() {
     let after = common::allocations();
     assert_eq!(after - before, 0, "step allocated {} times", after - before);
     assert!(solved > 400, "{solved} solved");
+    assert_eq!(guarded, 49, "the velocity guard acted on {guarded} ticks");
     println!("{solved} solved, {constrained} on the constrained path");
     assert!(
         constrained > 100,

@@ -35,6 +35,13 @@ fn bad_values_are_refused_by_key_in_one_line() {
             "model_error_time_constant = nan",
             "model_error_time_constant:",
         ),
+        (
+            "velocity_guard_time_constant = -0.01",
+            "velocity_guard_time_constant:",
+        ),
+        ("velocity_guard_onset = 0", "velocity_guard_onset:"),
+        ("velocity_guard_onset = 1.5", "velocity_guard_onset:"),
+        ("velocity_guard_onset = nan", "velocity_guard_onset:"),
         ("linearisation = \"sideways\"", "linearisation:"),
         ("barrier_velocity_term = 1", "barrier_velocity_term"),
         ("horizon = 7", "horizon:"),
@@ -73,11 +80,20 @@ fn good_values_reach_the_scenario() {
     )
     .unwrap();
     assert_eq!(s.velocity_filter, 0.005);
+    let guard = with("velocity_guard_time_constant = 0.05\nvelocity_guard_onset = 0.7").unwrap();
+    assert_eq!(guard.velocity_guard, (0.05, 0.7));
     assert_eq!(s.model_error_time_constant, 0.0);
     assert_eq!(s.barrier.linearisation, Linearisation::BaseRay);
     assert!(!s.barrier.velocity_term);
     let d = with("").unwrap();
     assert_eq!(d.velocity_filter, 0.0);
+    assert_eq!(
+        d.velocity_guard,
+        (
+            pvi::velocity_guard::VELOCITY_GUARD_TIME_CONSTANT,
+            pvi::velocity_guard::VELOCITY_GUARD_ONSET
+        )
+    );
     assert_eq!(
         d.model_error_time_constant,
         pvi::controller::model_error::TIME_CONSTANT

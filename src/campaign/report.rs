@@ -60,6 +60,10 @@ pub struct TickCounts {
     /// Largest |qd_i| / velocity limit_i (at most 1 within the limits).
     #[serde(default)]
     pub joint_velocity_ratio_max: f64,
+    /// Ticks on which the joint-velocity guard acted (a joint beyond its
+    /// onset; `crate::velocity_guard`).
+    #[serde(default)]
+    pub velocity_guard_ticks: u64,
     /// Smallest distance to an obstacle's surface, D_s taken off (m).
     pub clearance_min: f64,
 }
@@ -82,6 +86,7 @@ impl Default for TickCounts {
             tau_rate_max: 0.0,
             joint_velocity_limit_ticks: 0,
             joint_velocity_ratio_max: 0.0,
+            velocity_guard_ticks: 0,
             clearance_min: NO_OBSTACLE,
         }
     }
@@ -105,6 +110,7 @@ impl TickCounts {
         self.tau_rate_max = s.tau_rate.iter().fold(self.tau_rate_max, |m, v| m.max(*v));
         self.joint_velocity_limit_ticks += u64::from(s.joint_velocity_ratio > 1.0);
         self.joint_velocity_ratio_max = self.joint_velocity_ratio_max.max(s.joint_velocity_ratio);
+        self.velocity_guard_ticks += u64::from(s.faults.contains(Faults::VELOCITY_GUARD));
         self.clearance_min = self.clearance_min.min(s.clearance);
     }
 
@@ -127,6 +133,7 @@ impl TickCounts {
         self.joint_velocity_ratio_max = self
             .joint_velocity_ratio_max
             .max(other.joint_velocity_ratio_max);
+        self.velocity_guard_ticks += other.velocity_guard_ticks;
         self.clearance_min = self.clearance_min.min(other.clearance_min);
     }
 }
@@ -198,13 +205,13 @@ impl RunRecord {
     }
 
     /// The header of runs.csv.
-    pub const CSV_HEADER: &'static str = "index,obstacles,ticks,clearance_min,violation_samples,non_finite_outputs,non_solved_ticks,soft_solved_ticks,max_iterations_ticks,model_fault_ticks,over_budget_ticks,tick_us_best_max,solve_us_best_max,tau_max,effort_ratio_max,tau_rate_max,damped_model_ticks,non_finite_input_ticks,joint_velocity_limit_ticks,joint_velocity_ratio_max,error";
+    pub const CSV_HEADER: &'static str = "index,obstacles,ticks,clearance_min,violation_samples,non_finite_outputs,non_solved_ticks,soft_solved_ticks,max_iterations_ticks,model_fault_ticks,over_budget_ticks,tick_us_best_max,solve_us_best_max,tau_max,effort_ratio_max,tau_rate_max,damped_model_ticks,non_finite_input_ticks,joint_velocity_limit_ticks,joint_velocity_ratio_max,velocity_guard_ticks,error";
 
     /// The record as a line of runs.csv.
     pub fn csv_line(&self) -> String {
         let c = &self.counts;
         format!(
-            "{},{},{},{:.6},{},{},{},{},{},{},{},{:.2},{:.2},{:.3},{:.4},{:.1},{},{},{},{:.4},{}",
+            "{},{},{},{:.6},{},{},{},{},{},{},{},{:.2},{:.2},{:.3},{:.4},{:.1},{},{},{},{:.4},{},{}",
             self.index,
             self.obstacles,
             c.ticks,
@@ -225,6 +232,7 @@ impl RunRecord {
             c.non_finite_input_ticks,
             c.joint_velocity_limit_ticks,
             c.joint_velocity_ratio_max,
+            c.velocity_guard_ticks,
             self.error
                 .as_deref()
                 .unwrap_or("")
@@ -474,5 +482,15 @@ mod tests {
             (2, 1)
         );
         assert_eq!(sum.joint_velocity_ratio_max, 2.5);
+        // the guard acting is counted, and is no failure by itself
+        let guarded = run(vec![
+            sample(0.6, Faults::VELOCITY_GUARD),
+            sample(0.7, Faults::VELOCITY_GUARD),
+            sample(0.4, Faults::default()),
+        ]);
+        assert_eq!(guarded.counts.velocity_guard_ticks, 2);
+        assert!(guarded.failures().is_empty(), "{:?}", guarded.failures());
+        sum.add(&guarded.counts);
+        assert_eq!(sum.velocity_guard_ticks, 2);
     }
 }

@@ -156,7 +156,7 @@ pub struct Settings<const D: usize> {
 
 /// What went wrong in one control period (bit flags; empty when all is well).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Faults(u8);
+pub struct Faults(u16);
 
 impl Faults {
     /// A measurement (position, velocity, model, force) was not finite.
@@ -177,8 +177,11 @@ impl Faults {
     /// J was near a singularity: the operational-space model used its
     /// damped inverse (`OperationalSpace::damped`).
     pub const DAMPED_MODEL: Faults = Faults(128);
+    /// A joint was beyond its velocity guard's onset: the guard's damping
+    /// was added (`crate::velocity_guard`).
+    pub const VELOCITY_GUARD: Faults = Faults(256);
     /// Every flag with its name, in bit order.
-    pub const ALL: [(Faults, &'static str); 8] = [
+    pub const ALL: [(Faults, &'static str); 9] = [
         (Faults::NON_FINITE_INPUT, "non_finite_input"),
         (Faults::MODEL, "model"),
         (Faults::STALE_FORCE, "stale_force"),
@@ -187,6 +190,7 @@ impl Faults {
         (Faults::TORQUE_CLIPPED, "torque_clipped"),
         (Faults::RATE_LIMITED, "rate_limited"),
         (Faults::DAMPED_MODEL, "damped_model"),
+        (Faults::VELOCITY_GUARD, "velocity_guard"),
     ];
 
     /// Any flag set.
@@ -202,7 +206,7 @@ impl Faults {
         self.0 |= f.0;
     }
     /// The raw bits (bit i is `ALL[i]`).
-    pub fn bits(self) -> u8 {
+    pub fn bits(self) -> u16 {
         self.0
     }
 }

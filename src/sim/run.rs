@@ -280,6 +280,10 @@ pub fn panda_controller<S: MpcQp + Default>(
     };
     let mut controller = PandaController::new(controller_model, mpc, rotational, orientation);
     controller.torque_rate_limit = s.torque_rate_limit;
+    (
+        controller.velocity_guard.time_constant,
+        controller.velocity_guard.onset,
+    ) = s.velocity_guard;
     // the ramp goes with the PVI QP's rate rows; the baseline is only clamped
     if s.controller == ControllerKind::Pvi {
         controller.f_mod_rate_share = F_MOD_RATE_SHARE;

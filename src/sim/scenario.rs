@@ -6,6 +6,7 @@ use crate::barrier::{BarrierForm, Linearisation};
 use crate::panda::InertialSet;
 use crate::prediction::Predictor;
 use crate::sim::friction::Friction;
+use crate::velocity_guard::{VELOCITY_GUARD_ONSET, VELOCITY_GUARD_TIME_CONSTANT};
 use serde::Deserialize;
 
 /// Which plant and controller dimension.
@@ -190,6 +191,12 @@ struct File {
     /// Time constant of a first-order filter on the measured joint
     /// velocities (s; default 0, unfiltered).
     velocity_filter: Option<f64>,
+    /// Time constant of the joint-velocity guard (s; default
+    /// `VELOCITY_GUARD_TIME_CONSTANT`; 0 turns it off).
+    velocity_guard_time_constant: Option<f64>,
+    /// The fraction of each joint's velocity limit where the guard starts
+    /// (default `VELOCITY_GUARD_ONSET`).
+    velocity_guard_onset: Option<f64>,
     /// The MPC's horizon N (stages; default the solver's, 10).
     horizon: Option<usize>,
     reference: ReferenceSpec,
@@ -260,6 +267,9 @@ pub struct Scenario {
     pub barrier: BarrierForm,
     /// Time constant of the joint-velocity measurement's filter (s; 0: none).
     pub velocity_filter: f64,
+    /// The joint-velocity guard's time constant (s; 0: off) and onset (a
+    /// fraction of each joint's limit; `crate::velocity_guard`).
+    pub velocity_guard: (f64, f64),
     /// The MPC's horizon (stages); `None`: the solver's default (10).
     pub horizon: Option<usize>,
     /// The reference trajectory.
@@ -504,6 +514,11 @@ impl Scenario {
                 velocity_term: f.barrier_velocity_term.unwrap_or(true),
             },
             velocity_filter: f.velocity_filter.unwrap_or(0.0),
+            velocity_guard: (
+                f.velocity_guard_time_constant
+                    .unwrap_or(VELOCITY_GUARD_TIME_CONSTANT),
+                f.velocity_guard_onset.unwrap_or(VELOCITY_GUARD_ONSET),
+            ),
             horizon: f.horizon,
             reference: f.reference,
             obstacles: f.obstacles,
@@ -547,6 +562,10 @@ fn check_numbers(f: &File) -> Result<(), String> {
         ("plant_torque_lag", f.plant_torque_lag),
         ("velocity_filter", f.velocity_filter),
         ("model_error_time_constant", f.model_error_time_constant),
+        (
+            "velocity_guard_time_constant",
+            f.velocity_guard_time_constant,
+        ),
     ];
     for (key, v) in time_constants {
         if let Some(v) = v.filter(|v| !(v.is_finite() && (0.0..=1.0).contains(v))) {
@@ -554,6 +573,14 @@ fn check_numbers(f: &File) -> Result<(), String> {
                 "{key}: must be a time constant in [0, 1] s, found {v}"
             ));
         }
+    }
+    if let Some(v) = f
+        .velocity_guard_onset
+        .filter(|v| !(v.is_finite() && *v > 0.0 && *v <= 1.0))
+    {
+        return Err(format!(
+            "velocity_guard_onset: must be a fraction of the joints' velocity limits in (0, 1], found {v}"
+        ));
     }
     if let Some(n) = f.horizon {
         if !HORIZONS.contains(&n) {
