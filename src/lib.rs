@@ -10,8 +10,9 @@
 //!   and the force predictor of the paper's QP.
 //! - [`controller`]: the PVI controller and the 1-step baselines (one adds a
 //!   force, [`controller::gain_variation`] varies the impedance gains);
-//!   [`robot`]: the Panda's tick around it, with [`velocity_guard`] keeping
-//!   the joints within their velocity limits; [`qp`]: the solvers it drives.
+//!   [`robot`]: the Panda's tick around it, with [`joint_guard`] keeping
+//!   the joints within their velocity limits and ranges; [`qp`]: the
+//!   solvers it drives.
 //! - [`sim`]: the plant simulator and the scenarios.
 //! - [`sweep`]: a scenario over a grid of its keys; [`campaign`]: randomized
 //!   scenarios by the thousand; [`parallel`]: the thread pool both use.
@@ -29,7 +30,7 @@ pub use pvi_generated::{di2d, panda_one_step, panda_pvi, panda_pvi_soft};
 pub mod barrier;
 pub mod controller;
 pub mod impedance;
+pub mod joint_guard;
 pub mod prediction;
 pub mod qp;
 pub mod robot;
-pub mod velocity_guard;

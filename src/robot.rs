@@ -19,10 +19,10 @@
 //! Cartesian controller's own estimate (`controller::model_error`).
 
 use crate::controller::{CartesianMpc, Faults, Record, StaleCheck};
+use crate::joint_guard::JointGuard;
 use crate::panda::operational::lambda_inv_translational;
 use crate::panda::{orientation_error, MomentumObserver, OperationalSpace, Panda};
 use crate::qp::MpcQp;
-use crate::velocity_guard::VelocityGuard;
 use nalgebra::{Matrix3, SVector, Vector3, Vector6};
 
 /// Rotational impedance (N m / rad and N m s / rad).
@@ -91,9 +91,9 @@ pub struct PandaController<S: MpcQp> {
     /// The last command without gravity (zero before the first, as
     /// libfranka's `tau_J_d` starts).
     last_command: SVector<f64, 6>,
-    /// Damping of each joint's velocity beyond a fraction of its limit
-    /// (`Faults::VELOCITY_GUARD`).
-    pub velocity_guard: VelocityGuard,
+    /// Torques near each joint's velocity limit and the ends of its range
+    /// (`Faults::VELOCITY_GUARD`, `Faults::POSITION_GUARD`).
+    pub joint_guard: JointGuard,
 }
 
 /// K_O of the momentum observer (1/s): a 20 ms lag.
@@ -107,9 +107,11 @@ impl<S: MpcQp> PandaController<S> {
         rotational: RotationalGains,
         orientation: Matrix3<f64>,
     ) -> Self {
-        let limits = std::array::from_fn(|i| model.params.joints[i].velocity);
+        let joints = &model.params.joints;
+        let limits = std::array::from_fn(|i| joints[i].velocity);
+        let ranges = std::array::from_fn(|i| (joints[i].lower, joints[i].upper));
         PandaController {
-            velocity_guard: VelocityGuard::new(limits),
+            joint_guard: JointGuard::new(limits, ranges),
             model,
             mpc,
             rotational,
@@ -186,9 +188,14 @@ impl<S: MpcQp> PandaController<S> {
         let moment = theta * self.rotational.stiffness - w * self.rotational.damping;
         let wrench = Vector6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z);
         let mut tau = s.jacobian.transpose() * wrench + s.gravity;
-        if let Some(guard) = self.velocity_guard.torque(&s.mass_matrix, qd) {
-            tau += guard;
-            record.faults |= Faults::VELOCITY_GUARD;
+        if let Some(guard) = self.joint_guard.torque(&s.mass_matrix, q, qd) {
+            tau += guard.tau;
+            if guard.velocity {
+                record.faults |= Faults::VELOCITY_GUARD;
+            }
+            if guard.position {
+                record.faults |= Faults::POSITION_GUARD;
+            }
         }
         if !tau.iter().all(|x| x.is_finite()) {
             record.faults |= Faults::NON_FINITE_INPUT;

@@ -42,8 +42,13 @@ fn every_scenario_keeps_the_safety_distance() {
         );
         assert!(m.tau_rate_max.is_finite(), "{id}");
         // libfranka stops the robot beyond a joint's velocity limit
-        let fastest = fastest_joint(&r);
+        let fastest = m.joint_velocity_ratio_max;
+        assert_eq!(fastest, fastest_joint(&r), "{id}");
         assert!(fastest <= 1.0, "{id}: a joint at {fastest} of its limit");
+        assert_eq!(
+            m.joint_position_excess_max, 0.0,
+            "{id}: outside a joint's range"
+        );
     }
 }
 
@@ -53,6 +58,29 @@ fn fastest_joint(r: &pvi::sim::RunResult) -> f64 {
         .iter()
         .map(|x| x.joint_velocity_ratio)
         .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_position_guard_keeps_joint_3_within_its_range_on_the_guidance_path() {
+    // holding the flange's orientation over guidance-pvi's path winds joint 3
+    let text = BUILT_IN
+        .iter()
+        .find(|(id, _)| *id == "guidance-pvi")
+        .unwrap()
+        .1;
+    let deepest = |extra: &str| {
+        let text = text.replace("robot = \"panda\"", &format!("robot = \"panda\"\n{extra}"));
+        let s = Scenario::parse(&text, "guidance-pvi.toml").unwrap();
+        let r = run(&s).expect("runs");
+        metrics(&s, &r).joint_position_excess_max
+    };
+    let (with, without) = (deepest(""), deepest("position_guard_zone = 0"));
+    println!("joint beyond its range by {with:.3} rad guarded, {without:.3} without");
+    assert!(
+        without > 0.05,
+        "the path no longer needs the guard: {without}"
+    );
+    assert_eq!(with, 0.0);
 }
 
 #[test]

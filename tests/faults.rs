@@ -89,7 +89,7 @@ fn a_stretched_arm_is_flagged_clipped_and_never_nan() {
     assert_eq!(m.fault_ticks.get("model"), None, "{:?}", m.fault_ticks);
     // the rate limit, the damped model and the model-error estimate keep the
     // command from the effort limit here: the paper's controller, with no
-    // rate limit, no model-error estimate, no joint-velocity guard and a
+    // rate limit, no model-error estimate, no joint guard and a
     // stiffer spring (600 N/m) pulling beyond reach, reaches it
     let path = format!(
         "{}/scenarios/faults/singularity.toml",
@@ -99,6 +99,7 @@ fn a_stretched_arm_is_flagged_clipped_and_never_nan() {
     s.torque_rate_limit = 0.0;
     s.model_error_time_constant = 0.0;
     s.velocity_guard.0 = 0.0;
+    s.position_guard.0 = 0.0;
     s.stiffness = 600.0;
     s.damping = 2.0 * s.stiffness.sqrt();
     let m = metrics(&s, &run(&s).unwrap());

@@ -42,6 +42,13 @@ fn bad_values_are_refused_by_key_in_one_line() {
         ("velocity_guard_onset = 0", "velocity_guard_onset:"),
         ("velocity_guard_onset = 1.5", "velocity_guard_onset:"),
         ("velocity_guard_onset = nan", "velocity_guard_onset:"),
+        ("position_guard_zone = -0.1", "position_guard_zone:"),
+        ("position_guard_zone = 2.0", "position_guard_zone:"),
+        ("position_guard_frequency = 0", "position_guard_frequency:"),
+        (
+            "position_guard_frequency = inf",
+            "position_guard_frequency:",
+        ),
         ("linearisation = \"sideways\"", "linearisation:"),
         ("barrier_velocity_term = 1", "barrier_velocity_term"),
         ("horizon = 7", "horizon:"),
@@ -82,6 +89,8 @@ fn good_values_reach_the_scenario() {
     assert_eq!(s.velocity_filter, 0.005);
     let guard = with("velocity_guard_time_constant = 0.05\nvelocity_guard_onset = 0.7").unwrap();
     assert_eq!(guard.velocity_guard, (0.05, 0.7));
+    let guard = with("position_guard_zone = 0\nposition_guard_frequency = 35").unwrap();
+    assert_eq!(guard.position_guard, (0.0, 35.0));
     assert_eq!(s.model_error_time_constant, 0.0);
     assert_eq!(s.barrier.linearisation, Linearisation::BaseRay);
     assert!(!s.barrier.velocity_term);
@@ -90,8 +99,15 @@ fn good_values_reach_the_scenario() {
     assert_eq!(
         d.velocity_guard,
         (
-            pvi::velocity_guard::VELOCITY_GUARD_TIME_CONSTANT,
-            pvi::velocity_guard::VELOCITY_GUARD_ONSET
+            pvi::joint_guard::VELOCITY_GUARD_TIME_CONSTANT,
+            pvi::joint_guard::VELOCITY_GUARD_ONSET
+        )
+    );
+    assert_eq!(
+        d.position_guard,
+        (
+            pvi::joint_guard::POSITION_GUARD_ZONE,
+            pvi::joint_guard::POSITION_GUARD_FREQUENCY
         )
     );
     assert_eq!(

@@ -60,8 +60,15 @@ pub struct TickCounts {
     /// Largest |qd_i| / velocity limit_i (at most 1 within the limits).
     #[serde(default)]
     pub joint_velocity_ratio_max: f64,
+    /// Ticks with a joint outside its position range (panda.toml), where
+    /// libfranka would stop the robot.
+    #[serde(default)]
+    pub joint_position_limit_ticks: u64,
+    /// The largest distance of a joint outside its range (rad).
+    #[serde(default)]
+    pub joint_position_excess_max: f64,
     /// Ticks on which the joint-velocity guard acted (a joint beyond its
-    /// onset; `crate::velocity_guard`).
+    /// onset; `crate::joint_guard`).
     #[serde(default)]
     pub velocity_guard_ticks: u64,
     /// Smallest distance to an obstacle's surface, D_s taken off (m).
@@ -86,6 +93,8 @@ impl Default for TickCounts {
             tau_rate_max: 0.0,
             joint_velocity_limit_ticks: 0,
             joint_velocity_ratio_max: 0.0,
+            joint_position_limit_ticks: 0,
+            joint_position_excess_max: 0.0,
             velocity_guard_ticks: 0,
             clearance_min: NO_OBSTACLE,
         }
@@ -110,6 +119,9 @@ impl TickCounts {
         self.tau_rate_max = s.tau_rate.iter().fold(self.tau_rate_max, |m, v| m.max(*v));
         self.joint_velocity_limit_ticks += u64::from(s.joint_velocity_ratio > 1.0);
         self.joint_velocity_ratio_max = self.joint_velocity_ratio_max.max(s.joint_velocity_ratio);
+        self.joint_position_limit_ticks += u64::from(s.joint_position_excess > 0.0);
+        self.joint_position_excess_max =
+            self.joint_position_excess_max.max(s.joint_position_excess);
         self.velocity_guard_ticks += u64::from(s.faults.contains(Faults::VELOCITY_GUARD));
         self.clearance_min = self.clearance_min.min(s.clearance);
     }
@@ -133,6 +145,10 @@ impl TickCounts {
         self.joint_velocity_ratio_max = self
             .joint_velocity_ratio_max
             .max(other.joint_velocity_ratio_max);
+        self.joint_position_limit_ticks += other.joint_position_limit_ticks;
+        self.joint_position_excess_max = self
+            .joint_position_excess_max
+            .max(other.joint_position_excess_max);
         self.velocity_guard_ticks += other.velocity_guard_ticks;
         self.clearance_min = self.clearance_min.min(other.clearance_min);
     }
@@ -189,6 +205,10 @@ impl RunRecord {
                 c.joint_velocity_limit_ticks,
                 "ticks with a joint beyond its velocity limit",
             ),
+            (
+                c.joint_position_limit_ticks,
+                "ticks with a joint outside its position range",
+            ),
         ];
         for (n, what) in counts {
             if n > 0 {
@@ -205,13 +225,13 @@ impl RunRecord {
     }
 
     /// The header of runs.csv.
-    pub const CSV_HEADER: &'static str = "index,obstacles,ticks,clearance_min,violation_samples,non_finite_outputs,non_solved_ticks,soft_solved_ticks,max_iterations_ticks,model_fault_ticks,over_budget_ticks,tick_us_best_max,solve_us_best_max,tau_max,effort_ratio_max,tau_rate_max,damped_model_ticks,non_finite_input_ticks,joint_velocity_limit_ticks,joint_velocity_ratio_max,velocity_guard_ticks,error";
+    pub const CSV_HEADER: &'static str = "index,obstacles,ticks,clearance_min,violation_samples,non_finite_outputs,non_solved_ticks,soft_solved_ticks,max_iterations_ticks,model_fault_ticks,over_budget_ticks,tick_us_best_max,solve_us_best_max,tau_max,effort_ratio_max,tau_rate_max,damped_model_ticks,non_finite_input_ticks,joint_velocity_limit_ticks,joint_velocity_ratio_max,velocity_guard_ticks,joint_position_limit_ticks,joint_position_excess_max,error";
 
     /// The record as a line of runs.csv.
     pub fn csv_line(&self) -> String {
         let c = &self.counts;
         format!(
-            "{},{},{},{:.6},{},{},{},{},{},{},{},{:.2},{:.2},{:.3},{:.4},{:.1},{},{},{},{:.4},{},{}",
+            "{},{},{},{:.6},{},{},{},{},{},{},{},{:.2},{:.2},{:.3},{:.4},{:.1},{},{},{},{:.4},{},{},{:.4},{}",
             self.index,
             self.obstacles,
             c.ticks,
@@ -233,6 +253,8 @@ impl RunRecord {
             c.joint_velocity_limit_ticks,
             c.joint_velocity_ratio_max,
             c.velocity_guard_ticks,
+            c.joint_position_limit_ticks,
+            c.joint_position_excess_max,
             self.error
                 .as_deref()
                 .unwrap_or("")
@@ -432,6 +454,7 @@ mod tests {
 
     fn sample(joint_velocity_ratio: f64, faults: Faults) -> Sample {
         Sample {
+            joint_position_excess: 0.0,
             status: "solved",
             clearance: 0.1,
             output_finite: true,
@@ -492,5 +515,18 @@ mod tests {
         assert!(guarded.failures().is_empty(), "{:?}", guarded.failures());
         sum.add(&guarded.counts);
         assert_eq!(sum.velocity_guard_ticks, 2);
+        let outside = run(vec![
+            Sample {
+                joint_position_excess: 0.02,
+                ..sample(0.1, Faults::default())
+            },
+            sample(0.1, Faults::default()),
+        ]);
+        assert_eq!(outside.counts.joint_position_limit_ticks, 1);
+        assert_eq!(outside.counts.joint_position_excess_max, 0.02);
+        assert_eq!(
+            outside.failures(),
+            ["1 ticks with a joint outside its position range"]
+        );
     }
 }

@@ -60,11 +60,11 @@ pub fn summary(r: &CampaignReport) -> String {
         )
     };
     format!(
-        "campaign seed {}: {} runs{status}, {} ticks; violations {}, non-finite outputs {}, ticks held for a non-finite value {}, ticks without a plan {}, soft-solved {}, at the iteration bound {}, model faults {}, damped model {}, errors {}; tick_us best-of-{} median {:.1} p99 {:.1} max {:.1} ({} over 100 us); solve_us median {:.1} p99 {:.1} max {:.1}; tau_max {:.1} N m (effort ratio {:.3}), tau_rate_max {:.0} N m/s, joint velocity at most {:.2} of its limit ({} ticks above, {} guarded), clearance_min {:.4} m; {} failing runs",
+        "campaign seed {}: {} runs{status}, {} ticks; violations {}, non-finite outputs {}, ticks held for a non-finite value {}, ticks without a plan {}, soft-solved {}, at the iteration bound {}, model faults {}, damped model {}, errors {}; tick_us best-of-{} median {:.1} p99 {:.1} max {:.1} ({} over 100 us); solve_us median {:.1} p99 {:.1} max {:.1}; tau_max {:.1} N m (effort ratio {:.3}), tau_rate_max {:.0} N m/s, joint velocity at most {:.2} of its limit ({} ticks above, {} guarded), {} ticks outside a joint's range (at most {:.3} rad), clearance_min {:.4} m; {} failing runs",
         r.seed, r.runs, c.ticks, r.violations, c.non_finite_outputs, c.non_finite_input_ticks, c.non_solved_ticks, c.soft_solved_ticks,
         c.max_iterations_ticks, c.model_fault_ticks, c.damped_model_ticks, r.errors, r.timing_runs, r.tick_us_best.median,
         r.tick_us_best.p99, r.tick_us_best.max, c.over_budget_ticks, r.solve_us_best.median,
-        r.solve_us_best.p99, r.solve_us_best.max, c.tau_max, c.effort_ratio_max, c.tau_rate_max, c.joint_velocity_ratio_max, c.joint_velocity_limit_ticks, c.velocity_guard_ticks,
+        r.solve_us_best.p99, r.solve_us_best.max, c.tau_max, c.effort_ratio_max, c.tau_rate_max, c.joint_velocity_ratio_max, c.joint_velocity_limit_ticks, c.velocity_guard_ticks, c.joint_position_limit_ticks, c.joint_position_excess_max,
         c.clearance_min, r.failures.len()
     )
 }

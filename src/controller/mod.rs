@@ -178,10 +178,13 @@ impl Faults {
     /// damped inverse (`OperationalSpace::damped`).
     pub const DAMPED_MODEL: Faults = Faults(128);
     /// A joint was beyond its velocity guard's onset: the guard's damping
-    /// was added (`crate::velocity_guard`).
+    /// was added (`crate::joint_guard`).
     pub const VELOCITY_GUARD: Faults = Faults(256);
+    /// A joint was near an end of its range: the guard's spring was added
+    /// (`crate::joint_guard`).
+    pub const POSITION_GUARD: Faults = Faults(512);
     /// Every flag with its name, in bit order.
-    pub const ALL: [(Faults, &'static str); 9] = [
+    pub const ALL: [(Faults, &'static str); 10] = [
         (Faults::NON_FINITE_INPUT, "non_finite_input"),
         (Faults::MODEL, "model"),
         (Faults::STALE_FORCE, "stale_force"),
@@ -191,6 +194,7 @@ impl Faults {
         (Faults::RATE_LIMITED, "rate_limited"),
         (Faults::DAMPED_MODEL, "damped_model"),
         (Faults::VELOCITY_GUARD, "velocity_guard"),
+        (Faults::POSITION_GUARD, "position_guard"),
     ];
 
     /// Any flag set.

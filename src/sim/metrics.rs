@@ -145,6 +145,12 @@ pub struct Metrics {
     /// Largest |tau_i| / effort_i of any joint at any tick (at most 1 when
     /// every joint stays within its own effort limit).
     pub effort_ratio_max: f64,
+    /// Largest |qd_i| / velocity limit_i of the plant's joints (libfranka
+    /// stops the robot above 1).
+    pub joint_velocity_ratio_max: f64,
+    /// How far a plant joint went outside its position range at most (rad;
+    /// 0 within every range).
+    pub joint_position_excess_max: f64,
     /// Ticks with a non-finite command.
     pub non_finite_outputs: usize,
     /// Control periods simulated.
@@ -253,6 +259,14 @@ pub fn compute(id: &str, run: &RunResult, dt: f64) -> Metrics {
         }),
         rate_limited_ticks: samples.iter().filter(|s| s.rate_limited).count(),
         effort_ratio_max: samples.iter().map(|s| s.effort_ratio).fold(0.0, f64::max),
+        joint_velocity_ratio_max: samples
+            .iter()
+            .map(|s| s.joint_velocity_ratio)
+            .fold(0.0, f64::max),
+        joint_position_excess_max: samples
+            .iter()
+            .map(|s| s.joint_position_excess)
+            .fold(0.0, f64::max),
         non_finite_outputs: samples.iter().filter(|s| !s.output_finite).count(),
         samples: samples.len(),
     }

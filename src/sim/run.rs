@@ -70,6 +70,10 @@ pub struct Sample {
     /// velocity (Panda; libfranka stops the robot above 1). 0 for the
     /// double integrator.
     pub joint_velocity_ratio: f64,
+    /// How far the plant's joint furthest outside its position range is
+    /// beyond it (rad; 0 within every range; libfranka stops the robot
+    /// above 0). 0 for the double integrator.
+    pub joint_position_excess: f64,
     /// Commanded torques of the six driven joints (N m; zeros for the
     /// double integrator).
     pub tau: [f64; 6],
@@ -280,10 +284,9 @@ pub fn panda_controller<S: MpcQp + Default>(
     };
     let mut controller = PandaController::new(controller_model, mpc, rotational, orientation);
     controller.torque_rate_limit = s.torque_rate_limit;
-    (
-        controller.velocity_guard.time_constant,
-        controller.velocity_guard.onset,
-    ) = s.velocity_guard;
+    let guard = &mut controller.joint_guard;
+    (guard.time_constant, guard.onset) = s.velocity_guard;
+    (guard.zone, guard.frequency) = s.position_guard;
     // the ramp goes with the PVI QP's rate rows; the baseline is only clamped
     if s.controller == ControllerKind::Pvi {
         controller.f_mod_rate_share = F_MOD_RATE_SHARE;
@@ -410,6 +413,7 @@ fn simulate_di2d(s: &Scenario, with_obstacles: bool, pace: Pace) -> Result<RunRe
             tau_max: 0.0,
             effort_ratio: 0.0,
             joint_velocity_ratio: 0.0,
+            joint_position_excess: 0.0,
             tau: [0.0; 6],
             tau_rate: [0.0; 6],
             tau_applied: [0.0; 6],

@@ -3,10 +3,13 @@
 //! user copies one and changes it.
 
 use crate::barrier::{BarrierForm, Linearisation};
+use crate::joint_guard::{
+    POSITION_GUARD_FREQUENCY, POSITION_GUARD_ZONE, VELOCITY_GUARD_ONSET,
+    VELOCITY_GUARD_TIME_CONSTANT,
+};
 use crate::panda::InertialSet;
 use crate::prediction::Predictor;
 use crate::sim::friction::Friction;
-use crate::velocity_guard::{VELOCITY_GUARD_ONSET, VELOCITY_GUARD_TIME_CONSTANT};
 use serde::Deserialize;
 
 /// Which plant and controller dimension.
@@ -197,6 +200,12 @@ struct File {
     /// The fraction of each joint's velocity limit where the guard starts
     /// (default `VELOCITY_GUARD_ONSET`).
     velocity_guard_onset: Option<f64>,
+    /// Width of the zone before each end of a joint's range where the
+    /// position guard acts (rad; default `POSITION_GUARD_ZONE`; 0 turns it off).
+    position_guard_zone: Option<f64>,
+    /// Natural frequency of the position guard's spring (rad/s; default
+    /// `POSITION_GUARD_FREQUENCY`).
+    position_guard_frequency: Option<f64>,
     /// The MPC's horizon N (stages; default the solver's, 10).
     horizon: Option<usize>,
     reference: ReferenceSpec,
@@ -268,8 +277,10 @@ pub struct Scenario {
     /// Time constant of the joint-velocity measurement's filter (s; 0: none).
     pub velocity_filter: f64,
     /// The joint-velocity guard's time constant (s; 0: off) and onset (a
-    /// fraction of each joint's limit; `crate::velocity_guard`).
+    /// fraction of each joint's limit; `crate::joint_guard`).
     pub velocity_guard: (f64, f64),
+    /// The position guard's zone (rad; 0: off) and frequency (rad/s).
+    pub position_guard: (f64, f64),
     /// The MPC's horizon (stages); `None`: the solver's default (10).
     pub horizon: Option<usize>,
     /// The reference trajectory.
@@ -519,6 +530,11 @@ impl Scenario {
                     .unwrap_or(VELOCITY_GUARD_TIME_CONSTANT),
                 f.velocity_guard_onset.unwrap_or(VELOCITY_GUARD_ONSET),
             ),
+            position_guard: (
+                f.position_guard_zone.unwrap_or(POSITION_GUARD_ZONE),
+                f.position_guard_frequency
+                    .unwrap_or(POSITION_GUARD_FREQUENCY),
+            ),
             horizon: f.horizon,
             reference: f.reference,
             obstacles: f.obstacles,
@@ -580,6 +596,22 @@ fn check_numbers(f: &File) -> Result<(), String> {
     {
         return Err(format!(
             "velocity_guard_onset: must be a fraction of the joints' velocity limits in (0, 1], found {v}"
+        ));
+    }
+    if let Some(v) = f
+        .position_guard_zone
+        .filter(|v| !(v.is_finite() && (0.0..=1.0).contains(v)))
+    {
+        return Err(format!(
+            "position_guard_zone: must be a width in [0, 1] rad (0 turns the guard off), found {v}"
+        ));
+    }
+    if let Some(v) = f
+        .position_guard_frequency
+        .filter(|v| !(v.is_finite() && *v > 0.0 && *v <= 100.0))
+    {
+        return Err(format!(
+            "position_guard_frequency: must be a frequency in (0, 100] rad/s, found {v}"
         ));
     }
     if let Some(n) = f.horizon {

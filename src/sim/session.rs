@@ -25,6 +25,8 @@ pub struct PandaSession<S: MpcQp> {
     interface: TorqueInterface<6>,
     efforts: [f64; 6],
     joint_velocity_limits: [f64; 6],
+    /// Each joint's position range (rad).
+    joint_ranges: [(f64, f64); 6],
     noise: pvi_stats::Rng,
     held_force: Option<Vector3<f64>>,
     previous_command: SVector<f64, 6>,
@@ -40,6 +42,8 @@ impl<S: MpcQp + Default> PandaSession<S> {
         let params = PandaParams::load(s.inertials)?;
         let efforts: [f64; 6] = std::array::from_fn(|i| params.joints[i].effort);
         let joint_velocity_limits: [f64; 6] = std::array::from_fn(|i| params.joints[i].velocity);
+        let joint_ranges =
+            std::array::from_fn(|i| (params.joints[i].lower, params.joints[i].upper));
         let mut interface = TorqueInterface::new(efforts);
         interface.limit_rate = s.interface_limit_rate;
         let session = PandaSession {
@@ -49,6 +53,7 @@ impl<S: MpcQp + Default> PandaSession<S> {
             interface,
             efforts,
             joint_velocity_limits,
+            joint_ranges,
             noise: pvi_stats::Rng::new(s.seed),
             held_force: None,
             previous_command: SVector::zeros(),
@@ -134,6 +139,7 @@ impl<S: MpcQp> PandaSession<S> {
             tau_max: tick.tau.amax(),
             effort_ratio: largest_ratio(&tick.tau, &self.efforts),
             joint_velocity_ratio: largest_ratio(qd, &self.joint_velocity_limits),
+            joint_position_excess: largest_excess(q, &self.joint_ranges),
             output_finite: tick.tau.iter().all(|v| v.is_finite()),
             tau: tick.tau.into(),
             tau_rate: ((command - self.previous_command).abs() / s.control_period).into(),
@@ -162,6 +168,14 @@ impl<S: MpcQp> PandaSession<S> {
             pace,
         }
     }
+}
+
+/// max_i of how far q_i is outside [lower_i, upper_i] (0 within every range).
+fn largest_excess(q: &SVector<f64, 6>, ranges: &[(f64, f64); 6]) -> f64 {
+    q.iter()
+        .zip(ranges)
+        .map(|(x, (lower, upper))| (lower - x).max(x - upper))
+        .fold(0.0, f64::max)
 }
 
 /// max_i |v_i| / limit_i: at most 1 when every joint is within its limit.
