@@ -17,16 +17,19 @@
 //!   with `time_constant` T:
 //!   `tau_i = -(qd_i - clamp(qd_i, -a qd_max_i, a qd_max_i)) / ((M^-1)_ii T)`.
 //! - **Position.** Within `zone` of a range's end a critically damped
-//!   spring of natural frequency w pushes back, its damping acting on the
-//!   velocity toward the end only, so that a joint leaving the zone is not
-//!   held: `tau_i = -(w^2 e_i + 2 w v_i) / (M^-1)_ii`, e_i the depth into
-//!   the zone (positive at the upper end, negative at the lower) and v_i
-//!   the part of qd_i toward that end (zero when the joint moves away).
+//!   spring of natural frequency w pushes back:
+//!   `tau_i = -(k_i e_i + 2 sqrt(k_i / (M^-1)_ii) qd_i)`, e_i the depth
+//!   into the zone (positive at the upper end, negative at the lower) and
+//!   k_i = w^2 / (M^-1)_ii, raised to `min_stiffness` for a light joint
+//!   (a wrist's spring at w alone gives way to the rotational impedance's
+//!   steady pull) but never past a natural frequency of 2 w. The damping
+//!   acts both ways: a spring damped on the approach only launches a joint
+//!   that starts deep in its zone out of it at w e.
 //!
 //! With every joint engaged the rates of M^-1 K are at most 6 times a lone
 //! joint's (the Jacobi-scaled M^-1 has unit diagonal and trace 6): at the
-//! defaults 6 dt / T = 0.6 and 6 * 2 w dt = 0.24 for a 1 ms tick, inside the
-//! explicit step's bound of 2. Along a singular direction u the velocity
+//! defaults 6 dt / T = 0.6 and, at the highest natural frequency 2 w,
+//! 6 * 4 w dt = 0.48 for a 1 ms tick, inside the explicit step's bound of 2. Along a singular direction u the velocity
 //! part is a Cartesian damping of about d / s^2 (docs/campaign.md, item
 //! 10): the price of staying within the joints' limits near a singularity,
 //! paid only there.
@@ -45,8 +48,13 @@ pub struct JointGuard {
     /// Width (rad) of the zone before each end of a joint's range where the
     /// position part acts; 0 turns it off.
     pub zone: f64,
-    /// Natural frequency (rad/s) of the position part's spring.
+    /// Natural frequency (rad/s) of the position part's spring, for the
+    /// joint's inertia.
     pub frequency: f64,
+    /// The least stiffness (N m/rad) of the position part's spring: a light
+    /// joint's spring at `frequency` alone would give way to a steady pull
+    /// (the rotational impedance's on the wrist).
+    pub min_stiffness: f64,
     /// Each joint's velocity limit (rad/s).
     pub velocity_limits: [f64; 6],
     /// Each joint's position range (rad).
@@ -64,6 +72,9 @@ pub const POSITION_GUARD_ZONE: f64 = 0.2;
 
 /// `JointGuard::frequency` by default (rad/s).
 pub const POSITION_GUARD_FREQUENCY: f64 = 20.0;
+
+/// `JointGuard::min_stiffness` by default (N m/rad).
+pub const POSITION_GUARD_MIN_STIFFNESS: f64 = 20.0;
 
 /// What the guard added in one tick.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -85,6 +96,7 @@ impl JointGuard {
             time_constant: VELOCITY_GUARD_TIME_CONSTANT,
             zone: POSITION_GUARD_ZONE,
             frequency: POSITION_GUARD_FREQUENCY,
+            min_stiffness: POSITION_GUARD_MIN_STIFFNESS,
             velocity_limits,
             ranges,
         }
@@ -102,29 +114,32 @@ impl JointGuard {
         })
     }
 
-    /// The position part's acceleration demand per joint (rad/s^2, before
-    /// the inertia): a spring on the depth e into the zone at either end and
-    /// a damper on the velocity toward that end.
-    fn position_demand(&self, q: &SVector<f64, 6>, qd: &SVector<f64, 6>) -> SVector<f64, 6> {
+    /// Each joint's depth into a position zone (rad): positive at the upper
+    /// end, negative at the lower, zero outside both or when the part is off.
+    fn depths(&self, q: &SVector<f64, 6>) -> SVector<f64, 6> {
         if self.zone.is_nan() || self.zone <= 0.0 {
             return SVector::zeros();
         }
-        let w = self.frequency;
         SVector::from_fn(|i, _| {
             let (lower, upper) = self.ranges[i];
-            let depth =
-                (q[i] - (upper - self.zone)).max(0.0) + (q[i] - (lower + self.zone)).min(0.0);
-            if depth == 0.0 {
-                return 0.0;
-            }
-            // toward the end: the sign of depth
-            let toward = if depth > 0.0 {
-                qd[i].max(0.0)
-            } else {
-                qd[i].min(0.0)
-            };
-            -(w * w * depth + 2.0 * w * toward)
+            (q[i] - (upper - self.zone)).max(0.0) + (q[i] - (lower + self.zone)).min(0.0)
         })
+    }
+
+    /// The position part's torque on a joint at `depth` into its zone with
+    /// velocity `qd` and (M^-1)_ii `compliance`: a spring of stiffness
+    /// max(w^2 / compliance, `min_stiffness`), its natural frequency held
+    /// at most 2 w, critically damped for the joint's inertia.
+    fn position_torque(&self, depth: f64, qd: f64, compliance: f64) -> f64 {
+        if depth == 0.0 {
+            return 0.0;
+        }
+        let w = self.frequency;
+        let stiffness = (w * w / compliance)
+            .max(self.min_stiffness)
+            .min(4.0 * w * w / compliance);
+        let damping = 2.0 * (stiffness / compliance).sqrt();
+        -(stiffness * depth + damping * qd)
     }
 
     /// The guard's torque at joint state (q, qd) with mass matrix `mass`, or
@@ -136,22 +151,28 @@ impl JointGuard {
         q: &SVector<f64, 6>,
         qd: &SVector<f64, 6>,
     ) -> Option<GuardTorque> {
-        let from_velocity = self.velocity_demand(qd);
-        let from_position = self.position_demand(q, qd);
-        let demand = from_velocity + from_position;
-        // a NaN state gives a NaN demand, which this test also refuses
-        if !demand.iter().any(|a| *a != 0.0) || !demand.iter().all(|a| a.is_finite()) {
-            return None;
-        }
-        if !mass.iter().all(|m| m.is_finite()) {
+        let demand = self.velocity_demand(qd);
+        let depth = self.depths(q);
+        let velocity = demand.iter().any(|a| *a != 0.0);
+        let position = depth.iter().any(|d| *d != 0.0);
+        // a non-finite state gives a non-finite demand or depth, refused here
+        let finite = demand
+            .iter()
+            .chain(depth.iter())
+            .chain(qd.iter())
+            .all(|v| v.is_finite());
+        if !(velocity || position) || !finite || !mass.iter().all(|m| m.is_finite()) {
             return None;
         }
         let inverse = Cholesky::new(*mass)?.inverse();
-        let tau = SVector::<f64, 6>::from_fn(|i, _| demand[i] / inverse[(i, i)]);
+        let tau = SVector::<f64, 6>::from_fn(|i, _| {
+            let compliance = inverse[(i, i)];
+            demand[i] / compliance + self.position_torque(depth[i], qd[i], compliance)
+        });
         tau.iter().all(|t| t.is_finite()).then_some(GuardTorque {
             tau,
-            velocity: from_velocity.iter().any(|a| *a != 0.0),
-            position: from_position.iter().any(|a| *a != 0.0),
+            velocity,
+            position,
         })
     }
 }
@@ -202,11 +223,16 @@ mod tests {
     }
 
     #[test]
-    fn inside_a_zone_a_spring_pushes_back_and_damps_only_the_approach() {
+    fn inside_a_zone_a_critically_damped_spring_pushes_back() {
         let g = guard();
         let m = mass();
         let minv = m.try_inverse().unwrap();
-        let w = g.frequency;
+        let c = minv[(2, 2)];
+        // the stiffness the rule gives joint 2, and its damping
+        let k = (g.frequency * g.frequency / c)
+            .max(g.min_stiffness)
+            .min(4.0 * g.frequency * g.frequency / c);
+        let d = 2.0 * (k / c).sqrt();
         // joint 2 is 0.05 into its upper zone (zone starts at 1.8)
         let mut q = SVector::<f64, 6>::zeros();
         q[2] = 1.85;
@@ -214,17 +240,32 @@ mod tests {
         qd[2] = 0.3;
         let t = g.torque(&m, &q, &qd).unwrap();
         assert!(t.position && !t.velocity);
-        let a = (minv * t.tau)[2];
-        assert!((a + w * w * 0.05 + 2.0 * w * 0.3).abs() < 1e-9, "{a}");
-        // leaving the zone: the spring only
+        for i in [0, 1, 3, 4, 5] {
+            assert_eq!(t.tau[i], 0.0);
+        }
+        assert!((t.tau[2] + k * 0.05 + d * 0.3).abs() < 1e-9, "{}", t.tau[2]);
+        // leaving the zone: damped too
         qd[2] = -0.3;
-        let a = (minv * g.torque(&m, &q, &qd).unwrap().tau)[2];
-        assert!((a + w * w * 0.05).abs() < 1e-9, "{a}");
+        let tau = g.torque(&m, &q, &qd).unwrap().tau[2];
+        assert!((tau + k * 0.05 - d * 0.3).abs() < 1e-9, "{tau}");
         // the lower end pushes the other way
         q[2] = -1.9;
-        qd[2] = -0.2;
-        let a = (minv * g.torque(&m, &q, &qd).unwrap().tau)[2];
-        assert!((a - (w * w * 0.1 + 2.0 * w * 0.2)).abs() < 1e-9, "{a}");
+        qd[2] = 0.0;
+        let tau = g.torque(&m, &q, &qd).unwrap().tau[2];
+        assert!((tau - k * 0.1).abs() < 1e-9, "{tau}");
+    }
+
+    #[test]
+    fn a_light_joint_gets_the_least_stiffness_and_a_heavy_one_its_frequency() {
+        let g = guard();
+        let w2 = g.frequency * g.frequency;
+        // (M^-1)_ii: a light joint (w^2 c below the least stiffness), a
+        // heavy one, and one so light that 2 w caps it
+        let (light, heavy, lightest) = (w2 / 10.0, 0.5, 4.0 * w2 / g.min_stiffness * 2.0);
+        let spring = |c: f64| -g.position_torque(0.1, 0.0, c) / 0.1;
+        assert!((spring(light) - g.min_stiffness).abs() < 1e-9);
+        assert!((spring(heavy) - w2 / heavy).abs() < 1e-9);
+        assert!((spring(lightest) - 4.0 * w2 / lightest).abs() < 1e-9);
     }
 
     #[test]
