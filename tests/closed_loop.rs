@@ -6,9 +6,7 @@ use pvi::sim::scenario::BUILT_IN;
 use pvi::sim::{run, run_timed, Pace, Scenario};
 
 fn run_metrics(id: &str) -> pvi::sim::metrics::Metrics {
-    let s = Scenario::load(id).expect("built-in scenario");
-    let r = run(&s).expect("runs");
-    metrics(&s, &r)
+    run_with(id, "")
 }
 
 #[test]
@@ -60,22 +58,21 @@ fn fastest_joint(r: &pvi::sim::RunResult) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The metrics of built-in scenario `id` with the scenario lines `extra` added.
+fn run_with(id: &str, extra: &str) -> pvi::sim::metrics::Metrics {
+    let text = BUILT_IN.iter().find(|(name, _)| *name == id).unwrap().1;
+    let text = text.replace("robot = \"panda\"", &format!("robot = \"panda\"\n{extra}"));
+    let s = Scenario::parse(&text, "s.toml").unwrap();
+    metrics(&s, &run(&s).expect("runs"))
+}
+
 #[test]
 fn the_position_guard_keeps_joint_3_within_its_range_on_the_guidance_path() {
     // holding the flange's orientation over guidance-pvi's path winds joint 3
-    let text = BUILT_IN
-        .iter()
-        .find(|(id, _)| *id == "guidance-pvi")
-        .unwrap()
-        .1;
-    let deepest = |extra: &str| {
-        let text = text.replace("robot = \"panda\"", &format!("robot = \"panda\"\n{extra}"));
-        let s = Scenario::parse(&text, "guidance-pvi.toml").unwrap();
-        let r = run(&s).expect("runs");
-        metrics(&s, &r).joint_position_excess_max
-    };
+    let deepest = |extra| run_with("guidance-pvi", extra).joint_position_excess_max;
     let (with, without) = (deepest(""), deepest("position_guard_zone = 0"));
     println!("joint beyond its range by {with:.3} rad guarded, {without:.3} without");
+    // measured 2026-12-24: 0 guarded, 0.157 without
     assert!(
         without > 0.05,
         "the path no longer needs the guard: {without}"
@@ -86,22 +83,8 @@ fn the_position_guard_keeps_joint_3_within_its_range_on_the_guidance_path() {
 #[test]
 fn the_velocity_guard_keeps_joints_1_and_3_within_their_limits_near_q2_0() {
     // force-pred passes q2 = -0.2, where the axes of joints 1 and 3 line up
-    let text = BUILT_IN
-        .iter()
-        .find(|(id, _)| *id == "force-pred")
-        .unwrap()
-        .1;
-    let guarded = Scenario::parse(text, "force-pred.toml").unwrap();
-    let unguarded = Scenario::parse(
-        &text.replace(
-            "robot = \"panda\"",
-            "robot = \"panda\"\nvelocity_guard_time_constant = 0",
-        ),
-        "force-pred.toml",
-    )
-    .unwrap();
-    let fastest = |s: &Scenario| fastest_joint(&run(s).expect("runs"));
-    let (with, without) = (fastest(&guarded), fastest(&unguarded));
+    let fastest = |extra| run_with("force-pred", extra).joint_velocity_ratio_max;
+    let (with, without) = (fastest(""), fastest("velocity_guard_time_constant = 0"));
     println!("fastest joint over its limit: {with:.3} guarded, {without:.3} without");
     // measured 2026-12-24: 0.56 guarded, 1.16 without
     assert!(

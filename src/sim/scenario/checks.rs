@@ -53,29 +53,31 @@ pub(super) fn check_numbers(f: &File) -> Result<(), String> {
             ));
         }
     }
-    if let Some(v) = f
-        .velocity_guard_onset
-        .filter(|v| !(v.is_finite() && *v > 0.0 && *v <= 1.0))
-    {
-        return Err(format!(
-            "velocity_guard_onset: must be a fraction of the joints' velocity limits in (0, 1], found {v}"
-        ));
-    }
-    if let Some(v) = f
-        .position_guard_zone
-        .filter(|v| !(v.is_finite() && (0.0..=1.0).contains(v)))
-    {
-        return Err(format!(
-            "position_guard_zone: must be a width in [0, 1] rad (0 turns the guard off), found {v}"
-        ));
-    }
-    if let Some(v) = f
-        .position_guard_frequency
-        .filter(|v| !(v.is_finite() && *v > 0.0 && *v <= 100.0))
-    {
-        return Err(format!(
-            "position_guard_frequency: must be a frequency in (0, 100] rad/s, found {v}"
-        ));
+    // the keys with a range of their own: (key, value, in range, the range)
+    let bounded: [(&str, Option<f64>, fn(f64) -> bool, &str); 3] = [
+        (
+            "velocity_guard_onset",
+            f.velocity_guard_onset,
+            |v| v > 0.0 && v <= 1.0,
+            "a fraction of the joints' velocity limits in (0, 1]",
+        ),
+        (
+            "position_guard_zone",
+            f.position_guard_zone,
+            |v| (0.0..=1.0).contains(&v),
+            "a width in [0, 1] rad (0 turns the guard off)",
+        ),
+        (
+            "position_guard_frequency",
+            f.position_guard_frequency,
+            |v| v > 0.0 && v <= 100.0,
+            "a frequency in (0, 100] rad/s",
+        ),
+    ];
+    for (key, v, in_range, range) in bounded {
+        if let Some(v) = v.filter(|v| !(v.is_finite() && in_range(*v))) {
+            return Err(format!("{key}: must be {range}, found {v}"));
+        }
     }
     if let Some(n) = f.horizon {
         if !HORIZONS.contains(&n) {
