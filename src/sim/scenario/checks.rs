@@ -4,6 +4,10 @@
 use super::{FaultSpec, File, HORIZONS};
 use crate::sim::friction::Friction;
 
+/// A key with a range of its own: its name, its value, the test of the
+/// range, and the range in words.
+type BoundedKey<'a> = (&'a str, Option<f64>, fn(f64) -> bool, &'a str);
+
 /// `value` as one of `options`, else an error that names the key and every option.
 pub(super) fn choice<T: Copy>(
     key: &str,
@@ -53,8 +57,7 @@ pub(super) fn check_numbers(f: &File) -> Result<(), String> {
             ));
         }
     }
-    // the keys with a range of their own: (key, value, in range, the range)
-    let bounded: [(&str, Option<f64>, fn(f64) -> bool, &str); 3] = [
+    let bounded: [BoundedKey; 3] = [
         (
             "velocity_guard_onset",
             f.velocity_guard_onset,
