@@ -77,8 +77,8 @@ fn run_one(
 
 fn print_metrics(m: &Metrics) -> String {
     format!(
-        "{}: d_min {:.4} m, final_error {:.4} m, t_dur {:.2} s, deviation {:.2} s (from {}), stall {:.2} s, mae_position {:.4} m ([0, 10] s: {:.4} m), min_h {:.3e}, violations {}, solve_us median {:.1} p99 {:.1} max {:.1}, tick_us median {:.1} p99 {:.1} max {:.1}, best of {} runs (pace {}): tick_us median {:.1} p99 {:.1} max {:.1}, iterations_max {}, non_solved {} (soft {}), faults {} {:?}",
-        m.id, m.d_min, m.final_error, m.t_dur, m.deviation_s, m.deviation_start_s.map_or_else(|| "-".to_owned(), |t| format!("{t:.3} s")), m.stall_s, m.mae_position, m.mae_position_window, m.min_h, m.violations, m.solve_us.median, m.solve_us.p99, m.solve_us.max, m.tick_us.median, m.tick_us.p99, m.tick_us.max, m.timing_runs, m.pace, m.tick_us_best.median, m.tick_us_best.p99, m.tick_us_best.max, m.iterations_max, m.non_solved, m.soft_solved, m.faults, m.fault_ticks
+        "{}: d_min {:.4} m, final_error {:.4} m, t_dur {:.2} s, deviation {:.2} s (from {}), stall {:.2} s, mae_position {:.4} m ([0, 10] s: {:.4} m), min_h {:.3e}, violations {}, joint velocity at most {:.2} of its limit, joints at most {:.3} rad outside their ranges, solve_us median {:.1} p99 {:.1} max {:.1}, tick_us median {:.1} p99 {:.1} max {:.1}, best of {} runs (pace {}): tick_us median {:.1} p99 {:.1} max {:.1}, iterations_max {}, non_solved {} (soft {}), faults {} {:?}",
+        m.id, m.d_min, m.final_error, m.t_dur, m.deviation_s, m.deviation_start_s.map_or_else(|| "-".to_owned(), |t| format!("{t:.3} s")), m.stall_s, m.mae_position, m.mae_position_window, m.min_h, m.violations, m.joint_velocity_ratio_max, m.joint_position_excess_max, m.solve_us.median, m.solve_us.p99, m.solve_us.max, m.tick_us.median, m.tick_us.p99, m.tick_us.max, m.timing_runs, m.pace, m.tick_us_best.median, m.tick_us_best.p99, m.tick_us_best.max, m.iterations_max, m.non_solved, m.soft_solved, m.faults, m.fault_ticks
     )
 }
 
