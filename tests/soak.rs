@@ -44,6 +44,8 @@ fn a_short_soak_logs_every_tick_and_every_minute() {
     for r in &rows {
         // no plan missing, no violation, every tick solved within the bound
         assert_eq!((r[8], r[10], r[11]), (0.0, 0.0, 0.0), "{minutes}");
+        // every joint within its velocity limit and its range
+        assert!(r[15] <= 1.0 && r[16] == 0.0, "{minutes}");
     }
     assert!(
         stdout.contains("90000 ticks, 0 violation samples"),

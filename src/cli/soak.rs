@@ -60,10 +60,10 @@ pub fn run(args: SoakArgs) -> Result<String, String> {
     if let Some(mut f) = file {
         f.flush().map_err(|e| e.to_string())?;
     }
-    let mut csv = String::from("minute,ticks,tick_us_median,tick_us_p99,tick_us_max,solve_us_median,solve_us_p99,solve_us_max,non_solved,soft_solved,max_iterations,violations,clearance_min,tracking_rms,f_mod_max\n");
+    let mut csv = String::from("minute,ticks,tick_us_median,tick_us_p99,tick_us_max,solve_us_median,solve_us_p99,solve_us_max,non_solved,soft_solved,max_iterations,violations,clearance_min,tracking_rms,f_mod_max,joint_velocity_ratio_max,joint_position_excess_max\n");
     for m in &minutes {
         csv.push_str(&format!(
-            "{},{},{:.2},{:.2},{:.2},{:.2},{:.2},{:.2},{},{},{},{},{:.6},{:.6},{:.3}\n",
+            "{},{},{:.2},{:.2},{:.2},{:.2},{:.2},{:.2},{},{},{},{},{:.6},{:.6},{:.3},{:.4},{:.4}\n",
             m.minute,
             m.ticks,
             m.tick_us[0],
@@ -78,7 +78,9 @@ pub fn run(args: SoakArgs) -> Result<String, String> {
             m.violations,
             m.clearance_min,
             m.tracking_rms,
-            m.f_mod_max
+            m.f_mod_max,
+            m.joint_velocity_ratio_max,
+            m.joint_position_excess_max
         ));
     }
     let csv_path = dir.join("minutes.csv");

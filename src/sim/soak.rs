@@ -83,6 +83,10 @@ pub struct Minute {
     pub tracking_rms: f64,
     /// Largest |F_mod| (N).
     pub f_mod_max: f64,
+    /// Largest |qd_i| / velocity limit_i of the plant's joints.
+    pub joint_velocity_ratio_max: f64,
+    /// How far a plant joint went outside its range at most (rad).
+    pub joint_position_excess_max: f64,
 }
 
 fn three(values: &[f64]) -> [f64; 3] {
@@ -116,6 +120,14 @@ impl Minute {
                 .fold(f64::INFINITY, f64::min),
             tracking_rms: (squared / samples.len().max(1) as f64).sqrt(),
             f_mod_max: samples.iter().map(|s| norm(s.f_mod)).fold(0.0, f64::max),
+            joint_velocity_ratio_max: samples
+                .iter()
+                .map(|s| s.joint_velocity_ratio)
+                .fold(0.0, f64::max),
+            joint_position_excess_max: samples
+                .iter()
+                .map(|s| s.joint_position_excess)
+                .fold(0.0, f64::max),
         }
     }
 }
@@ -158,13 +170,14 @@ pub fn run(minutes: f64, log: &mut Option<&mut dyn FnMut(&str)>) -> Result<Vec<M
 
 /// The minutes as a Markdown table.
 pub fn table(minutes: &[Minute]) -> String {
-    let mut t = String::from("| minute | ticks | tick us med / p99 / max | solve us med / p99 / max | no plan | soft | at bound | violations | clearance min [mm] | tracking RMS [mm] | max F_mod [N] |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+    let mut t = String::from("| minute | ticks | tick us med / p99 / max | solve us med / p99 / max | no plan | soft | at bound | violations | clearance min [mm] | tracking RMS [mm] | max F_mod [N] | joint velocity / limit | outside a range [rad] |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for m in minutes {
         let _ = writeln!(
             t,
-            "| {} | {} | {:.1} / {:.1} / {:.1} | {:.1} / {:.1} / {:.1} | {} | {} | {} | {} | {:.1} | {:.2} | {:.1} |",
+            "| {} | {} | {:.1} / {:.1} / {:.1} | {:.1} / {:.1} / {:.1} | {} | {} | {} | {} | {:.1} | {:.2} | {:.1} | {:.2} | {:.3} |",
             m.minute, m.ticks, m.tick_us[0], m.tick_us[1], m.tick_us[2], m.solve_us[0], m.solve_us[1], m.solve_us[2],
-            m.non_solved, m.soft_solved, m.max_iterations, m.violations, m.clearance_min * 1e3, m.tracking_rms * 1e3, m.f_mod_max
+            m.non_solved, m.soft_solved, m.max_iterations, m.violations, m.clearance_min * 1e3, m.tracking_rms * 1e3, m.f_mod_max,
+            m.joint_velocity_ratio_max, m.joint_position_excess_max
         );
     }
     t
