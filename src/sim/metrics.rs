@@ -167,6 +167,12 @@ fn mean(values: impl Iterator<Item = f64>) -> f64 {
     sum / count.max(1) as f64
 }
 
+/// The largest `value` over `samples` (0 for none: every quantity it serves
+/// is at least 0).
+pub fn largest(samples: &[Sample], value: impl Fn(&Sample) -> f64) -> f64 {
+    samples.iter().map(value).fold(0.0, f64::max)
+}
+
 /// Metrics of a run at control period `dt`.
 pub fn compute(id: &str, run: &RunResult, dt: f64) -> Metrics {
     let samples = &run.samples[..];
@@ -252,21 +258,15 @@ pub fn compute(id: &str, run: &RunResult, dt: f64) -> Metrics {
         soft_solved: run.soft_solved,
         faults: samples.iter().filter(|s| s.faults.any()).count(),
         fault_ticks,
-        tau_max: samples.iter().map(|s| s.tau_max).fold(0.0, f64::max),
+        tau_max: largest(samples, |s| s.tau_max),
         tau_rate_max: samples.iter().flat_map(|s| s.tau_rate).fold(0.0, f64::max),
         tau_rate_max_per_joint: std::array::from_fn(|i| {
             samples.iter().map(|s| s.tau_rate[i]).fold(0.0, f64::max)
         }),
         rate_limited_ticks: samples.iter().filter(|s| s.rate_limited).count(),
-        effort_ratio_max: samples.iter().map(|s| s.effort_ratio).fold(0.0, f64::max),
-        joint_velocity_ratio_max: samples
-            .iter()
-            .map(|s| s.joint_velocity_ratio)
-            .fold(0.0, f64::max),
-        joint_position_excess_max: samples
-            .iter()
-            .map(|s| s.joint_position_excess)
-            .fold(0.0, f64::max),
+        effort_ratio_max: largest(samples, |s| s.effort_ratio),
+        joint_velocity_ratio_max: largest(samples, |s| s.joint_velocity_ratio),
+        joint_position_excess_max: largest(samples, |s| s.joint_position_excess),
         non_finite_outputs: samples.iter().filter(|s| !s.output_finite).count(),
         samples: samples.len(),
     }

@@ -4,6 +4,7 @@
 //! 20 s, summarised minute by minute, so that drift (tracking error,
 //! timing, solver outcomes growing over time) shows in the table.
 
+use super::metrics::largest;
 use super::run::{run_in_chunks, Sample};
 use super::{Scenario, SimError};
 use pvi_stats::Summary;
@@ -120,14 +121,8 @@ impl Minute {
                 .fold(f64::INFINITY, f64::min),
             tracking_rms: (squared / samples.len().max(1) as f64).sqrt(),
             f_mod_max: samples.iter().map(|s| norm(s.f_mod)).fold(0.0, f64::max),
-            joint_velocity_ratio_max: samples
-                .iter()
-                .map(|s| s.joint_velocity_ratio)
-                .fold(0.0, f64::max),
-            joint_position_excess_max: samples
-                .iter()
-                .map(|s| s.joint_position_excess)
-                .fold(0.0, f64::max),
+            joint_velocity_ratio_max: largest(samples, |s| s.joint_velocity_ratio),
+            joint_position_excess_max: largest(samples, |s| s.joint_position_excess),
         }
     }
 }
