@@ -29,10 +29,11 @@
 //! With every joint engaged the rates of M^-1 K are at most 6 times a lone
 //! joint's (the Jacobi-scaled M^-1 has unit diagonal and trace 6): at the
 //! defaults 6 dt / T = 0.6 and, at the highest natural frequency 2 w,
-//! 6 * 4 w dt = 0.48 for a 1 ms tick, inside the explicit step's bound of 2. Along a singular direction u the velocity
-//! part is a Cartesian damping of about d / s^2 (docs/campaign.md, item
-//! 10): the price of staying within the joints' limits near a singularity,
-//! paid only there.
+//! 6 * 4 w dt = 0.48 for a 1 ms tick, inside the explicit step's bound of
+//! 2. Along a singular direction u a joint damping d acts on the flange as
+//! a Cartesian damping of about d / s^2 (docs/campaign.md, item 10): the
+//! price of staying within the joints' limits near a singularity, paid
+//! only there.
 
 use nalgebra::{Cholesky, SMatrix, SVector};
 
@@ -155,13 +156,13 @@ impl JointGuard {
         let depth = self.depths(q);
         let velocity = demand.iter().any(|a| *a != 0.0);
         let position = depth.iter().any(|d| *d != 0.0);
-        // a non-finite state gives a non-finite demand or depth, refused here
-        let finite = demand
+        // a non-finite state or mass gives no torque (f64::max would hide a NaN q)
+        let finite = q
             .iter()
-            .chain(depth.iter())
             .chain(qd.iter())
+            .chain(mass.iter())
             .all(|v| v.is_finite());
-        if !(velocity || position) || !finite || !mass.iter().all(|m| m.is_finite()) {
+        if !(velocity || position) || !finite {
             return None;
         }
         let inverse = Cholesky::new(*mass)?.inverse();
@@ -278,6 +279,9 @@ mod tests {
         let mut q = SVector::<f64, 6>::zeros();
         q[1] = f64::INFINITY;
         assert_eq!(g.torque(&mass(), &q, &SVector::zeros()), None);
+        // a NaN angle with a joint beyond its velocity onset
+        q[1] = f64::NAN;
+        assert_eq!(g.torque(&mass(), &q, &fast), None);
         let mut m = mass();
         m[(1, 1)] = f64::INFINITY;
         assert_eq!(g.torque(&m, &SVector::zeros(), &fast), None);

@@ -72,7 +72,7 @@ fn the_position_guard_keeps_joint_3_within_its_range_on_the_guidance_path() {
     let deepest = |extra| run_with("guidance-pvi", extra).joint_position_excess_max;
     let (with, without) = (deepest(""), deepest("position_guard_zone = 0"));
     println!("joint beyond its range by {with:.3} rad guarded, {without:.3} without");
-    // measured 2026-12-24: 0 guarded, 0.157 without
+    // docs/campaign.md, item 11, gives both figures
     assert!(
         without > 0.05,
         "the path no longer needs the guard: {without}"
@@ -86,7 +86,7 @@ fn the_velocity_guard_keeps_joints_1_and_3_within_their_limits_near_q2_0() {
     let fastest = |extra| run_with("force-pred", extra).joint_velocity_ratio_max;
     let (with, without) = (fastest(""), fastest("velocity_guard_time_constant = 0"));
     println!("fastest joint over its limit: {with:.3} guarded, {without:.3} without");
-    // measured 2026-12-24: 0.56 guarded, 1.16 without
+    // docs/campaign.md, item 10, gives both figures
     assert!(
         without > 1.0,
         "the scenario no longer needs the guard: {without}"

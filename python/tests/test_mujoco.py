@@ -41,7 +41,7 @@ def test_guidance_pvi_keeps_the_safety_distance_under_mujoco(tmp_path):
 
 
 def test_guidance_pvi_holds_with_menagerie_joint_armature_and_damping(tmp_path):
-    # a mismatch the controller's model does not have; it broke D_s by 4.8 mm
+    # a mismatch the controller's model does not have; it broke D_s
     # before the model-error estimate (docs/python.md)
     m = check("guidance-pvi", tmp_path, "--menagerie-joints")
     assert m["menagerie_joints"] is True
